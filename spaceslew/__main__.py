@@ -1,0 +1,5 @@
+import sys
+
+from spaceslew.cli import main
+
+sys.exit(main())

@@ -1,0 +1,48 @@
+"""The ``spaceslew`` command line: thin parse -> build -> run -> save.
+
+Each subcommand lives in its own module of this package and exposes
+``register(subparsers)``, which adds its parser and sets ``func`` (args -> exit status).
+Every :class:`~spaceslew.errors.ParameterError` becomes one line on stderr and exit
+status 2; argparse usage errors also exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from spaceslew.errors import ParameterError, SimulationError
+
+#: Subcommand modules, in the order ``spaceslew --help`` lists them.
+SUBCOMMANDS = ("modes",)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="spaceslew",
+        description="Near-minimum-time, closed-loop slewing of flexible spacecraft.",
+    )
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name in SUBCOMMANDS:
+        importlib.import_module(f"spaceslew.cli.{name}").register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        status: int = args.func(args)
+    except ParameterError as exc:
+        print(f"spaceslew {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except SimulationError as exc:
+        print(f"spaceslew {args.command}: simulation failed: {exc}", file=sys.stderr)
+        return 1
+    return status
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,56 @@
+"""Argument types and options shared by several subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+from spaceslew.errors import ParameterError
+from spaceslew.params import SpacecraftParams, load_spacecraft
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite float (``nan``/``inf`` are refused with exit 2)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
+def add_spacecraft_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--spacecraft",
+        metavar="FILE.toml",
+        default=None,
+        help="spacecraft parameters ([spacecraft] table); default: the project's default",
+    )
+
+
+def spacecraft_from_args(args: argparse.Namespace) -> SpacecraftParams:
+    return load_spacecraft(args.spacecraft)
+
+
+def print_json(document: Any) -> None:
+    """One JSON document on stdout (NaN is refused: JSON has no NaN)."""
+    try:
+        text = json.dumps(document, allow_nan=False)
+    except ValueError as exc:
+        raise ParameterError(f"result is not JSON-serialisable: {exc}") from None
+    sys.stdout.write(text + "\n")
