@@ -45,7 +45,9 @@ def require_positive(name: str, value: object, *, allow_zero: bool = False) -> f
 def require_finite(name: str, value: object) -> float:
     """Return ``value`` as a float if it is a finite real number (bools are refused)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{name} must be a real number, got {value!r} ({type(value).__name__})")
+        raise ParameterError(
+            f"{name} must be a real number, got {value!r} ({type(value).__name__})"
+        )
     number = float(value)
     if number != number or number in (float("inf"), float("-inf")):
         raise ParameterError(f"{name} must be finite, got {value!r}")

@@ -182,7 +182,10 @@ class R2P2Params(_TomlParams):
     @property
     def mass_b(self) -> float:
         """kg, body B: core plus appendages."""
-        return self.core_mass_b + self.n_appendages_b * self.linear_density_b * self.appendage_length_b
+        return (
+            self.core_mass_b
+            + self.n_appendages_b * self.linear_density_b * self.appendage_length_b
+        )
 
     @property
     def inertia_b(self) -> float:
@@ -199,4 +202,3 @@ DEFAULT_R2P2 = R2P2Params()
 def load_spacecraft(path: str | Path | None) -> SpacecraftParams:
     """The spacecraft of a TOML file, or the default spacecraft when ``path`` is None."""
     return DEFAULT_SPACECRAFT if path is None else SpacecraftParams.from_toml(path)
-
