@@ -1,0 +1,98 @@
+"""A slew scenario: everything needed to run one closed-loop slew, as one frozen object.
+
+The CLI, the figure script, the comparison and the cross-validation all describe a run
+as a :class:`Scenario` and hand it to :func:`spaceslew.simulate.run`; nothing else
+builds plants or controllers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+from typing import Any
+
+from spaceslew.errors import ParameterError, require_finite, require_positive
+from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
+
+PLANTS = ("mujoco", "modal")
+#: Default control period, s (1 kHz: the rate of the paper-style continuous control).
+DEFAULT_CONTROL_DT = 1e-3
+#: Default run length as a multiple of the rigid-body minimum time, plus a margin in s,
+#: so a run is long enough to show settling: duration = factor * t_rigid + margin.
+DURATION_FACTOR = 2.5
+DURATION_MARGIN_S = 5.0
+
+#: The paper's Fig 3 and Fig 4 smooth-law settings (T1 in s; alpha, beta dimensionless).
+FIG3_SETTINGS = MappingProxyType({"T1": 0.35, "alpha": 0.93, "beta": 0.97, "phi": 0.0})
+FIG4_SETTINGS = MappingProxyType({"T1": 1.0, "alpha": 0.92, "beta": 0.92, "phi": 0.0})
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop slew to run.
+
+    Attributes:
+        spacecraft: the plant's (and, unless ``design`` says otherwise, the controller's)
+            parameters.
+        plant: ``"mujoco"`` (dm_control environment) or ``"modal"`` (reference model).
+        law: controller name (``"bang-bang"``, ``"smooth"``, ... see spaceslew.laws).
+        settings: the law's design settings (e.g. T1, alpha, beta, phi, tanh_unit).
+        initial_error: rad, e0 = theta0 - theta_target(0) (a rest-to-rest slew of angle A
+            is e0 = -A).
+        initial_error_rate: rad/s, e_dot0.
+        target_acceleration: rad/s^2, constant target acceleration (0: fixed/constant rate).
+        n_segments: MuJoCo segments per appendage (None: the model default).
+        duration: s (None: DURATION_FACTOR * t_rigid + DURATION_MARGIN_S).
+        control_dt: s, control period (zero-order hold between control steps).
+        design: parameters the controller is designed on (None: ``spacecraft``); the
+            robustness study disperses ``spacecraft`` while keeping ``design`` nominal.
+        modal_method: ``"zoh"`` or ``"rk4"`` for the modal plant.
+    """
+
+    spacecraft: SpacecraftParams = DEFAULT_SPACECRAFT
+    plant: str = "mujoco"
+    law: str = "smooth"
+    settings: Mapping[str, Any] = field(default_factory=lambda: dict(FIG3_SETTINGS))
+    initial_error: float = -math.radians(15.0)
+    initial_error_rate: float = 0.0
+    target_acceleration: float = 0.0
+    n_segments: int | None = None
+    duration: float | None = None
+    control_dt: float = DEFAULT_CONTROL_DT
+    design: SpacecraftParams | None = None
+    modal_method: str = "zoh"
+
+    def __post_init__(self) -> None:
+        if self.plant not in PLANTS:
+            raise ParameterError(f"plant must be one of {list(PLANTS)}, got {self.plant!r}")
+        for name in ("initial_error", "initial_error_rate", "target_acceleration"):
+            require_finite(name, getattr(self, name))
+        require_positive("control_dt", self.control_dt)
+        if self.duration is not None:
+            require_positive("duration", self.duration)
+        object.__setattr__(self, "settings", MappingProxyType(dict(self.settings)))
+
+    @property
+    def design_params(self) -> SpacecraftParams:
+        return self.spacecraft if self.design is None else self.design
+
+    def with_(self, **changes: Any) -> Scenario:
+        """A copy with some fields changed."""
+        return replace(self, **changes)
+
+
+def rest_to_rest(angle_deg: float, **kwargs: Any) -> Scenario:
+    """A rest-to-rest slew of ``angle_deg`` degrees (e0 = -angle, as the paper's figures)."""
+    return Scenario(initial_error=-math.radians(angle_deg), **kwargs)
+
+
+def fig6_tracking(**kwargs: Any) -> Scenario:
+    """The paper's Fig 6 case: e0 = -57.3 deg, e_dot0 = 2 deg/s, target accel 5 deg/s^2."""
+    return Scenario(
+        initial_error=-math.radians(57.3),
+        initial_error_rate=math.radians(2.0),
+        target_acceleration=math.radians(5.0),
+        **kwargs,
+    )
