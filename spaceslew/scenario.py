@@ -72,7 +72,7 @@ class Scenario:
         require_positive("control_dt", self.control_dt)
         if self.duration is not None:
             require_positive("duration", self.duration)
-        object.__setattr__(self, "settings", MappingProxyType(dict(self.settings)))
+        object.__setattr__(self, "settings", dict(self.settings))  # own copy; picklable
 
     @property
     def design_params(self) -> SpacecraftParams:
