@@ -1,0 +1,178 @@
+"""The two plants behind one small protocol: MuJoCo (through dm_control) and modal.
+
+A plant is built for one scenario's initial condition and target, then driven one
+control period at a time with a torque held constant over the period (zero-order hold):
+
+- :class:`MujocoPlant` drives a dm_control ``Environment`` of :class:`~spaceslew.task.SlewTask`:
+  the closed loop really goes through ``env.step``; the measurement handed to the
+  controller is read from the environment's observation (hub sensors only).
+- :class:`ModalReferencePlant` integrates the paper's truncated modal model
+  (:class:`~spaceslew.modal_plant.ModalPlant`, exact ZOH or RK4).
+
+Both also expose what a result records but a controller must not see (elastic energy,
+tip deflection, generalised coordinates).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from dm_control.rl.control import PhysicsError
+
+from spaceslew.control.base import Measurement, Target
+from spaceslew.errors import ParameterError, SimulationError
+from spaceslew.modal import DEFAULT_N_MODES, build_modal_model
+from spaceslew.modal_plant import ModalPlant
+from spaceslew.params import SpacecraftParams
+from spaceslew.task import SlewTask, make_environment
+
+#: RK4 substeps: at least this many per period of the highest retained mode, so the
+#: RK4 modal plant stays far inside its stability limit and accurate (T_min / 50, as the
+#: energy-drift test of the foundation issue).
+RK4_STEPS_PER_MIN_PERIOD = 50
+
+
+@dataclass(frozen=True)
+class PlantSample:
+    """What a result records at a sample besides the measurement (not for controllers)."""
+
+    elastic_energy: float  # J
+    tip_deflection: float  # m, appendage 0, elastic part in the hub frame
+    coordinates: np.ndarray  # qpos (MuJoCo) or eta (modal)
+
+
+class Plant(Protocol):
+    """A simulated spacecraft driven by a hub torque, one control period at a time."""
+
+    name: str
+    coordinate_name: str
+    control_dt: float  # s
+    timestep: float  # s, the integrator's own step
+    n_segments: int | None
+
+    def reset(self) -> Measurement: ...
+    def step(self, torque: float) -> Measurement: ...
+    def time(self) -> float: ...
+    def sample(self) -> PlantSample: ...
+
+
+def _initial_hub_state(target: Target, e0: float, e_dot0: float) -> tuple[float, float]:
+    angle, rate, _ = target.state(0.0)
+    return angle + e0, rate + e_dot0
+
+
+def _checked(measurement: Measurement, time_s: float) -> Measurement:
+    if not (math.isfinite(measurement.angle) and math.isfinite(measurement.rate)):
+        raise SimulationError(
+            f"non-finite hub state at t = {time_s:.6g} s: angle {measurement.angle}, "
+            f"rate {measurement.rate} (the simulation diverged)"
+        )
+    return measurement
+
+
+class MujocoPlant:
+    """The MuJoCo spacecraft, stepped through a dm_control Environment."""
+
+    name = "mujoco"
+    coordinate_name = "qpos"
+
+    def __init__(
+        self,
+        params: SpacecraftParams,
+        target: Target,
+        initial_error: float,
+        initial_error_rate: float,
+        control_dt: float,
+        n_segments: int | None = None,
+    ) -> None:
+        task = SlewTask(target, initial_error, initial_error_rate)
+        # The episode length is the simulate loop's business: an infinite time limit
+        # keeps dm_control from silently resetting the episode mid-run.
+        self.env = make_environment(
+            task, params, n_segments, time_limit=math.inf, control_timestep=control_dt
+        )
+        self.physics = self.env.physics
+        self.control_dt = control_dt
+        self.timestep = float(self.physics.timestep())
+        self.n_segments = self.physics.n_segments
+
+    def _measure(self, observation: dict) -> Measurement:
+        m = Measurement(float(observation["hub_angle"][0]), float(observation["hub_rate"][0]))
+        return _checked(m, self.time())
+
+    def reset(self) -> Measurement:
+        return self._measure(self.env.reset().observation)
+
+    def step(self, torque: float) -> Measurement:
+        try:
+            timestep = self.env.step(np.array([torque]))
+        except PhysicsError as exc:
+            raise SimulationError(
+                f"MuJoCo reported an invalid state at t = {self.time():.6g} s: {exc}"
+            ) from None
+        return self._measure(timestep.observation)
+
+    def time(self) -> float:
+        return float(self.physics.time())
+
+    def sample(self) -> PlantSample:
+        return PlantSample(
+            self.physics.elastic_energy(),
+            float(self.physics.tip_deflections()[0]),
+            self.physics.generalised_coordinates(),
+        )
+
+
+class ModalReferencePlant:
+    """The paper's truncated modal model (eqs 1-5), the reference for cross-validation."""
+
+    name = "modal"
+    coordinate_name = "eta"
+    n_segments = None
+
+    def __init__(
+        self,
+        params: SpacecraftParams,
+        target: Target,
+        initial_error: float,
+        initial_error_rate: float,
+        control_dt: float,
+        method: str = "zoh",
+        n_modes: int = DEFAULT_N_MODES,
+    ) -> None:
+        self.model = build_modal_model(params, n_modes=n_modes)
+        self.control_dt = control_dt
+        self._substeps = self._substeps_for(method, control_dt)
+        self.timestep = control_dt / self._substeps
+        self._plant = ModalPlant(self.model, self.timestep, method=method)
+        self._initial = _initial_hub_state(target, initial_error, initial_error_rate)
+
+    def _substeps_for(self, method: str, control_dt: float) -> int:
+        if method == "zoh":
+            return 1  # exact under a zero-order hold over the whole control period
+        if method == "rk4":
+            min_period = 2 * math.pi / float(self.model.omega[-1])
+            return max(1, math.ceil(control_dt * RK4_STEPS_PER_MIN_PERIOD / min_period))
+        raise ParameterError(f"modal method must be 'zoh' or 'rk4', got {method!r}")
+
+    def _measure(self) -> Measurement:
+        return _checked(Measurement(self._plant.hub_angle, self._plant.hub_rate), self.time())
+
+    def reset(self) -> Measurement:
+        self._plant.reset(*self._initial)
+        return self._measure()
+
+    def step(self, torque: float) -> Measurement:
+        for _ in range(self._substeps):
+            self._plant.step(torque)
+        return self._measure()
+
+    def time(self) -> float:
+        return float(self._plant.time)
+
+    def sample(self) -> PlantSample:
+        p = self._plant
+        return PlantSample(float(p.elastic_energy), float(p.tip_deflection), p.eta)

@@ -1,0 +1,54 @@
+"""Law settings files: a TOML ``[settings]`` table with ``law`` and the law's settings.
+
+Written by ``spaceslew tune``, read by ``spaceslew slew --settings FILE``::
+
+    [settings]
+    law = "smooth"
+    T1 = 0.5
+    alpha = 0.9
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from spaceslew.errors import ParameterError
+
+TABLE = "settings"
+
+
+def load_settings(path: str | Path, law: str) -> dict[str, Any]:
+    """The settings of ``law`` stored in ``path`` (its ``law`` key must match)."""
+    path = Path(path)
+    try:
+        document = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ParameterError(f"settings file {str(path)!r} does not exist") from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ParameterError(f"cannot read settings file {str(path)!r}: {exc}") from None
+    table = document.get(TABLE)
+    if not isinstance(table, dict):
+        raise ParameterError(f"{str(path)!r} has no [{TABLE}] table")
+    stored_law = table.pop("law", None)
+    if stored_law != law:
+        raise ParameterError(f"{str(path)!r} holds settings for law {stored_law!r}, not {law!r}")
+    return table
+
+
+def settings_toml(law: str, settings: dict[str, Any]) -> str:
+    """The TOML text of a settings file (floats written with ``repr``: exact)."""
+    lines = [f"[{TABLE}]", f"law = {_toml_value(law)}"]
+    lines += [f"{key} = {_toml_value(value)}" for key, value in settings.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (int, float)):
+        return repr(value)
+    raise ParameterError(f"setting value {value!r} cannot be written to TOML")

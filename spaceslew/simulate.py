@@ -1,0 +1,136 @@
+"""The closed loop: ``slew(plant, controller, target, duration)`` -> SlewResult.
+
+At every control step k (t_k = k * control_dt) the controller is called with the
+plant's hub measurement, its torque is recorded and then held over [t_k, t_k+1)
+(zero-order hold). Sample 0 is the initial state; the last sample's torque is the
+command the controller would apply next (it is not simulated).
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import metadata as importlib_metadata
+from typing import Any
+
+import numpy as np
+
+import spaceslew
+from spaceslew.control.base import Controller, Target
+from spaceslew.control.rigid import minimum_time
+from spaceslew.errors import ParameterError, SimulationError
+from spaceslew.laws import build_controller
+from spaceslew.plants import ModalReferencePlant, MujocoPlant, Plant
+from spaceslew.results import SERIES, SlewResult
+from spaceslew.scenario import DURATION_FACTOR, DURATION_MARGIN_S, Scenario
+
+
+def slew(
+    plant: Plant, controller: Controller, target: Target, duration: float
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Run the closed loop for ``duration`` s; return the series and coordinates."""
+    n_steps = round(duration / plant.control_dt)
+    if n_steps < 1:
+        raise ParameterError(
+            f"duration {duration} s is shorter than one control period {plant.control_dt} s"
+        )
+    series = {name: np.empty(n_steps + 1) for name in SERIES}
+    measurement = plant.reset()
+    controller.plan(plant.time(), measurement, target)
+    rows = []
+    for k in range(n_steps + 1):
+        t = plant.time()
+        torque = float(controller(t, measurement))
+        if not math.isfinite(torque):
+            raise SimulationError(
+                f"controller {controller.name!r} gave torque {torque} at t = {t} s"
+            )
+        sample = plant.sample()
+        target_angle, target_rate, _ = target.state(t)
+        for name, value in (
+            ("t", t),
+            ("hub_angle", measurement.angle),
+            ("hub_rate", measurement.rate),
+            ("error", measurement.angle - target_angle),
+            ("error_rate", measurement.rate - target_rate),
+            ("target_angle", target_angle),
+            ("torque", torque),
+            ("elastic_energy", sample.elastic_energy),
+            ("tip_deflection", sample.tip_deflection),
+        ):
+            series[name][k] = value
+        rows.append(sample.coordinates)
+        if k < n_steps:
+            measurement = plant.step(torque)
+    return series, np.asarray(rows)
+
+
+def default_duration(scenario: Scenario) -> float:
+    """s, DURATION_FACTOR * t_rigid + DURATION_MARGIN_S (long enough to show settling)."""
+    design = scenario.design_params
+    t_rigid = minimum_time(
+        scenario.initial_error,
+        scenario.initial_error_rate,
+        design.total_inertia,
+        design.max_torque,
+    )
+    return DURATION_FACTOR * t_rigid + DURATION_MARGIN_S
+
+
+def build_plant(scenario: Scenario, target: Target) -> Plant:
+    args = (
+        scenario.spacecraft,
+        target,
+        scenario.initial_error,
+        scenario.initial_error_rate,
+        scenario.control_dt,
+    )
+    if scenario.plant == "mujoco":
+        return MujocoPlant(*args, n_segments=scenario.n_segments)
+    return ModalReferencePlant(*args, method=scenario.modal_method)
+
+
+def package_versions() -> dict[str, str]:
+    versions = {"spaceslew": spaceslew.__version__}
+    for dist in ("mujoco", "dm-control", "numpy", "scipy"):
+        try:
+            versions[dist] = importlib_metadata.version(dist)
+        except importlib_metadata.PackageNotFoundError:
+            versions[dist] = "not installed"
+    return versions
+
+
+def run(scenario: Scenario) -> SlewResult:
+    """Run one scenario end to end and return its result."""
+    target = Target(acceleration=scenario.target_acceleration)
+    controller = build_controller(scenario.law, scenario.design_params, scenario.settings)
+    plant = build_plant(scenario, target)
+    duration = scenario.duration or default_duration(scenario)
+    series, coordinates = slew(plant, controller, target, duration)
+    return SlewResult(
+        series,
+        plant.coordinate_name,
+        coordinates,
+        _metadata(scenario, plant, controller, duration),
+    )
+
+
+def _metadata(
+    scenario: Scenario, plant: Plant, controller: Controller, duration: float
+) -> dict[str, Any]:
+    return {
+        "plant": plant.name,
+        "law": scenario.law,
+        "controller_settings": controller.settings(),
+        "spacecraft": scenario.spacecraft.to_dict(),
+        "design_spacecraft": scenario.design_params.to_dict(),
+        "n_segments": plant.n_segments,
+        "timestep": plant.timestep,
+        "control_dt": plant.control_dt,
+        "duration": duration,
+        "modal_method": scenario.modal_method if plant.name == "modal" else None,
+        "target": {"angle": 0.0, "rate": 0.0, "acceleration": scenario.target_acceleration},
+        "initial": {"error": scenario.initial_error, "error_rate": scenario.initial_error_rate},
+        "max_torque": scenario.design_params.max_torque,
+        "total_inertia": scenario.spacecraft.total_inertia,
+        "versions": package_versions(),
+    }
