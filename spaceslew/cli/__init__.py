@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from spaceslew.errors import ParameterError, SimulationError
 
 #: Subcommand modules, in the order ``spaceslew --help`` lists them.
-SUBCOMMANDS = ("modes", "slew")
+SUBCOMMANDS = ("modes", "slew", "validate")
 
 
 def build_parser() -> argparse.ArgumentParser:

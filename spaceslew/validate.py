@@ -1,0 +1,175 @@
+"""Cross-validation: the same controller on the MuJoCo and the modal plant.
+
+For each case (the paper's Fig 3 and Fig 4 15-deg rest-to-rest slews and the Fig 6
+accelerating target) both plants run the same scenario; the report compares
+
+- the antisymmetric natural frequencies (linearised MuJoCo vs finite elements),
+- the largest hub-angle difference over the run,
+- the settle times,
+- the elastic energy, sample by sample, where the modal reference holds more than
+  :data:`ENERGY_FLOOR_J` (below it the relative difference of two nearly-quiescent
+  structures says nothing about the model).
+
+Each comparison has a threshold; the report passes only if every one does.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
+from spaceslew.results import SlewResult
+from spaceslew.scenario import FIG3_SETTINGS, FIG4_SETTINGS, Scenario, fig6_tracking, rest_to_rest
+
+#: J, energies below this are not compared (issue 5).
+ENERGY_FLOOR_J = 1e-9
+#: The flexible modes whose frequencies are compared.
+N_FREQUENCIES_COMPARED = 3
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Pass limits of the cross-validation (issue 5, at the default segment count).
+
+    Attributes:
+        frequency_rel: relative error of the first three flexible frequencies.
+        hub_angle_deg: deg, largest |theta_mujoco - theta_modal| over the run.
+        energy_rel: relative elastic-energy difference where above ENERGY_FLOOR_J.
+        settle_time_s: s, |settle_mujoco - settle_modal|.
+    """
+
+    frequency_rel: float = 5e-3
+    hub_angle_deg: float = 0.01
+    energy_rel: float = 0.05
+    settle_time_s: float = 0.1
+
+
+@dataclass(frozen=True)
+class Check:
+    case: str
+    quantity: str
+    value: float
+    threshold: float
+    unit: str
+
+    @property
+    def passed(self) -> bool:
+        return bool(self.value <= self.threshold)
+
+
+@dataclass
+class ValidationReport:
+    checks: list[Check] = field(default_factory=list)
+    frequencies: dict[str, list[float]] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(check.passed for check in self.checks)
+
+    def to_dict(self) -> dict:
+        return {
+            "passed": self.passed,
+            "frequencies": self.frequencies,
+            "checks": [
+                {
+                    "case": c.case,
+                    "quantity": c.quantity,
+                    "value": c.value,
+                    "threshold": c.threshold,
+                    "unit": c.unit,
+                    "passed": c.passed,
+                }
+                for c in self.checks
+            ],
+        }
+
+
+def validation_cases(duration_s: float | None = None) -> dict[str, Scenario]:
+    """The paper's three closed-loop cases, as scenarios on the default spacecraft."""
+    return {
+        "fig3": rest_to_rest(15.0, settings=dict(FIG3_SETTINGS), duration=duration_s),
+        "fig4": rest_to_rest(15.0, settings=dict(FIG4_SETTINGS), duration=duration_s),
+        "fig6": fig6_tracking(settings=dict(FIG3_SETTINGS), duration=duration_s),
+    }
+
+
+def compare_runs(
+    case: str, mujoco: SlewResult, modal: SlewResult, limits: Thresholds
+) -> list[Check]:
+    """The hub-angle, energy and settle-time checks of one case."""
+    angle_gap_deg = math.degrees(float(np.max(np.abs(mujoco.hub_angle - modal.hub_angle))))
+    reference = modal.elastic_energy
+    compared = reference > ENERGY_FLOOR_J
+    energy_gap = (
+        float(np.max(np.abs(mujoco.elastic_energy[compared] / reference[compared] - 1.0)))
+        if compared.any()
+        else 0.0
+    )
+    settle = [r.metrics()["settle_time"] for r in (mujoco, modal)]
+    settle_gap = math.inf if None in settle else abs(settle[0] - settle[1])  # type: ignore[operator]
+    return [
+        Check(case, "max hub-angle difference", angle_gap_deg, limits.hub_angle_deg, "deg"),
+        Check(case, "elastic-energy relative difference", energy_gap, limits.energy_rel, "-"),
+        Check(case, "settle-time difference", settle_gap, limits.settle_time_s, "s"),
+    ]
+
+
+def frequency_checks(
+    params: SpacecraftParams, n_segments: int, limits: Thresholds
+) -> tuple[list[Check], dict[str, list[float]]]:
+    from spaceslew.linearize import mujoco_frequencies_hz
+    from spaceslew.modal import build_modal_model
+
+    n_modes = N_FREQUENCIES_COMPARED + 1
+    modal_hz = build_modal_model(params, n_modes=n_modes).frequencies_hz
+    mujoco_hz = mujoco_frequencies_hz(params, n_segments, n_modes)
+    checks = [
+        Check(
+            "modes",
+            f"flexible mode {i} frequency relative error",
+            abs(mujoco_hz[i] / modal_hz[i] - 1.0),
+            limits.frequency_rel,
+            "-",
+        )
+        for i in range(1, n_modes)
+    ]
+    table = {"modal_hz": [float(f) for f in modal_hz], "mujoco_hz": [float(f) for f in mujoco_hz]}
+    return checks, table
+
+
+def validate(
+    params: SpacecraftParams = DEFAULT_SPACECRAFT,
+    n_segments: int | None = None,
+    cases: dict[str, Scenario] | None = None,
+    limits: Thresholds = Thresholds(),
+    progress: Callable[[str], None] | None = None,
+) -> ValidationReport:
+    """Run every case on both plants and compare them."""
+    from spaceslew.mjcf import DEFAULT_N_SEGMENTS
+    from spaceslew.simulate import run
+
+    n_segments = n_segments or DEFAULT_N_SEGMENTS
+    checks, table = frequency_checks(params, n_segments, limits)
+    report = ValidationReport(checks=checks, frequencies=table)
+    for name, scenario in (cases or validation_cases()).items():
+        if progress:
+            progress(name)
+        base = scenario.with_(spacecraft=params, n_segments=n_segments)
+        pair = [run(base.with_(plant=plant)) for plant in ("mujoco", "modal")]
+        report.checks += compare_runs(name, pair[0], pair[1], limits)
+    return report
+
+
+def format_report(report: ValidationReport) -> str:
+    lines = ["case    check                                         value        limit     ok"]
+    for c in report.checks:
+        lines.append(
+            f"{c.case:<7} {c.quantity:<44} {c.value:11.4g} {c.threshold:9.3g} {c.unit:<4}"
+            f" {'PASS' if c.passed else 'FAIL'}"
+        )
+    lines.append("PASSED" if report.passed else "FAILED")
+    return "\n".join(lines)
