@@ -12,6 +12,7 @@ import argparse
 import importlib
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from spaceslew.errors import ParameterError, SimulationError
 
@@ -19,8 +20,15 @@ from spaceslew.errors import ParameterError, SimulationError
 SUBCOMMANDS = ("modes", "slew", "validate")
 
 
+class OneLineErrorParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line on stderr and exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineErrorParser(
         prog="spaceslew",
         description="Near-minimum-time, closed-loop slewing of flexible spacecraft.",
     )

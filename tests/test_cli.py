@@ -1,0 +1,98 @@
+"""The command line: JSON outputs, exit status 2 with one line for bad input."""
+
+import json
+
+import pytest
+
+from spaceslew.cli import main
+
+
+def run_cli(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_modes_json_lists_inertia_and_frequencies(capsys):
+    status, out, _ = run_cli(capsys, "modes", "--json", "--n-modes", "4", "--n-segments", "5")
+    doc = json.loads(out)
+    assert status == 0
+    assert doc["total_inertia"] == pytest.approx(30.666666666666668)
+    assert doc["modal_hz"][0] == 0.0 and len(doc["modal_hz"]) == 4
+    assert len(doc["mujoco_hz"]) == 4 and doc["n_segments"] == 5
+
+
+def test_slew_json_summary_and_out_dir(capsys, tmp_path):
+    out_dir = tmp_path / "run"
+    status, out, _ = run_cli(
+        capsys,
+        "slew",
+        "--plant",
+        "modal",
+        "--angle",
+        "15",
+        "--duration",
+        "1.0",
+        "--json",
+        "--out",
+        str(out_dir),
+    )
+    doc = json.loads(out)
+    assert status == 0
+    for key in (
+        "t_rigid",
+        "settle_time",
+        "residual_elastic_energy",
+        "final_elastic_energy",
+        "max_elastic_energy",
+        "peak_torque",
+        "final_error_deg",
+        "torque_sign_changes",
+        "plant",
+        "law",
+        "n_segments",
+        "duration",
+    ):
+        assert key in doc, key
+    assert doc["plant"] == "modal" and doc["duration"] == 1.0
+    assert {p.name for p in out_dir.iterdir()} == {"result.npz", "summary.json"}
+
+
+def run_cli_status(capsys, *argv):
+    """Exit status and stderr, whether main returns or argparse exits."""
+    try:
+        status = main(list(argv))
+    except SystemExit as exc:
+        status = exc.code
+    return status, capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "fragment"),
+    [
+        (["modes", "--spacecraft", "/nonexistent.toml"], "does not exist"),
+        (["slew", "--alpha", "1.0", "--plant", "modal"], "alpha"),
+        (["slew", "--angle", "10", "--initial-error", "5"], "not both"),
+        (["slew", "--law", "warp-drive"], "available laws"),
+        (["slew", "--law", "bang-bang", "--T1", "0.3"], "smooth only"),
+        (["slew", "--control-dt", "-1"], "control_dt"),
+        (["slew", "--n-segments", "0"], "integer >= 1"),
+        (["slew", "--angle", "nan"], "finite"),
+        (["slew", "--rerun"], "--out"),
+        (["slew", "--plant", "abacus"], "invalid choice"),
+        (["teleport"], "invalid choice"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(capsys, argv, fragment):
+    status, err = run_cli_status(capsys, *argv)
+    assert status == 2
+    assert len(err.strip().splitlines()) == 1, err
+    assert fragment in err
+
+
+def test_bad_spacecraft_file_names_the_field(capsys, tmp_path):
+    path = tmp_path / "sc.toml"
+    path.write_text("[spacecraft]\nflexural_rigidity = -3.0\n")
+    status, _, err = run_cli(capsys, "modes", "--spacecraft", str(path))
+    assert status == 2 and "flexural_rigidity" in err and "-3.0" in err
+    assert len(err.strip().splitlines()) == 1
