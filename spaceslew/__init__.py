@@ -4,6 +4,12 @@ After Thompson, Junkins and Vadali, "Near-Minimum Time, Closed-Loop Slewing of F
 Spacecraft", J. Guidance, Control, and Dynamics 13(1), 1990.
 """
 
+import os
+
+# spaceslew never renders through dm_control (replays go to rerun): unless the user chose
+# an OpenGL backend, tell dm_control not to probe for one (no GLFW/X11 noise headless).
+os.environ.setdefault("MUJOCO_GL", "disable")
+
 from spaceslew.errors import ParameterError, SimulationError, SpaceslewError
 from spaceslew.params import DEFAULT_R2P2, DEFAULT_SPACECRAFT, R2P2Params, SpacecraftParams
 

@@ -129,7 +129,8 @@ def make_environment(
     into an integer number of physics steps (see :mod:`spaceslew.timestep`).
     """
     require_positive("control_timestep", control_timestep)
-    require_positive("time_limit", time_limit)
+    if not time_limit > 0:  # math.inf allowed: the caller ends the run
+        raise ParameterError(f"time_limit must be > 0 s, got {time_limit!r}")
     physics = SpacecraftPhysics.for_control_period(params, control_timestep, n_segments)
     return control.Environment(
         physics, task, time_limit=time_limit, control_timestep=control_timestep
