@@ -58,8 +58,9 @@ def test_appendage_state_does_not_reach_the_observation():
     before = env.reset().observation
     physics = env.physics
     joint = physics.model.joint("app0_j1").id
-    with physics.reset_context():
-        physics.data.qpos[physics.model.jnt_qposadr[joint]] += 0.05
+    physics.data.qpos[physics.model.jnt_qposadr[joint]] += 0.05
+    physics.forward()
+    assert physics.tip_deflections()[0] > 0.01  # the appendage did bend
     after = env.task.get_observation(physics)
     for key in before:
         np.testing.assert_array_equal(before[key], after[key], err_msg=key)
