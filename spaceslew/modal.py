@@ -63,7 +63,8 @@ from spaceslew.params import SpacecraftParams
 #: Elements per appendage. 120 puts the first six flexible frequencies within 1e-6
 #: relative of the frequency equation for the default spacecraft and a tip-mass one
 #: (worst: the 6th flexible mode, 3.0e-7; 100 elements would give 6.2e-7, 90 give 9.4e-7;
-#: tests/test_modal.py). ``n_q = 241``; assembly and eigensolve take about 10 ms.
+#: tests/test_modal.py). ``n_q = 241``; assembly and the 7-mode eigensolve take about
+#: 10 ms on one core (a multi-threaded BLAS on a busy machine can be much slower).
 DEFAULT_N_ELEMENTS = 120
 #: Modes kept, the rigid mode included: the paper's "first seven modes".
 DEFAULT_N_MODES = 7
@@ -216,8 +217,11 @@ def assemble_matrices(
     return M, K, V
 
 
-def normal_modes(M: FloatArray, K: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """All modes of ``M q'' + K q = 0`` for a free hub (``K[0, :] = 0``): eqs (2)-(3).
+def normal_modes(
+    M: FloatArray, K: FloatArray, n_modes: int | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """The first ``n_modes`` (default all) modes of ``M q'' + K q = 0`` for a free hub
+    (``K[0, :] = 0``): eqs (2)-(3).
 
     Returns:
         ``(omega, Phi)``: rad/s ascending with ``omega[0] = 0`` exactly, and the
@@ -226,25 +230,38 @@ def normal_modes(M: FloatArray, K: FloatArray) -> tuple[FloatArray, FloatArray]:
     """
     if np.any(K[0] != 0.0) or np.any(K[:, 0] != 0.0):
         raise ParameterError("normal_modes needs a free hub: K's theta row/column must be 0")
-    inertia, coupling = M[0, 0], M[0, 1:]
-    schur = M[1:, 1:] - np.outer(coupling, coupling) / inertia
-    # Solved as schur psi = (1 / lambda) K psi: the low modes are then the dominant
-    # eigenvalues, accurate to ~1e-9 relative instead of ~1e-8 (K's condition ~ N^4).
-    try:
-        mu, psi = scipy.linalg.eigh(schur, K[1:, 1:])
-    except np.linalg.LinAlgError as exc:
-        raise ParameterError(f"appendage stiffness is not positive definite: {exc}") from None
-    mu, psi = mu[::-1], psi[:, ::-1]
-    lam = 1.0 / mu
-    psi /= np.sqrt(np.einsum("ij,ik,kj->j", psi, schur, psi))  # psi^T schur psi = 1
-    psi *= np.where(psi[-2] < 0.0, -1.0, 1.0)  # positive tip deflection
     n_q = M.shape[0]
-    Phi = np.zeros((n_q, n_q))
+    n_flexible = n_q - 1 if n_modes is None else n_modes - 1
+    if not 0 <= n_flexible <= n_q - 1:
+        raise ParameterError(f"n_modes must be in 1..{n_q}, got {n_modes!r}")
+    inertia, coupling = M[0, 0], M[0, 1:]
+    lam, psi = _flexible_modes(M[1:, 1:] - np.outer(coupling, coupling) / inertia, K, n_flexible)
+    Phi = np.zeros((n_q, 1 + n_flexible))
     Phi[0, 0] = 1.0 / math.sqrt(inertia)
     Phi[0, 1:] = -(coupling @ psi) / inertia
     Phi[1:, 1:] = psi
-    omega = np.concatenate([[0.0], np.sqrt(lam)])
-    return omega, Phi
+    return np.concatenate([[0.0], np.sqrt(lam)]), Phi
+
+
+def _flexible_modes(
+    schur: FloatArray, K: FloatArray, n_flexible: int
+) -> tuple[FloatArray, FloatArray]:
+    """Lowest ``n_flexible`` of ``K_ww psi = lambda schur psi``, ``psi^T schur psi = 1``.
+
+    Solved as ``schur psi = (1 / lambda) K_ww psi``: the low modes are then the dominant
+    eigenvalues, accurate to ~1e-9 relative instead of ~1e-8 (K's condition ~ N^4).
+    """
+    n_w = schur.shape[0]
+    if n_flexible == 0:
+        return np.zeros(0), np.zeros((n_w, 0))
+    try:
+        mu, psi = scipy.linalg.eigh(schur, K[1:, 1:], subset_by_index=[n_w - n_flexible, n_w - 1])
+    except np.linalg.LinAlgError as exc:
+        raise ParameterError(f"appendage stiffness is not positive definite: {exc}") from None
+    mu, psi = mu[::-1], psi[:, ::-1]
+    psi /= np.sqrt(np.einsum("ij,ik,kj->j", psi, schur, psi))
+    psi *= np.where(psi[-2] < 0.0, -1.0, 1.0)  # positive tip deflection
+    return 1.0 / mu, psi
 
 
 # ----------------------------------------------------------------------------- model
@@ -415,13 +432,13 @@ def build_modal_model(
             f" got {n_modes}"
         )
     M, K, V = assemble_matrices(HubBeamSystem.from_params(params), n_elements)
-    omega, Phi = normal_modes(M, K)
+    omega, Phi = normal_modes(M, K, n_modes)
     return ModalModel(
         params=params,
         n_elements=n_elements,
         mass_matrix=_readonly(M),
         stiffness_matrix=_readonly(K),
         input_vector=_readonly(V),
-        mode_shapes=_readonly(Phi[:, :n_modes]),
-        omega=_readonly(omega[:n_modes]),
+        mode_shapes=_readonly(Phi),
+        omega=_readonly(omega),
     )

@@ -155,6 +155,16 @@ def test_fem_zero_hub_zero_radius_gives_tan_equals_tanh() -> None:
     )
 
 
+@pytest.mark.parametrize("n_modes", [1, 3, 9])
+def test_truncation_keeps_the_leading_modes(n_modes: int) -> None:
+    """Any truncation, down to the rigid mode alone and up to every mode, returns the
+    same leading modes (computed as an eigen-subset)."""
+    full = build_modal_model(DEFAULT_SPACECRAFT, n_elements=4, n_modes=9)
+    part = build_modal_model(DEFAULT_SPACECRAFT, n_elements=4, n_modes=n_modes)
+    np.testing.assert_allclose(part.omega, full.omega[:n_modes], rtol=1e-12)
+    np.testing.assert_allclose(part.mode_shapes, full.mode_shapes[:, :n_modes], atol=1e-10)
+
+
 def test_state_space_is_eq_5(model: ModalModel) -> None:
     A, B = model.state_space()
     m = model.n_modes
@@ -173,7 +183,9 @@ def test_energies_match_the_generalised_coordinates(model: ModalModel) -> None:
     q, q_dot = model.generalised(eta), model.generalised(eta_dot)
     M, K = model.mass_matrix, model.stiffness_matrix
     total = 0.5 * q_dot @ M @ q_dot + 0.5 * q @ K @ q
-    assert model.total_energy(eta, eta_dot) == pytest.approx(total, rel=1e-12)
+    # Same bound as Phi^T K Phi = Lambda above (~1e-11 omega_max^2): q^T K q of a state
+    # with energy in the top modes is good to ~1e-11 relative.
+    assert model.total_energy(eta, eta_dot) == pytest.approx(total, rel=1e-11)
     momentum = M[0] @ q_dot  # H = e_0^T M q_dot
     elastic = total - momentum**2 / (2.0 * model.params.total_inertia)
     assert model.elastic_energy(eta, eta_dot) == pytest.approx(elastic, rel=1e-10)

@@ -59,6 +59,16 @@ def test_rigid_mode_under_constant_torque_is_a_parabola(model: ModalModel, metho
     assert plant.eta_dot[0] * model.mode_shapes[0, 0] == pytest.approx(U0 * t / inertia, rel=1e-12)
 
 
+def test_rigid_only_model_is_the_rigid_body() -> None:
+    """With only the rigid mode kept, the hub angle itself is u t^2 / (2 I)."""
+    plant = ModalPlant(build_modal_model(DEFAULT_SPACECRAFT, n_modes=1), 0.01, "rk4")
+    for _ in range(1000):
+        plant.step(U0)
+    expected = U0 * plant.time**2 / (2 * DEFAULT_SPACECRAFT.total_inertia)
+    assert plant.hub_angle == pytest.approx(expected, rel=1e-12)
+    assert plant.elastic_energy == 0.0
+
+
 def test_zoh_flexible_modes_follow_the_step_response(model: ModalModel) -> None:
     """From rest under constant u: eta_i = V'_i u (1 - cos omega_i t) / omega_i^2."""
     plant = ModalPlant(model, 0.0123, "zoh")
