@@ -1,0 +1,157 @@
+"""The controller interface: hub measurement, target motion, the Controller protocol.
+
+A controller is configured from design values (the total rigid inertia ``I`` about the
+slew axis and the torque limit ``u0``) and its own settings, then ``plan(t0, measurement,
+target)`` is called once and ``controller(t, measurement) -> torque`` at every control
+step. It forms the error ``e = theta - theta_target(t)``, ``e_dot`` (eqs 23-24) from the
+hub's rigid-body measurement and the target's known motion; it never sees modal
+coordinates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+from spaceslew.control.tracking import target_torque
+from spaceslew.errors import ParameterError, SimulationError, require_finite, require_positive
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """The hub's rigid-body state: ``angle`` (rad) and ``rate`` (rad/s) about the slew axis.
+
+    Not validated on construction (one is built per control step); controllers check
+    finiteness when called.
+    """
+
+    angle: float
+    rate: float
+
+
+@dataclass(frozen=True)
+class Target:
+    """A target moving with constant acceleration about the slew axis.
+
+    Attributes:
+        angle: rad, target angle at t = 0 s.
+        rate: rad/s, target rate at t = 0 s.
+        acceleration: rad/s^2, constant target acceleration.
+    """
+
+    angle: float = 0.0
+    rate: float = 0.0
+    acceleration: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("angle", "rate", "acceleration"):
+            object.__setattr__(self, name, require_finite(f"target {name}", getattr(self, name)))
+
+    @classmethod
+    def fixed(cls, angle: float = 0.0) -> Target:
+        """A target at rest at ``angle`` (rad)."""
+        return cls(angle=angle)
+
+    @classmethod
+    def constant_rate(cls, angle: float, rate: float) -> Target:
+        """A target at ``angle`` (rad) at t = 0 moving at ``rate`` (rad/s)."""
+        return cls(angle=angle, rate=rate)
+
+    @classmethod
+    def constant_acceleration(cls, angle: float, rate: float, acceleration: float) -> Target:
+        """A target at ``angle`` (rad), ``rate`` (rad/s) at t = 0, accelerating (rad/s^2)."""
+        return cls(angle=angle, rate=rate, acceleration=acceleration)
+
+    @property
+    def kind(self) -> str:
+        """``"fixed"``, ``"constant_rate"`` or ``"constant_acceleration"``."""
+        if self.acceleration != 0.0:
+            return "constant_acceleration"
+        return "constant_rate" if self.rate != 0.0 else "fixed"
+
+    def state(self, t: float) -> tuple[float, float, float]:
+        """(angle rad, rate rad/s, acceleration rad/s^2) of the target at time ``t`` s."""
+        rate = self.rate + self.acceleration * t
+        angle = self.angle + (self.rate + 0.5 * self.acceleration * t) * t
+        return angle, rate, self.acceleration
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What the closed loop calls: ``plan`` once, then ``__call__`` every control step."""
+
+    name: str
+
+    def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
+        """Prepare a manoeuvre that starts at ``t0`` s from ``measurement`` to ``target``."""
+        ...
+
+    def __call__(self, t: float, measurement: Measurement) -> float:
+        """N*m, the hub torque to hold over the next control step."""
+        ...
+
+    def settings(self) -> dict[str, float | str | bool]:
+        """Every design setting (including ``inertia`` and ``max_torque``), for metadata."""
+        ...
+
+
+class ErrorFeedback:
+    """Shared plumbing of the rigid-body controllers: design values, planning, the error.
+
+    Subclasses set ``name`` and implement ``_plan(e0, e_dot0)`` and
+    ``_torque(tau, e, e_dot)`` (``tau = t - t0``, s), and extend :meth:`settings`.
+    After :meth:`plan`, ``self.target_torque`` is ``a = I theta_ddot_target`` (N*m,
+    eq 26).
+
+    Args:
+        inertia: kg*m^2, design total rigid inertia I about the slew axis.
+        max_torque: N*m, design torque limit u0.
+    """
+
+    name: str = "error-feedback"
+
+    def __init__(self, inertia: float, max_torque: float) -> None:
+        self.inertia = require_positive("inertia", inertia)
+        self.max_torque = require_positive("max_torque", max_torque)
+        self._target: Target | None = None
+        self._t0 = 0.0
+        self.target_torque = 0.0
+
+    def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
+        """Check the start and the target, then plan from the initial error (e0, e_dot0).
+
+        Raises:
+            ParameterError: a non-finite ``t0`` or measurement.
+            UnreachableTargetError: ``|I theta_ddot_target| >= u0``.
+        """
+        self._t0 = require_finite("t0", t0)
+        self.target_torque = target_torque(self.inertia, target.acceleration, self.max_torque)
+        self._target = target
+        self._plan(*self.error(self._t0, measurement))
+
+    def error(self, t: float, measurement: Measurement) -> tuple[float, float]:
+        """(e rad, e_dot rad/s) at time ``t`` s, eqs (23)-(24)."""
+        if self._target is None:
+            raise SimulationError(f"controller {self.name!r} called before plan()")
+        angle, rate = measurement.angle, measurement.rate
+        if not (math.isfinite(angle) and math.isfinite(rate) and math.isfinite(t)):
+            raise ParameterError(
+                f"controller {self.name!r} needs a finite time and measurement, got "
+                f"t = {t!r} s, angle = {angle!r} rad, rate = {rate!r} rad/s"
+            )
+        target_angle, target_rate, _ = self._target.state(t)
+        return angle - target_angle, rate - target_rate
+
+    def __call__(self, t: float, measurement: Measurement) -> float:
+        e, e_dot = self.error(t, measurement)
+        return self._torque(t - self._t0, e, e_dot)
+
+    def settings(self) -> dict[str, float | str | bool]:
+        return {"law": self.name, "inertia": self.inertia, "max_torque": self.max_torque}
+
+    def _plan(self, e0: float, e_dot0: float) -> None:
+        raise NotImplementedError
+
+    def _torque(self, tau: float, e: float, e_dot: float) -> float:
+        raise NotImplementedError
