@@ -155,7 +155,9 @@ class R2P2Params(_TomlParams):
         appendage_length_b: m.
         linear_density_b: kg/m.
         flexural_rigidity_b: N*m^2 (stiffer than the generic spacecraft, as the paper says).
-        max_torque_a: N*m, U_A0, saturation of A's wheel.
+        max_torque_a: N*m, U_A0, saturation of A's wheel. 25 N*m so that holding A
+            during a flexible-only slew (U_A = U_B + R_A F_y = 18.4 N*m at U_B = 10 N*m,
+            eqs 55-56) stays within the wheel's capacity.
         max_torque_b: N*m, physical limit of the joint torque U_B.
         max_force_y: N, physical limit of the joint's lateral force F_y.
         n_appendages_b: appendages on B (2: one on each side).
@@ -174,7 +176,7 @@ class R2P2Params(_TomlParams):
     appendage_length_b: float = 1.5
     linear_density_b: float = 2.0
     flexural_rigidity_b: float = 400.0
-    max_torque_a: float = 10.0
+    max_torque_a: float = 25.0
     max_torque_b: float = 10.0
     max_force_y: float = 20.0
     n_appendages_b: int = 2
