@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -156,3 +158,17 @@ def test_settings_name_the_design() -> None:
         "sampled": True,
         "control_step": DT,
     }
+
+
+def test_control_package_is_pure_numpy() -> None:
+    """No module of spaceslew.control imports MuJoCo (the laws see only hub data)."""
+    code = (
+        "import pkgutil, importlib, sys, spaceslew.control as c\n"
+        "for m in pkgutil.iter_modules(c.__path__):\n"
+        "    importlib.import_module(c.__name__ + '.' + m.name)\n"
+        "print(sorted(n for n in sys.modules if n.split('.')[0] in ('mujoco', 'dm_control')))\n"
+    )
+    output = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert output.stdout.strip() == "[]"

@@ -24,6 +24,17 @@ torque well below u0 on much of the first arc. With deg the same crossing takes 
 12 ms and the profile is the near-bang-bang of the paper's Fig 3. Both readings are
 kept; the unit is recorded in :meth:`SmoothSlew.settings`.
 
+Measured on the exact rigid body, 15 deg rest-to-rest, 1 kHz (``scripts/
+control_law_study.py``; manoeuvre time: |e| <= 0.05 deg and |e_dot| <= 0.05 deg/s from
+then on; t_min = 2.534 s by (10)): Fig 3 settings 6.68 s in rad (the soft switch
+overshoots by 0.1 deg, then the state slides back along the line with the time constant
+``|e_switch| / (1 - beta)`` = 4.4 s), 2.70 s in deg; Fig 4 settings 7.88 s in rad,
+3.01 s in deg. Near the origin the deg reading's rate gain is ``k^2 = 3283`` times the
+rad one's: sampled at 1 kHz its sliding is unstable (:meth:`SmoothSlew.max_stable_step`
+is 60 us for Fig 3, 190 us for Fig 4) and after the arrival the torque chatters between
+about ``+u0`` and ``-u0`` at every step; at 24 us the Fig 3 run slides smoothly, with
+the same 2.70 s and a single sign change.
+
 Where e_switch comes from (plan time, from the initial error): ``sgn(s_p0)`` (36); the
 equivalent rest angle after the rise, (33) (the rise-corrected (37) for ``a != 0``, as
 derived in :mod:`spaceslew.control.tracking`); the switch point (29) / (43); and, with
@@ -117,7 +128,8 @@ class SmoothSlew(ErrorFeedback):
     * (44) is printed ``[-u0 + a sgn(s)] tanh(.) m + a m``, which saturates at
       ``u0 + 2a`` or ``u0 - 2a``; the text ("|u| = u0" at saturation) and (45) need
       ``-[u0 + a sgn(s)] tanh(.) m + a m``, used here. Then ``|u| < u0`` always
-      (the torque is monotone in s from ``+u0`` to ``-u0`` through ``a`` at s = 0).
+      (the torque is monotone in s from ``+u0`` to ``-u0`` through ``a`` at s = 0); the
+      result is clamped to ``[-u0, u0]`` only to remove a floating-point ulp.
     * The rise correction of ``e_hat0`` for an accelerating target integrates the rise
       with the target torque unramped (printed (37) ramps it), and (47) is used without
       the printed factor ``(u0 - a sgn(s_p0))/u0`` on ``s_switch``: see
@@ -191,10 +203,14 @@ class SmoothSlew(ErrorFeedback):
         self.switch_offset = 0.0
         if self.feedforward:
             self.switch_offset = tanh_switch_offset(self.alpha, a, u0, self._scale)
-        self.line_angle = corrected_switch_point(
-            self.rest_angle, sign, a, inertia, u0, self.switch_offset
+        self._use_line(
+            corrected_switch_point(self.rest_angle, sign, a, inertia, u0, self.switch_offset)
         )
-        self._half_line = 0.5 * abs(self.line_angle) * self._scale
+
+    def _use_line(self, angle: float) -> None:
+        """Set e_switch of the line (21), rad."""
+        self.line_angle = angle
+        self._half_line = 0.5 * abs(angle) * self._scale
 
     def max_stable_step(self) -> float:
         """s, the longest control step for which the sampled law is stable at the origin.
@@ -231,5 +247,6 @@ class SmoothSlew(ErrorFeedback):
         smoothed = math.tanh(s * self._alpha_gain)
         if not self.feedforward:
             return -self.max_torque * smoothed * m
-        a = self.target_torque
-        return (a - (self.max_torque + (a if s >= 0.0 else -a)) * smoothed) * m
+        a, u0 = self.target_torque, self.max_torque
+        u = (a - (u0 + (a if s >= 0.0 else -a)) * smoothed) * m
+        return min(max(u, -u0), u0)  # |u| < u0 exactly; this only removes a rounding ulp

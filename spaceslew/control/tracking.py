@@ -26,7 +26,8 @@ rigid body in ``tests/test_control_tracking.py``:
   It does not: during the rise the smooth law's torque is ``-u0 sgn(s) m(t)`` and the
   target keeps accelerating, ``I e_ddot = -u0 sgn(s) m(t) - a``.
   :func:`rise_end_state` and :func:`rise_corrected_rest_angle` integrate that exactly;
-  with ``a = 0`` they are the paper's (31)-(33).
+  with ``a = 0`` they are the paper's (31)-(33). Fig 6 case (T1 = 0.35 s): integrated
+  ``e_hat0`` = -57.144 deg, printed (37) -57.397 deg.
 * eq (44) as printed, ``[-u0 + a sgn(s)] tanh(.) m + a m``, gives ``|u| = u0 - 2a`` or
   ``u0 + 2a`` at saturation, contradicting the text ("|u| = u0") and eq (45). The law is
   ``u = -[u0 + a sgn(s)] tanh(s/(1-alpha)) m + a m`` (see ``smooth.py``); (45), (46) and
@@ -35,7 +36,10 @@ rigid body in ``tests/test_control_tracking.py``:
   part of the switching line ``s = e + |e_switch| sgn(e_dot)`` exactly, so the torque
   changes sign at ``e = s_switch - |e_switch| sgn(e_dot)``; putting that at the switch
   point (43) needs the offset unscaled: ``e_line = e_switch(43) - s_switch``
-  (:func:`corrected_switch_point`).
+  (:func:`corrected_switch_point`). Fig 6 case, Fig 3 settings (rad), 1 kHz: the torque
+  changes sign at -13.281 deg against -13.279 deg of (43), manoeuvre time 7.3 s
+  (t_min 5.43 s); with the printed factor at -14.063 deg and 32.3 s; without (47) at
+  -11.835 deg and 33.8 s (``scripts/control_law_study.py``).
 """
 
 from __future__ import annotations
@@ -54,9 +58,9 @@ def target_torque(inertia: float, acceleration: float, max_torque: float) -> flo
     """N*m, ``a = I theta_ddot_target`` (eq 26), refused if the body cannot keep up.
 
     Raises:
-        UnreachableTargetError: if ``|I theta_ddot_target| >= u0``: the error's torque
-            bounds (eq before 34) would then not contain zero and the target, once
-            reached, could not be followed.
+        UnreachableTargetError: if ``|I theta_ddot_target| >= u0``: one of the error's
+            torque bounds (eq before 34) would then be 0 or of the wrong sign, so the
+            error could not be driven both ways, nor the target followed with a margin.
     """
     torque = inertia * acceleration
     if not abs(torque) < max_torque:
