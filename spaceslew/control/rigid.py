@@ -103,8 +103,8 @@ class BangBang(ErrorFeedback):
     ``dt`` and held, the law switches up to one step late; the state then runs parallel
     to the curve, overshoots the origin by up to ``2 |e_dot_switch| dt`` (0.02 deg for the
     15 deg slew of the default spacecraft at 1 kHz), returns along the curve within about
-    0.1 s, and from then on chatters between ``+u0`` and ``-u0`` at every step within one
-    step of the curve, the error staying below ``u0 dt^2 / I``. The exact cases ``s = 0``
+    0.1 s, and from then on chatters between ``+u0`` and ``-u0`` every step or two within
+    one step of the curve, the error staying below ``u0 dt^2 / I``. The exact cases ``s = 0``
     and the origin are kept but are almost never hit by a sampled state.
 
     ``control_step=dt`` (s) gives the law's sampled-data form: the torque held over

@@ -56,7 +56,12 @@ from spaceslew.control.tracking import (
     switch_point,
     tanh_switch_offset,
 )
-from spaceslew.errors import ParameterError, require_in_unit_interval, require_positive
+from spaceslew.errors import (
+    ParameterError,
+    SimulationError,
+    require_in_unit_interval,
+    require_positive,
+)
 
 #: rad -> tanh-argument unit, for each accepted ``tanh_unit``.
 TANH_UNITS: dict[str, float] = {"rad": 1.0, "deg": 180.0 / math.pi}
@@ -74,10 +79,15 @@ def tanh_sign(s: float, alpha: float) -> float:
 
 def _rise_fraction(t: float, T1: float) -> float:
     """tau of eq (12), clipped to [0, 1]: 0 before the start; T1 = 0 means no rise."""
-    require_positive("T1", T1, allow_zero=True)
     if t >= T1:
         return 1.0
     return t / T1 if t > 0.0 else 0.0
+
+
+def _multiplier(t: float, T1: float) -> float:
+    """m(t) of eq (12), T1 not validated."""
+    tau = _rise_fraction(t, T1)
+    return tau * tau * (3.0 - 2.0 * tau)
 
 
 def rise_multiplier(t: float, T1: float) -> float:
@@ -86,13 +96,12 @@ def rise_multiplier(t: float, T1: float) -> float:
     ``m(0) = m_dot(0) = 0`` and ``m(T1) = 1``, ``m_dot(T1) = 0``: the torque starts and
     finishes its rise with zero rate. ``t`` in s from the start of the manoeuvre.
     """
-    tau = _rise_fraction(t, T1)
-    return tau * tau * (3.0 - 2.0 * tau)
+    return _multiplier(t, require_positive("T1", T1, allow_zero=True))
 
 
 def rise_multiplier_rate(t: float, T1: float) -> float:
     """1/s, the derivative of eq (12): ``m_dot = 6 tau (1 - tau) / T1`` during the rise."""
-    tau = _rise_fraction(t, T1)
+    tau = _rise_fraction(t, require_positive("T1", T1, allow_zero=True))
     return 0.0 if tau in (0.0, 1.0) else 6.0 * tau * (1.0 - tau) / T1
 
 
@@ -110,10 +119,14 @@ def switching_line(e: float, e_dot: float, e_switch: float, beta: float, phi: fl
     tracking), the deadband ``phi`` steepens it. Units: ``e``, ``e_switch`` and ``s`` in
     one unit, ``e_dot`` and ``phi`` in that unit per second.
     """
-    require_in_unit_interval("beta", beta)
-    gain = 1.0 / (1.0 - beta)
+    gain = 1.0 / (1.0 - require_in_unit_interval("beta", beta))
+    return _line(e, e_dot, 0.5 * abs(e_switch), gain, phi)
+
+
+def _line(e: float, e_dot: float, half_switch: float, gain: float, phi: float) -> float:
+    """Eq (21) with ``half_switch = |e_switch|/2`` and ``gain = 1/(1-beta)``, unvalidated."""
     bracket = math.tanh((e_dot + phi) * gain) + math.tanh((e_dot - phi) * gain)
-    return e + 0.5 * abs(e_switch) * bracket
+    return e + half_switch * bracket
 
 
 class SmoothSlew(ErrorFeedback):
@@ -218,7 +231,8 @@ class SmoothSlew(ErrorFeedback):
         Near the origin (``m = 1``) the law is a PD feedback on the error with the rate
         gain ``K_d = (u0 + |a|) k^2 |e_switch| sech^2(phi/(1-beta)) / ((1-alpha)(1-beta))``
         (N*m per rad/s; ``k`` the tanh unit's scale, phi in that unit; the torque's slope
-        in s is ``(u0 + a sgn(s))/(1-alpha)``, its larger side taken). Held over steps
+        in s is ``(u0 + a sgn(s))/(1-alpha)`` for law (44), its larger side taken, and at
+        most ``u0/(1-alpha)`` for law (20), where ``a`` is left out). Held over steps
         ``dt`` on ``I e_ddot = u - a``, the linearised loop is stable (Jury) iff
         ``K_d dt / I < 2`` (the angle gain's condition ``K_p dt < 2 K_d`` then holds for
         every setting of practical interest), so this returns ``2 I / K_d``. Longer steps
@@ -226,24 +240,19 @@ class SmoothSlew(ErrorFeedback):
         step, e.g. the Fig 3 settings with ``tanh_unit="deg"`` on the default spacecraft
         (``2 I / K_d`` = 0.06 ms) at 1 kHz. Needs :meth:`plan` (it uses e_switch).
         """
-        slope = (self.max_torque + abs(self.target_torque)) * self._alpha_gain
+        if math.isnan(self._half_line):
+            raise SimulationError(f"controller {self.name!r}: max_stable_step() before plan()")
+        bias = abs(self.target_torque) if self.feedforward else 0.0
+        slope = (self.max_torque + bias) * self._alpha_gain
         sech = 1.0 / math.cosh(self.phi * self._beta_gain)
         rate_gain = slope * self._scale * 2.0 * self._half_line * self._beta_gain * sech**2
         return 2.0 * self.inertia / rate_gain if rate_gain > 0.0 else math.inf
 
     def _torque(self, tau: float, e: float, e_dot: float) -> float:
         """Eqs (12), (21), (44): plain float maths, no allocation (called every step)."""
-        if tau >= self.T1:
-            m = 1.0
-        elif tau <= 0.0:
-            m = 0.0
-        else:
-            x = tau / self.T1
-            m = x * x * (3.0 - 2.0 * x)
-        rate, gain = self._scale * e_dot, self._beta_gain
-        s = self._scale * e + self._half_line * (
-            math.tanh((rate + self.phi) * gain) + math.tanh((rate - self.phi) * gain)
-        )
+        m = _multiplier(tau, self.T1)
+        k = self._scale
+        s = _line(k * e, k * e_dot, self._half_line, self._beta_gain, self.phi)
         smoothed = math.tanh(s * self._alpha_gain)
         if not self.feedforward:
             return -self.max_torque * smoothed * m
