@@ -15,8 +15,10 @@ from spaceslew.control.rigid import BangBang
 from spaceslew.control.smooth import SmoothSlew
 from spaceslew.errors import ParameterError
 from spaceslew.params import SpacecraftParams
+from spaceslew.scenario import DEFAULT_CONTROL_DT
 
-Builder = Callable[[SpacecraftParams, Mapping[str, Any]], Controller]
+#: (design spacecraft, law settings, control period s) -> controller.
+Builder = Callable[[SpacecraftParams, Mapping[str, Any], float], Controller]
 _LAWS: dict[str, tuple[Builder, frozenset[str]]] = {}
 
 
@@ -30,9 +32,13 @@ def law_names() -> list[str]:
 
 
 def build_controller(
-    law: str, design: SpacecraftParams, settings: Mapping[str, Any] | None = None
+    law: str,
+    design: SpacecraftParams,
+    settings: Mapping[str, Any] | None = None,
+    control_dt: float = DEFAULT_CONTROL_DT,
 ) -> Controller:
-    """The controller ``law`` designed on ``design`` with ``settings``.
+    """The controller ``law`` designed on ``design`` with ``settings``, for a loop
+    sampled every ``control_dt`` s (zero-order hold).
 
     Raises:
         ParameterError: unknown law, or a setting the law does not take.
@@ -46,14 +52,20 @@ def build_controller(
         raise ParameterError(
             f"law {law!r} takes no setting(s) {unknown}; its settings: {sorted(known)}"
         )
-    return builder(design, settings)
+    return builder(design, settings, control_dt)
 
 
-def _bang_bang(design: SpacecraftParams, settings: Mapping[str, Any]) -> Controller:
-    return BangBang(design.total_inertia, design.max_torque)
+def _bang_bang(
+    design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+) -> Controller:
+    # The sampled-data form: the torque held over each step is the step-average of the
+    # continuous law (7)-(8), so the sampled loop switches once and does not chatter.
+    return BangBang(design.total_inertia, design.max_torque, control_step=control_dt)
 
 
-def _smooth(design: SpacecraftParams, settings: Mapping[str, Any]) -> Controller:
+def _smooth(
+    design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+) -> Controller:
     return SmoothSlew(design.total_inertia, design.max_torque, **settings)
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
+from spaceslew.control import smooth as _smooth
 from spaceslew.errors import ParameterError, require_finite, require_positive
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 
@@ -24,9 +25,9 @@ DEFAULT_CONTROL_DT = 1e-3
 DURATION_FACTOR = 2.5
 DURATION_MARGIN_S = 5.0
 
-#: The paper's Fig 3 and Fig 4 smooth-law settings (T1 in s; alpha, beta dimensionless).
-FIG3_SETTINGS = MappingProxyType({"T1": 0.35, "alpha": 0.93, "beta": 0.97, "phi": 0.0})
-FIG4_SETTINGS = MappingProxyType({"T1": 1.0, "alpha": 0.92, "beta": 0.92, "phi": 0.0})
+# The paper's Fig 3 and Fig 4 smooth-law settings live with the law; re-exported here.
+FIG3_SETTINGS = MappingProxyType(_smooth.FIG3_SETTINGS)
+FIG4_SETTINGS = MappingProxyType(_smooth.FIG4_SETTINGS)
 
 
 @dataclass(frozen=True)

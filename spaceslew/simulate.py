@@ -102,7 +102,9 @@ def package_versions() -> dict[str, str]:
 def run(scenario: Scenario) -> SlewResult:
     """Run one scenario end to end and return its result."""
     target = Target(acceleration=scenario.target_acceleration)
-    controller = build_controller(scenario.law, scenario.design_params, scenario.settings)
+    controller = build_controller(
+        scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
+    )
     plant = build_plant(scenario, target)
     duration = scenario.duration or default_duration(scenario)
     series, coordinates = slew(plant, controller, target, duration)
