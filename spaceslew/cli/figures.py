@@ -1,0 +1,60 @@
+"""``spaceslew figures``: the paper's figures on the default (or a given) spacecraft.
+
+Writes ``fig2.png`` ... into ``--out``, each figure's runs beside it (``fig3/result.npz``,
+``summary.json``, ``replay.rrd``) and ``report.md`` with the metrics of every run. A
+progress bar is drawn on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from spaceslew.cli.common import add_spacecraft_option, positive_int, spacecraft_from_args
+from spaceslew.scenario import PLANTS
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "figures", help="reproduce the paper's figures", description=__doc__
+    )
+    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    parser.add_argument(
+        "--plant", choices=PLANTS, default="mujoco", help="plant of every run (default mujoco)"
+    )
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="shorter runs at a coarser control period (a smoke test, not the figures)",
+    )
+    parser.add_argument(
+        "--only", nargs="+", metavar="NAME", default=None, help="make only these figures"
+    )
+    add_spacecraft_option(parser)
+    parser.add_argument(
+        "--n-segments", type=positive_int, default=None, help="MuJoCo segments per appendage"
+    )
+    parser.add_argument(
+        "--no-replay", action="store_true", help="do not write replay.rrd beside each run"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.set_defaults(func=run_command)
+
+
+def run_command(args: argparse.Namespace) -> int:
+    from spaceslew.figures import FigureOptions, figure_spec, make_figures
+
+    names = args.only
+    for name in names or []:
+        figure_spec(name)  # unknown names fail before anything runs
+    options = FigureOptions(
+        plant=args.plant,
+        quick=args.quick,
+        spacecraft=spacecraft_from_args(args),
+        n_segments=args.n_segments,
+        replays=not args.no_replay,
+    )
+    report = make_figures(args.out, options, names, progress=not args.quiet)
+    for path in [*report.pngs, report.report]:
+        print(path)
+    return 0
