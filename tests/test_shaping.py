@@ -221,6 +221,7 @@ def test_shaped_command_is_the_convolution_of_the_command_history():
         (lambda: design_shaper("zv", OMEGA, -0.1), "-0.1"),
         (lambda: design_shaper("zvdd", OMEGA), "zvdd"),
         (lambda: ei(OMEGA, 0.0, tolerance=0.0), "0.0"),
+        (lambda: ei(OMEGA, 0.8), "zeta = 0.8"),  # no positive three-impulse EI this damped
         (lambda: Shaper((0.0, 1.0), (0.5, 0.6), "bad"), "0.6"),
     ],
 )

@@ -263,7 +263,7 @@ def ei(omega: float, zeta: float = 0.0, tolerance: float = DEFAULT_EI_TOLERANCE)
     )  # amplitudes, t2 and t3 in design periods, zero frequencies in design frequencies
     steps = max(1, math.ceil(zeta / _EI_ZETA_STEP)) if zeta > 0.0 else 0
     for z in np.linspace(0.0, zeta, steps + 1)[1:]:
-        unknowns = _solve_ei(unknowns, float(z), V)
+        unknowns = _solve_ei(unknowns, float(z), V, zeta)
     period = 2.0 * math.pi / omega
     A1, A2, A3, t2, t3 = unknowns[:5]
     return Shaper((0.0, t2 * period, t3 * period), (A1, A2, A3), "ei", (omega,), zeta, V)
@@ -290,17 +290,20 @@ def _ei_conditions(p: FloatArray, zeta: float, V: float) -> FloatArray:
     )
 
 
-def _solve_ei(guess: FloatArray, zeta: float, V: float) -> FloatArray:
-    solution = scipy.optimize.root(
-        _ei_conditions, guess, args=(zeta, V), method="hybr", options={"xtol": 1e-15}
-    )
-    p = solution.x
-    residual = float(np.max(np.abs(_ei_conditions(p, zeta, V))))
+def _solve_ei(guess: FloatArray, zeta: float, V: float, requested: float) -> FloatArray:
+    """Newton (MINPACK hybrid) on the EI conditions at damping ``zeta`` of the continuation."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        solution = scipy.optimize.root(
+            _ei_conditions, guess, args=(zeta, V), method="hybr", options={"xtol": 1e-15}
+        )
+        p = solution.x
+        residual = float(np.max(np.abs(_ei_conditions(p, zeta, V))))
     ordered = 0.0 < p[3] < p[4] and p[5] < 1.0 < p[6]
-    if residual > _EI_RESIDUAL_TOL or min(p[:3]) <= 0.0 or not ordered:
+    if not residual <= _EI_RESIDUAL_TOL or min(p[:3]) <= 0.0 or not ordered:
         raise ParameterError(
-            f"no three-impulse EI shaper with positive amplitudes for zeta = {zeta!r}, "
-            f"V = {V!r} (Newton residual {residual:.3g}); use a smaller damping ratio"
+            f"no three-impulse EI shaper with positive amplitudes for zeta = {requested!r}, "
+            f"V = {V!r} (the continuation in zeta fails at {zeta:.3g}, Newton residual "
+            f"{residual:.3g}); use a smaller damping ratio"
         )
     return p
 
