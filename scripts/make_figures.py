@@ -1,9 +1,9 @@
-"""Make the paper's figures on MuJoCo and copy the PNGs shown in the README to docs/.
+"""Make the paper's figures on MuJoCo and copy the ones the README shows into docs/.
 
-    python scripts/make_figures.py [OUT_DIR] [spaceslew figures options...]
+    python scripts/make_figures.py [OUT_DIR]
 
-Runs ``spaceslew figures --out OUT_DIR`` (default ``figures_out``) with the given
-options, then copies ``fig*.png`` to ``docs/figures/``.
+Same as ``spaceslew figures --out OUT_DIR`` (default ``figures_out``), then copies
+:data:`README_FIGURES` to ``docs/figures/``.
 """
 
 from __future__ import annotations
@@ -12,21 +12,22 @@ import shutil
 import sys
 from pathlib import Path
 
-from spaceslew.cli import main
+from spaceslew.figures import FigureOptions, make_figures
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "figures"
+#: The PNGs the README shows (the others stay in OUT_DIR: docs/ is kept small).
+README_FIGURES = ("fig3.png", "fig6.png")
 
 
-def make(argv: list[str]) -> int:
-    out = Path(argv[0]) if argv and not argv[0].startswith("-") else Path("figures_out")
-    options = argv[1:] if argv and not argv[0].startswith("-") else argv
-    status = main(["figures", "--out", str(out), *options])
-    if status == 0:
-        DOCS.mkdir(parents=True, exist_ok=True)
-        for png in sorted(out.glob("fig*.png")):
-            shutil.copyfile(png, DOCS / png.name)
-    return status
+def main(argv: list[str]) -> int:
+    out = Path(argv[0]) if argv else Path("figures_out")
+    report = make_figures(out, FigureOptions(plant="mujoco"))
+    DOCS.mkdir(parents=True, exist_ok=True)
+    for name in README_FIGURES:
+        shutil.copyfile(out / name, DOCS / name)
+    print(report.report)
+    return 0
 
 
 if __name__ == "__main__":
-    sys.exit(make(sys.argv[1:]))
+    sys.exit(main(sys.argv[1:]))

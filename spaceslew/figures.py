@@ -12,8 +12,8 @@ given one) and writes, into one directory::
 A figure is a :class:`FigureSpec`: a name, a caption, the runs it needs (``label ->
 scenario``) and a ``draw`` function turning the finished results into a matplotlib
 Figure. Other modules add figures with :func:`register_figure` (Fig 8, R2P2) and extra
-runs to an existing figure with :func:`add_overlay` (the LQR of Fig 4); neither needs
-an edit here.
+runs to an existing figure with :func:`add_overlay` (the LQR of Fig 4), at import time;
+listing the module in :data:`FIGURE_MODULES` is the only edit needed here.
 
 The rigid-body references (the dashed bang-bang of Fig 3, the intercept of Fig 5) are
 exact closed-form trajectories, :class:`RigidIntercept`, not simulations.
@@ -21,6 +21,7 @@ exact closed-form trajectories, :class:`RigidIntercept`, not simulations.
 
 from __future__ import annotations
 
+import importlib
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -257,6 +258,15 @@ class _Registry:
 
 
 _REGISTRY = _Registry()
+#: Modules imported before the registry is read, so that they can register their own
+#: figures and overlays at import time (e.g. the R2P2 issue's Fig 8, the baselines'
+#: LQR overlay on Fig 4): adding a figure is one entry here plus the module itself.
+FIGURE_MODULES: tuple[str, ...] = ()
+
+
+def _load_figure_modules() -> None:
+    for module in FIGURE_MODULES:
+        importlib.import_module(module)
 
 
 def register_figure(spec: FigureSpec) -> None:
@@ -271,10 +281,14 @@ def add_overlay(figure: str, label: str, scenario: Callable[[FigureOptions], Sce
 
 
 def figure_names() -> list[str]:
+    """Names of the registered figures, in the order they are made."""
+    _load_figure_modules()
     return list(_REGISTRY.figures)
 
 
 def figure_spec(name: str) -> FigureSpec:
+    """The registered figure ``name``."""
+    _load_figure_modules()
     if name not in _REGISTRY.figures:
         raise ParameterError(f"unknown figure {name!r}; available: {figure_names()}")
     return _REGISTRY.figures[name]
@@ -282,6 +296,7 @@ def figure_spec(name: str) -> FigureSpec:
 
 def planned_runs(spec: FigureSpec, options: FigureOptions) -> dict[str, Scenario]:
     """The figure's own runs, then its overlays (label -> scenario)."""
+    _load_figure_modules()
     runs = dict(spec.runs(options))
     for label, scenario in _REGISTRY.overlays.get(spec.name, []):
         if label in runs:
@@ -483,13 +498,17 @@ def _overview(results: Mapping[str, SlewResult], title: str, with_reference: boo
 
 
 def _reference_of(result: SlewResult) -> RigidIntercept:
+    """The exact rigid bang-bang from a result's start, its inertia and torque limit."""
     meta = result.metadata
+    acceleration = float(meta.get("target", {}).get("acceleration", 0.0))
+    label = "rigid bang-bang (exact)" if acceleration == 0.0 else "rigid intercept (exact)"
     return RigidIntercept(
         float(result.error[0]),
         float(result.error_rate[0]),
         float(meta["total_inertia"]),
         float(meta["max_torque"]),
-        float(meta.get("target", {}).get("acceleration", 0.0)),
+        acceleration,
+        label,
     )
 
 
