@@ -53,6 +53,7 @@ from typing import Any
 
 import numpy as np
 
+from spaceslew import plots
 from spaceslew.errors import ParameterError, require_positive
 from spaceslew.params import SpacecraftParams
 from spaceslew.results import SlewResult
@@ -393,8 +394,6 @@ def _log_series(rec: Any, rr: Any, result: SlewResult) -> None:
 
 
 def _log_phase(rec: Any, rr: Any, result: SlewResult, poses: Poses) -> None:
-    from spaceslew import plots
-
     e, rate = np.degrees(result.error), np.degrees(result.error_rate)
     plane = np.stack([e, rate, np.zeros_like(e)], axis=1)
     rec.log("/phase", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -444,9 +443,7 @@ def blueprint(result: SlewResult) -> Any:
     rrb = rr.blueprint
     params = _spacecraft_of(result)
     height = 3.0 * (params.hub_radius + params.appendage_length)
-    from spaceslew.plots import phase_limits
-
-    e_lim, rate_lim = phase_limits([result])
+    e_lim, rate_lim = plots.phase_limits([result])
     centre = [0.5 * sum(e_lim), 0.5 * sum(rate_lim), 0.0]
     span = 1.6 * max(e_lim[1] - e_lim[0], rate_lim[1] - rate_lim[0])
     top_view = rrb.EyeControls3D(
