@@ -1,0 +1,209 @@
+"""Integrator and segment-count study for the MuJoCo spacecraft (models/README.md).
+
+For each integrator and timestep (fractions of the integrator's stability limit) at the
+default segment count, and for each segment count at the default integrator:
+
+* free vibration from a first-mode deflection (tip 1 cm), no torque, 10 s: relative
+  energy drift max|E - E0|/E0, angular momentum error, and the hub-angle error against
+  the exact linear solution of the same model (``q0 cos(omega_1 t)``), i.e. the
+  integration error alone;
+* a 15 deg rest-to-rest bang-bang slew (eq 10) plus 5 s of coasting, the torque held
+  over 1 ms control periods (the closed loop's rate), the physics taking ``m`` steps per
+  period: max hub-angle difference and final elastic energy against the modal reference
+  model (7 modes, exact zero-order hold per period), and against the same MuJoCo model
+  integrated by RK4 at 1/64 of the period (the integration error alone);
+* cost: wall-clock seconds per simulated second of ``mj_step`` (C loop, no Python).
+
+Usage: ``python scripts/integrator_study.py [--quick] [--json]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from spaceslew import mjcf
+from spaceslew.linearize import antisymmetric_modes, highest_frequency, mode_qpos
+from spaceslew.modal import build_modal_model
+from spaceslew.modal_plant import ModalPlant
+from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
+from spaceslew.physics import SpacecraftPhysics
+from spaceslew.timestep import STABILITY_LIMIT
+
+SLEW_ANGLE = math.radians(15.0)  # rad, the paper's Fig 3 manoeuvre
+COAST = 5.0  # s after the slew
+FREE_DURATION = 10.0  # s
+TIP = 0.01  # m, initial first-mode tip deflection
+PERIOD = 1e-3  # s, control period of the slew (1 kHz, as the closed loop)
+
+
+def _physics(params: SpacecraftParams, n: int, integrator: str, dt: float) -> SpacecraftPhysics:
+    model = mjcf.spacecraft_model(params, n, integrator="RK4", timestep=None)
+    model.opt.timestep = dt  # the study also runs beyond the accepted range
+    model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
+    return SpacecraftPhysics.from_mj_model(model)
+
+
+def free_vibration(params: SpacecraftParams, n: int, integrator: str, dt: float) -> dict:
+    physics = _physics(params, n, integrator, dt)
+    model = physics.model.ptr
+    omega, _ = antisymmetric_modes(model, params.n_appendages, n)
+    q0 = mode_qpos(model, params.n_appendages, n, 1, TIP)
+    with physics.reset_context():
+        physics.data.qpos[:] = q0
+    e0 = physics.total_energy()
+    steps = round(FREE_DURATION / dt)
+    stride = max(1, steps // 2000)
+    drift = momentum = angle = 0.0
+    for k in range(0, steps, stride):
+        physics.step(min(stride, steps - k))
+        t = physics.time()
+        drift = max(drift, abs(physics.total_energy() - e0) / e0)
+        momentum = max(momentum, abs(physics.total_angular_momentum()))
+        angle = max(angle, abs(physics.hub_angle() - q0[0] * math.cos(omega[1] * t)))
+    return {"energy_drift": drift, "momentum_error": momentum, "hub_error": angle / abs(q0[0])}
+
+
+def _bang_bang(params: SpacecraftParams) -> tuple[float, float]:
+    """(N*m, s): torque level and the rest-to-rest time of eq (10)."""
+    u0 = params.max_torque
+    return u0, 2.0 * math.sqrt(params.total_inertia * SLEW_ANGLE / u0)
+
+
+def _torque(t: float, u0: float, tf: float) -> float:
+    return u0 if t < tf / 2 else (-u0 if t < tf else 0.0)
+
+
+def slew_mujoco(params: SpacecraftParams, n: int, integrator: str, substeps: int) -> np.ndarray:
+    """(t, hub angle, elastic energy) per control period; ``substeps`` physics steps each."""
+    physics = _physics(params, n, integrator, PERIOD / substeps)
+    u0, tf = _bang_bang(params)
+    rows = []
+    for k in range(round((tf + COAST) / PERIOD)):
+        physics.set_control([_torque(k * PERIOD, u0, tf)])
+        physics.step(substeps)
+        rows.append((physics.time(), physics.hub_angle(), physics.elastic_energy()))
+    return np.array(rows)
+
+
+def slew_modal(params: SpacecraftParams) -> np.ndarray:
+    plant = ModalPlant(build_modal_model(params), PERIOD, method="zoh")
+    u0, tf = _bang_bang(params)
+    rows = []
+    for k in range(round((tf + COAST) / PERIOD)):
+        plant.step(_torque(k * PERIOD, u0, tf))
+        rows.append((plant.time, plant.hub_angle, plant.elastic_energy))
+    return np.array(rows)
+
+
+def cost_per_second(params: SpacecraftParams, n: int, integrator: str, dt: float) -> float:
+    """Wall-clock s per simulated s of mj_step (nstep loop in C), best of 3."""
+    physics = _physics(params, n, integrator, dt)
+    model, data = physics.model.ptr, physics.data.ptr
+    data.qpos[:] = mode_qpos(model, params.n_appendages, n, 1, TIP)
+    steps = max(500, round(1.0 / dt))
+    best = math.inf
+    for _ in range(3):
+        start = time.perf_counter()
+        mujoco.mj_step(model, data, steps)
+        best = min(best, time.perf_counter() - start)
+    return best / (steps * dt)
+
+
+def slew_errors(mj: np.ndarray, reference: np.ndarray) -> dict:
+    """Max hub-angle difference (deg) at the control instants, final elastic energies."""
+    return {
+        "hub_diff_deg": math.degrees(float(np.max(np.abs(mj[:, 1] - reference[:, 1])))),
+        "final_elastic_J": float(mj[-1, 2]),
+        "ref_final_elastic_J": float(reference[-1, 2]),
+    }
+
+
+def _substeps(fraction: float, integrator: str, omega_max: float) -> int:
+    """Physics steps per period so that dt <= fraction x the stability limit."""
+    return max(1, math.ceil(PERIOD * omega_max / (fraction * STABILITY_LIMIT[integrator])))
+
+
+def integrator_rows(params: SpacecraftParams, n: int, fractions: list[float]) -> list[dict]:
+    omega_max = highest_frequency(mjcf.spacecraft_model(params, n))
+    fine = slew_mujoco(params, n, "RK4", 64)
+    modal = slew_modal(params)
+    rows = []
+    for integrator in ("RK4", "implicitfast", "Euler"):
+        for fraction in fractions:
+            substeps = _substeps(fraction, integrator, omega_max)
+            dt = PERIOD / substeps
+            mj = slew_mujoco(params, n, integrator, substeps)
+            row = {"integrator": integrator, "substeps": substeps, "dt": dt}
+            row["dt_over_limit"] = dt * omega_max / STABILITY_LIMIT[integrator]
+            row.update(free_vibration(params, n, integrator, dt))
+            row.update({f"modal_{k}": v for k, v in slew_errors(mj, modal).items()})
+            row["self_hub_diff_deg"] = slew_errors(mj, fine)["hub_diff_deg"]
+            row["cost_s_per_s"] = cost_per_second(params, n, integrator, dt)
+            rows.append(row)
+    return rows
+
+
+def segment_rows(params: SpacecraftParams, counts: list[int], integrator: str, fraction: float):
+    modal = slew_modal(params)
+    reference = build_modal_model(params).frequencies_hz
+    rows = []
+    for n in counts:
+        model = mjcf.spacecraft_model(params, n)
+        omega_max = highest_frequency(model)
+        substeps = _substeps(fraction, integrator, omega_max)
+        mj = slew_mujoco(params, n, integrator, substeps)
+        omega, _ = antisymmetric_modes(model, params.n_appendages, n)
+        errors = omega[1:4] / (2 * math.pi) / reference[1:4] - 1.0
+        row = {"n_segments": n, "dt": PERIOD / substeps, "omega_max": omega_max}
+        row.update({f"f{i + 1}_err": float(e) for i, e in enumerate(errors)})
+        row.update(slew_errors(mj, modal))
+        row["cost_s_per_s"] = cost_per_second(params, n, integrator, PERIOD / substeps)
+        rows.append(row)
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="N = 10, fewer cases")
+    parser.add_argument("--tip-mass", type=float, default=0.0, help="kg, at each tip")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    params = dataclasses.replace(DEFAULT_SPACECRAFT, tip_mass=args.tip_mass)
+    n = 10 if args.quick else mjcf.DEFAULT_N_SEGMENTS
+    fractions = [0.5] if args.quick else [0.25, 0.5, 0.9]
+    counts = [5, 10] if args.quick else [5, 10, 16, 20, 30, 40]
+    result = {
+        "n_segments": n,
+        "integrators": integrator_rows(params, n, fractions),
+        "segments": segment_rows(params, counts, "RK4", 0.5),
+    }
+    if args.json:
+        print(json.dumps(result, indent=1))
+        return
+    print(f"integrators at N = {n}")
+    for row in result["integrators"]:
+        print(
+            "  "
+            + "  ".join(
+                f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()
+            )
+        )
+    print("segment counts (RK4, dt <= 0.5 of the limit)")
+    for row in result["segments"]:
+        print(
+            "  "
+            + "  ".join(
+                f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()
+            )
+        )
+
+
+if __name__ == "__main__":
+    main()
