@@ -191,9 +191,17 @@ def save_result(result: SlewResult, directory: str | Path) -> Path:
         for temporary, _ in staged:
             Path(temporary).unlink(missing_ok=True)
         raise
+    mode = 0o666 & ~_umask()  # tempfile creates 0600; give the files the usual mode
     for temporary, final in staged:
+        os.chmod(temporary, mode)
         os.replace(temporary, final)
     return directory
+
+
+def _umask() -> int:
+    current = os.umask(0)
+    os.umask(current)
+    return current
 
 
 def load_result(path: str | Path) -> SlewResult:

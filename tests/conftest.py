@@ -3,4 +3,7 @@
 import os
 
 os.environ.setdefault("MPLBACKEND", "Agg")
-os.environ.setdefault("RERUN_TELEMETRY_ENABLED", "false")
+# rerun 0.41: TELEMETRY_ENABLED switches its tracing off (spaceslew.replay forces it too);
+# its CLI's usage analytics stay off while CI is set.
+os.environ["TELEMETRY_ENABLED"] = "false"
+os.environ.setdefault("CI", "1")

@@ -17,7 +17,7 @@ from typing import NoReturn
 from spaceslew.errors import ParameterError, SimulationError
 
 #: Subcommand modules, in the order ``spaceslew --help`` lists them.
-SUBCOMMANDS = ("modes", "slew", "validate")
+SUBCOMMANDS = ("modes", "slew", "validate", "replay", "figures")
 
 
 class OneLineErrorParser(argparse.ArgumentParser):

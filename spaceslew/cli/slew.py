@@ -183,9 +183,9 @@ def run_command(args: argparse.Namespace) -> int:
 def write_outputs(result: SlewResult, out: Path, with_replay: bool) -> None:
     save_result(result, out)
     if with_replay:
-        from spaceslew.replay import write_replay
+        from spaceslew.replay import REPLAY_FILE, write_replay
 
-        write_replay(result, out / "replay.rrd")
+        write_replay(result, out / REPLAY_FILE)
 
 
 def report(result: SlewResult, as_json: bool) -> None:
