@@ -168,3 +168,6 @@ def load(task_name: str, **kwargs: Any) -> control.Environment:
     if task_name not in SUITE:
         raise ParameterError(f"unknown task {task_name!r}; available tasks: {sorted(SUITE)}")
     return SUITE[task_name](**kwargs)
+
+
+from spaceslew import r2p2_task as _r2p2_task  # noqa: E402,F401  (registers the R2P2 tasks)

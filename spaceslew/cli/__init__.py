@@ -17,7 +17,7 @@ from typing import NoReturn
 from spaceslew.errors import ParameterError, SimulationError
 
 #: Subcommand modules, in the order ``spaceslew --help`` lists them.
-SUBCOMMANDS = ("modes", "slew", "validate", "replay", "figures")
+SUBCOMMANDS = ("modes", "slew", "validate", "replay", "figures", "r2p2")
 
 
 class OneLineErrorParser(argparse.ArgumentParser):
