@@ -109,13 +109,22 @@ def compare_runs(
         if compared.any()
         else 0.0
     )
-    settle = [r.metrics()["settle_time"] for r in (mujoco, modal)]
-    settle_gap = math.inf if None in settle else abs(settle[0] - settle[1])  # type: ignore[operator]
+    settle_gap = settle_time_gap(mujoco, modal)
     return [
         Check(case, "max hub-angle difference", angle_gap_deg, limits.hub_angle_deg, "deg"),
         Check(case, "elastic-energy relative difference", energy_gap, limits.energy_rel, "-"),
         Check(case, "settle-time difference", settle_gap, limits.settle_time_s, "s"),
     ]
+
+
+def settle_time_gap(first: SlewResult, second: SlewResult) -> float:
+    """s, |settle_1 - settle_2|; 0 when neither run settles (they agree), inf when one does."""
+    settle = [r.metrics()["settle_time"] for r in (first, second)]
+    if settle[0] is None and settle[1] is None:
+        return 0.0
+    if settle[0] is None or settle[1] is None:
+        return math.inf
+    return abs(float(settle[0]) - float(settle[1]))
 
 
 def frequency_checks(
