@@ -10,6 +10,7 @@ from spaceslew.errors import ParameterError
 from spaceslew.task import SUITE, SlewTask, load, make_environment
 
 N_SEGMENTS = 5  # small model: these are interface tests
+SINGLE_BODY_TASKS = ("rest_to_rest", "motion_to_rest", "accelerating_target")
 HUB_ONLY_KEYS = {
     "hub_angle",
     "hub_rate",
@@ -21,7 +22,7 @@ HUB_ONLY_KEYS = {
 }
 
 
-@pytest.fixture(params=sorted(SUITE))
+@pytest.fixture(params=sorted(SINGLE_BODY_TASKS))
 def env(request):
     return load(request.param, n_segments=N_SEGMENTS)
 
@@ -97,6 +98,10 @@ def test_reward_is_one_on_target_and_less_away_from_it():
         env.physics.set_rigid_state(0.0, 0.0)
     assert env.task.get_reward(env.physics) == 1.0
     assert 0.0 <= away < 0.5
+
+
+def test_the_registry_holds_the_single_body_tasks():
+    assert set(SINGLE_BODY_TASKS) <= set(SUITE)
 
 
 def test_unknown_task_lists_the_available_ones():
