@@ -66,9 +66,8 @@ from spaceslew.simulate import package_versions
 PLANTS = ("mujoco", "rigid")
 #: deg, default rest-to-rest slew of body B (the paper's Fig 8).
 DEFAULT_ANGLE_DEG = 10.0
-#: The smooth law's settings for R2P2 (T1 s; alpha, beta dimensionless; phi rad/s).
-#: Chosen by measurement (scripts/r2p2_study.py, the report of issue 8): see the
-#: docstring of :func:`default_settings`.
+#: The smooth law's settings for R2P2 (T1 s; alpha, beta dimensionless; phi rad/s),
+#: chosen by measurement: see :func:`default_settings`.
 R2P2_SMOOTH_SETTINGS = MappingProxyType(
     {"T1": 0.35, "alpha": 0.97, "beta": 0.97, "phi": 0.0, "tanh_unit": "rad"}
 )
@@ -135,21 +134,31 @@ class R2P2Scenario:
 def default_settings() -> dict[str, Any]:
     """The smooth-law settings used for R2P2 unless given (:data:`R2P2_SMOOTH_SETTINGS`).
 
-    Why not the Fig 3 settings (``alpha = 0.93``, ``beta = 0.97``) with rad: the widths
-    ``1 - alpha`` (rad) and ``1 - beta`` (rad/s) must be small against the slew (0.17
-    rad) and B's peak rate (0.15 rad/s synchronised, 0.22 flexible-only). With
-    ``1 - alpha = 0.07`` rad the torque leaves saturation long before the switch, the
-    switch comes early and soft, and the state reaches the switching line with too
-    much rate: a 10 deg slew overshoots 2.8 % and then creeps back along the line, whose
-    slope near the origin has the time constant ``|e_switch| / (1 - beta) = 2.9 s``
-    (settled in 8 s, 3.5 t_rigid, on the rigid model). ``alpha = 0.99`` (0.01 rad =
-    0.57 deg) keeps the torque saturated on most of both arcs and puts the switch where
-    the line is vertical; the same beta keeps the line's smoothing below B's rates and
-    the sampled loop stable with a wide margin (``max_stable_step`` = 53 ms against the
-    1 ms control period). Measured on the rigid model: overshoot 0.21 % (0.02 deg,
-    inside the settling tolerance), settled at 1.08 t_rigid synchronised and 1.12
-    t_rigid flexible-only. ``tanh_unit="deg"`` with the Fig 3 settings would be 57x
-    sharper still and is unstable at 1 kHz (``max_stable_step`` = 0.1 ms).
+    Fig 3's T1 = 0.35 s, beta = 0.97 and phi = 0 with ``tanh_unit="rad"``, and
+    ``alpha = 0.97`` instead of 0.93. Measured on 10 deg slews (the issue-8 report):
+
+    * ``alpha = 0.93``: ``1 - alpha = 0.07`` rad is not small against the 0.17 rad
+      slew, so the torque leaves saturation long before the switch; the state reaches
+      the switching line too fast, overshoots 2.8 % and creeps back along the line,
+      whose slope near the origin has the time constant ``|e_switch| / (1 - beta)`` =
+      2.9 s: settled only at 8.0 s (3.4 t_rigid), synchronised.
+    * ``alpha >= 0.98`` (and ``tanh_unit="deg"``): the profile is at its limit for
+      long stretches, and :class:`TwoBodySlew` adds the lateral damping of eq (57) on
+      top, then clips each actuator at its physical limit. The saturating actuator's
+      derived limit *is* its physical limit (U_A synchronised, U_B flexible-only), so
+      any damping increment is cut from that actuator alone: the constant ratios break
+      and the body no loop watches drifts (flexible-only, alpha = 0.99: A turned
+      0.49 deg on MuJoCo, 5 % of the slew; alpha = 0.98: 0.008 deg but U_B pinned at
+      its limit). ``tanh_unit="deg"`` with Fig 3's values is also unstable at 1 kHz
+      (``max_stable_step`` = 0.1 ms).
+    * ``alpha = 0.97``: the profile peaks at 0.995 of the limit, leaving room for the
+      damping; on MuJoCo (N = 10, 1 kHz) the commands stay within their derived limits,
+      the synchronised slew settles at 1.4 t_rigid with 0.6 % overshoot and ~1e-10 J of
+      residual elastic energy, and A stays within 0.001 deg flexible-only.
+
+    beta = 0.98-0.99 settles the synchronised slew sooner (2.6 s) but leaves ~1e-5 J
+    of vibration at the settling time and slows the flexible-only one (the line's slope
+    near the origin flattens as beta -> 1); beta = 0.95 overshoots 2.7 %.
     """
     return dict(R2P2_SMOOTH_SETTINGS)
 
