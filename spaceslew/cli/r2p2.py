@@ -17,14 +17,12 @@ from typing import Any
 
 from spaceslew.cli.common import finite_float, positive_int
 from spaceslew.cli.slew import add_smooth_options, report
+from spaceslew.control.multibody import SCENARIOS
 from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
+from spaceslew.r2p2_simulate import DEFAULT_ANGLE_DEG, PLANTS, R2P2Scenario, default_settings
 from spaceslew.scenario import DEFAULT_CONTROL_DT
 
-#: --scenario values (those of spaceslew.control.multibody.SCENARIOS).
-SCENARIO_CHOICES = ("synchronized", "flexible-only")
-#: --plant values (those of spaceslew.r2p2_simulate.PLANTS).
-PLANT_CHOICES = ("mujoco", "rigid")
 _SMOOTH_KEYS = ("T1", "alpha", "beta", "phi", "tanh_unit")
 
 
@@ -35,16 +33,20 @@ def register(subparsers: Any) -> None:
         description=__doc__,
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    parser.add_argument("--scenario", choices=SCENARIO_CHOICES, required=True)
+    parser.add_argument("--scenario", choices=SCENARIOS, required=True)
     parser.add_argument(
-        "--angle", type=finite_float, default=10.0, metavar="DEG", help="B's rest-to-rest slew"
+        "--angle",
+        type=finite_float,
+        default=DEFAULT_ANGLE_DEG,
+        metavar="DEG",
+        help="B's rest-to-rest slew",
     )
     parser.add_argument(
         "--offset", type=finite_float, default=0.0, metavar="M", help="initial joint offset Y0"
     )
     parser.add_argument(
         "--plant",
-        choices=PLANT_CHOICES,
+        choices=PLANTS,
         default="mujoco",
         help="mujoco: flexible B (MuJoCo); rigid: the nonlinear rigid two-body model",
     )
@@ -88,10 +90,8 @@ def _params(path: str | None) -> R2P2Params:
     return DEFAULT_R2P2 if path is None else R2P2Params.from_toml(path)
 
 
-def scenario_from_args(args: argparse.Namespace) -> Any:
+def scenario_from_args(args: argparse.Namespace) -> R2P2Scenario:
     """The :class:`spaceslew.r2p2_simulate.R2P2Scenario` of the flags."""
-    from spaceslew.r2p2_simulate import R2P2Scenario, default_settings
-
     flags = {key: getattr(args, key) for key in _SMOOTH_KEYS if getattr(args, key) is not None}
     return R2P2Scenario(
         params=_params(args.params),
