@@ -282,9 +282,12 @@ class RotatingModalPlant:
                 f" at hub rate {rate!r} rad/s)"
             )
 
-    def _velocities(self, eta: FloatArray, p: FloatArray) -> tuple[FloatArray, float, float]:
-        """(eta_dot, Omega, sigma) from (eta, p), step 7."""
-        sigma = float(eta @ self._gamma @ eta)
+    def _velocities(
+        self, eta: FloatArray, p: FloatArray
+    ) -> tuple[FloatArray, float, float, FloatArray]:
+        """(eta_dot, Omega, sigma, Gamma eta) from (eta, p), step 7."""
+        gamma_eta = self._gamma @ eta
+        sigma = float(eta @ gamma_eta)
         metric = 1.0 - sigma * self._cc
         if metric <= 0.0:
             raise SimulationError(
@@ -292,14 +295,14 @@ class RotatingModalPlant:
                 f"{sigma * self._cc!r} >= 1 at t={self.time!r} s"
             )
         rate = float(self._c @ p) / metric
-        return p + (sigma * rate) * self._c, rate, sigma
+        return p + (sigma * rate) * self._c, rate, sigma, gamma_eta
 
     def _derivative(
         self, eta: FloatArray, p: FloatArray, torque: float
-    ) -> tuple[FloatArray, FloatArray]:
-        eta_dot, rate, _ = self._velocities(eta, p)
-        p_dot = -self._lam * eta - (rate * rate) * (self._gamma @ eta) + torque * self._c
-        return eta_dot, p_dot
+    ) -> tuple[FloatArray, FloatArray, float]:
+        """(eta_dot, p_dot, Omega), steps 7-8."""
+        eta_dot, rate, _, gamma_eta = self._velocities(eta, p)
+        return eta_dot, torque * self._c - self._lam * eta - (rate * rate) * gamma_eta, rate
 
     def reset(self, angle: float = 0.0, rate: float = 0.0) -> None:
         """t = 0; a rigid rotation (rad, rad/s) with quiescent elastic modes."""
@@ -333,9 +336,9 @@ class RotatingModalPlant:
             raise ParameterError(f"torque must be a real number, got {torque!r}") from None
         if not math.isfinite(u):
             raise ParameterError(f"torque must be finite, got {torque!r}")
-        self._check_stability(self.hub_rate)
         eta, p, dt = self._eta, self._p, self._dt
         k1 = self._derivative(eta, p, u)
+        self._check_stability(k1[2])
         k2 = self._derivative(eta + 0.5 * dt * k1[0], p + 0.5 * dt * k1[1], u)
         k3 = self._derivative(eta + 0.5 * dt * k2[0], p + 0.5 * dt * k2[1], u)
         k4 = self._derivative(eta + dt * k3[0], p + dt * k3[1], u)
@@ -386,7 +389,7 @@ class RotatingModalPlant:
     @property
     def total_energy(self) -> float:
         """J, ``1/2 eta_dot^T eta_dot + 1/2 eta^T Lambda eta - 1/2 Omega^2 sigma``."""
-        eta_dot, rate, sigma = self._velocities(self._eta, self._p)
+        eta_dot, rate, sigma, _ = self._velocities(self._eta, self._p)
         strain = float(self._lam @ (self._eta * self._eta))
         return 0.5 * (float(eta_dot @ eta_dot) + strain - rate * rate * sigma)
 

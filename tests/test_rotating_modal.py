@@ -14,6 +14,7 @@ import scipy.optimize
 from numpy.polynomial import Polynomial
 
 from spaceslew.control.base import Target
+from spaceslew.errors import ParameterError, TimestepError
 from spaceslew.modal import HubBeamSystem, assemble_matrices, build_modal_model
 from spaceslew.modal_plant import ModalPlant
 from spaceslew.params import DEFAULT_SPACECRAFT
@@ -294,3 +295,15 @@ def test_reference_plant_follows_the_linear_one_at_low_rate() -> None:
         plants[1].sample().elastic_energy, rel=1e-3
     )
     assert plants[0].reset().angle == pytest.approx(-0.1)
+
+
+def test_step_above_the_rk4_limit_is_refused(rotating_model) -> None:
+    limit = 2.0 * math.sqrt(2.0) / float(rotating_model.base.omega[-1])
+    with pytest.raises(TimestepError, match="stability limit"):
+        RotatingModalPlant(rotating_model, 1.01 * limit)
+    plant = RotatingModalPlant(rotating_model, 0.99 * limit)
+    plant.reset(0.0, 60.0)  # rad/s: stiffens the top mode past the limit
+    with pytest.raises(TimestepError, match="hub rate"):
+        plant.step(0.0)
+    with pytest.raises(ParameterError, match="finite"):
+        plant.step(math.nan)
