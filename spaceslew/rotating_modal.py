@@ -2,9 +2,9 @@
 
 The linear model of :mod:`spaceslew.modal` drops every term of order ``theta_dot^2`` in
 the appendages' bending. At the hub rates of the paper's Fig 6 (1.4 rad/s against a first
-flexible frequency of 6.28 rad/s) those terms shift the frequencies by ~1 %, enough to
+flexible frequency of 6.28 rad/s) those terms raise the first frequency by 3.7 %, enough to
 put the closed loops of a nonlinear multibody plant (MuJoCo) and the linear reference
-0.1 deg apart. This module adds them, energy-consistently, to the same finite elements
+0.09 deg apart. This module adds them, energy-consistently, to the same finite elements
 and the same retained modes.
 
 Derivation
@@ -82,7 +82,15 @@ Check (tests/test_rotating_modal.py): a beam clamped at the axis (``r = 0``, rot
 prescribed) has ``omega^2 = omega_0^2 + (k_1 - 1) Omega^2`` to first order, ``k_1`` the
 Southwell coefficient of out-of-plane bending, 1.1933 for the first mode (Wright, Smith,
 Thresher & Wang, J. Appl. Mech. 49, 1982), recomputed there as the Rayleigh quotient
-``int T_hat phi'^2 / int rho phi^2`` of the exact cantilever mode.
+``int T_hat phi'^2 / int rho phi^2`` of the exact cantilever mode. For the default
+spacecraft (free hub, ``r/L = 0.25``) ``Gamma_11 = 1.54``: ``omega_1^2`` grows by
+``1.54 Omega^2``; MuJoCo's chain, linearised about a steady spin, gives a shift that
+converges to it as ``1/N^2`` (0.6 % off at N = 20).
+
+Measured (``python scripts/rotating_reference_study.py``, MuJoCo at N = 20): on the
+Fig 6 case MuJoCo and the linear reference differ by 0.093 deg and 103 % in elastic
+energy; MuJoCo and this reference by 0.0013 deg and 1.7 % (7.9 % if the linear energy
+formula is used on this model's state: the ``Omega^2`` term is needed).
 """
 
 from __future__ import annotations

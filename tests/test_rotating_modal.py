@@ -31,7 +31,8 @@ from spaceslew.rotating_modal import (
 )
 
 #: Southwell coefficient of the first out-of-plane mode of a uniform cantilever clamped
-#: on the axis (Wright, Smith, Thresher & Wang, J. Appl. Mech. 49, 1982, table 1).
+#: on the axis (as quoted by Wright, Smith, Thresher & Wang, J. Appl. Mech. 49, 1982;
+#: recomputed from the exact mode shape by the test below).
 SOUTHWELL_K1_LITERATURE = 1.1933
 
 
