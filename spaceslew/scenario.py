@@ -17,7 +17,10 @@ from spaceslew.control import smooth as _smooth
 from spaceslew.errors import ParameterError, require_finite, require_positive
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 
-PLANTS = ("mujoco", "modal")
+#: "modal" is the paper's linear modal model; "modal-rotating" adds the first-order effect
+#: of the hub rate on the appendages (centrifugal stiffening, in-plane softening), the
+#: reference at slew rates where (rate / omega_1)^2 is no longer negligible.
+PLANTS = ("mujoco", "modal", "modal-rotating")
 #: Default control period, s (1 kHz: the rate of the paper-style continuous control).
 DEFAULT_CONTROL_DT = 1e-3
 #: Default run length as a multiple of the rigid-body minimum time, plus a margin in s,
@@ -37,7 +40,8 @@ class Scenario:
     Attributes:
         spacecraft: the plant's (and, unless ``design`` says otherwise, the controller's)
             parameters.
-        plant: ``"mujoco"`` (dm_control environment) or ``"modal"`` (reference model).
+        plant: ``"mujoco"`` (dm_control environment), ``"modal"`` (the paper's linear
+            reference model) or ``"modal-rotating"`` (with the rate-induced stiffness).
         law: controller name (``"bang-bang"``, ``"smooth"``, ... see spaceslew.laws).
         settings: the law's design settings (e.g. T1, alpha, beta, phi, tanh_unit).
         initial_error: rad, e0 = theta0 - theta_target(0) (a rest-to-rest slew of angle A

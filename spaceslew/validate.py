@@ -1,7 +1,8 @@
 """Cross-validation: the same controller on the MuJoCo and the modal plant.
 
 For each case (the paper's Fig 3 and Fig 4 15-deg rest-to-rest slews and the Fig 6
-accelerating target) both plants run the same scenario; the report compares
+accelerating target) MuJoCo and the modal reference run the same scenario; the report
+compares
 
 - the antisymmetric natural frequencies (linearised MuJoCo vs finite elements),
 - the largest hub-angle difference over the run,
@@ -10,7 +11,18 @@ accelerating target) both plants run the same scenario; the report compares
   :data:`ENERGY_FLOOR_J` (below it the relative difference of two nearly-quiescent
   structures says nothing about the model).
 
-Each comparison has a threshold; the report passes only if every one does.
+Each comparison has a threshold; the report passes only if every counted one does.
+
+Two references. The paper's model (plant ``"modal"``) is linear: it omits the effect of
+the slew rate Omega on the rotating appendages (centrifugal stiffening and in-plane
+softening, of relative size (Omega/omega_1)^2), which MuJoCo's multibody dynamics
+contains. For the 15-deg slews (Omega <= 0.2 rad/s, omega_1 = 6.28 rad/s) that is 1e-3
+and both references agree with MuJoCo; the Fig 6 target drives the hub to 1.4 rad/s,
+where the linear model is 0.09 deg and 100 % in energy away from MuJoCo whatever the
+segment count, while the rotating reference (``"modal-rotating"``,
+:mod:`spaceslew.rotating_modal`: the same modes plus the first-order rate terms) agrees
+to 0.0013 deg and 2 %. The counted checks use ``reference`` (default: the rotating
+model); the other reference's rows are reported for information.
 """
 
 from __future__ import annotations
@@ -48,6 +60,10 @@ class Thresholds:
     settle_time_s: float = 0.1
 
 
+#: The reference whose checks count, and the one reported alongside for information.
+REFERENCES = ("modal-rotating", "modal")
+
+
 @dataclass(frozen=True)
 class Check:
     case: str
@@ -55,6 +71,8 @@ class Check:
     value: float
     threshold: float
     unit: str
+    reference: str = "-"
+    counted: bool = True
 
     @property
     def passed(self) -> bool:
@@ -68,7 +86,7 @@ class ValidationReport:
 
     @property
     def passed(self) -> bool:
-        return all(check.passed for check in self.checks)
+        return all(check.passed for check in self.checks if check.counted)
 
     def to_dict(self) -> dict:
         return {
@@ -98,23 +116,29 @@ def validation_cases(duration_s: float | None = None) -> dict[str, Scenario]:
 
 
 def compare_runs(
-    case: str, mujoco: SlewResult, modal: SlewResult, limits: Thresholds
+    case: str,
+    mujoco: SlewResult,
+    reference: SlewResult,
+    limits: Thresholds,
+    counted: bool = True,
 ) -> list[Check]:
-    """The hub-angle, energy and settle-time checks of one case."""
-    angle_gap_deg = math.degrees(float(np.max(np.abs(mujoco.hub_angle - modal.hub_angle))))
-    reference = modal.elastic_energy
-    compared = reference > ENERGY_FLOOR_J
+    """The hub-angle, energy and settle-time checks of one case against one reference."""
+    angle_gap_deg = math.degrees(float(np.max(np.abs(mujoco.hub_angle - reference.hub_angle))))
+    energy = reference.elastic_energy
+    compared = energy > ENERGY_FLOOR_J
     energy_gap = (
-        float(np.max(np.abs(mujoco.elastic_energy[compared] / reference[compared] - 1.0)))
+        float(np.max(np.abs(mujoco.elastic_energy[compared] / energy[compared] - 1.0)))
         if compared.any()
         else 0.0
     )
-    settle_gap = settle_time_gap(mujoco, modal)
-    return [
-        Check(case, "max hub-angle difference", angle_gap_deg, limits.hub_angle_deg, "deg"),
-        Check(case, "elastic-energy relative difference", energy_gap, limits.energy_rel, "-"),
-        Check(case, "settle-time difference", settle_gap, limits.settle_time_s, "s"),
-    ]
+    settle_gap = settle_time_gap(mujoco, reference)
+    name = reference.metadata.get("plant", "-")
+    rows = (
+        ("max hub-angle difference", angle_gap_deg, limits.hub_angle_deg, "deg"),
+        ("elastic-energy relative difference", energy_gap, limits.energy_rel, "-"),
+        ("settle-time difference", settle_gap, limits.settle_time_s, "s"),
+    )
+    return [Check(case, q, v, limit, unit, name, counted) for q, v, limit, unit in rows]
 
 
 def settle_time_gap(first: SlewResult, second: SlewResult) -> float:
@@ -139,7 +163,7 @@ def frequency_checks(
     checks = [
         Check(
             "modes",
-            f"flexible mode {i} frequency relative error",
+            f"flexible mode {i} frequency rel. error",
             abs(mujoco_hz[i] / modal_hz[i] - 1.0),
             limits.frequency_rel,
             "-",
@@ -156,8 +180,9 @@ def validate(
     cases: dict[str, Scenario] | None = None,
     limits: Thresholds = Thresholds(),
     progress: Callable[[str], None] | None = None,
+    references: tuple[str, ...] = REFERENCES,
 ) -> ValidationReport:
-    """Run every case on both plants and compare them."""
+    """Run every case on MuJoCo and on each reference; the first reference counts."""
     from spaceslew.mjcf import DEFAULT_N_SEGMENTS
     from spaceslew.simulate import run
 
@@ -168,17 +193,23 @@ def validate(
         if progress:
             progress(name)
         base = scenario.with_(spacecraft=params, n_segments=n_segments)
-        pair = [run(base.with_(plant=plant)) for plant in ("mujoco", "modal")]
-        report.checks += compare_runs(name, pair[0], pair[1], limits)
+        mujoco = run(base.with_(plant="mujoco"))
+        for index, reference in enumerate(references):
+            result = run(base.with_(plant=reference))
+            report.checks += compare_runs(name, mujoco, result, limits, counted=index == 0)
     return report
 
 
 def format_report(report: ValidationReport) -> str:
-    lines = ["case    check                                         value        limit     ok"]
+    lines = [
+        "case   reference       check                                    value      limit"
+        "          result"
+    ]
     for c in report.checks:
+        verdict = ("PASS" if c.passed else "FAIL") if c.counted else "(info)"
         lines.append(
-            f"{c.case:<7} {c.quantity:<44} {c.value:11.4g} {c.threshold:9.3g} {c.unit:<4}"
-            f" {'PASS' if c.passed else 'FAIL'}"
+            f"{c.case:<6} {c.reference:<15} {c.quantity:<36} {c.value:11.4g} {c.threshold:9.3g}"
+            f" {c.unit:<4} {verdict}"
         )
     lines.append("PASSED" if report.passed else "FAILED")
     return "\n".join(lines)

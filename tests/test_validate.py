@@ -24,7 +24,9 @@ FAST = Thresholds(
 def test_fast_cross_validation_of_the_rest_to_rest_cases():
     cases = {k: v for k, v in validation_cases(duration_s=9.0).items() if k in ("fig3", "fig4")}
     report = validate(n_segments=N_FAST, cases=cases, limits=FAST)
-    failed = [(c.case, c.quantity, c.value) for c in report.checks if not c.passed]
-    assert report.passed, failed
+    # At these slew rates both references (the paper's linear model and the rotating one)
+    # must agree with MuJoCo: every row passes, informational ones included.
+    failed = [(c.case, c.reference, c.quantity, c.value) for c in report.checks if not c.passed]
+    assert report.passed and not failed, failed
     assert report.frequencies["modal_hz"][0] == 0.0
     assert math.isclose(report.frequencies["modal_hz"][1], 0.9995, rel_tol=1e-4)

@@ -33,7 +33,7 @@ def run_command(args: argparse.Namespace) -> int:
     from spaceslew.validate import format_report, validate
 
     def progress(case: str) -> None:
-        sys.stderr.write(f"validate: running {case} on both plants\n")
+        sys.stderr.write(f"validate: running {case} on MuJoCo and the modal references\n")
 
     report = validate(spacecraft_from_args(args), args.n_segments, progress=progress)
     if args.json:
