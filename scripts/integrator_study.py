@@ -14,7 +14,9 @@ default segment count, and for each segment count at the default integrator:
   integrated by RK4 at 1/64 of the period (the integration error alone);
 * cost: wall-clock seconds per simulated second of ``mj_step`` (C loop, no Python).
 
-Usage: ``python scripts/integrator_study.py [--quick] [--json]``.
+Usage: ``python scripts/integrator_study.py [--quick] [--tip-mass KG] [--json]`` (about
+5 minutes per spacecraft on one core; ``--from-json FILE`` formats a saved result as the
+markdown tables of models/README.md).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from spaceslew.modal import build_modal_model
 from spaceslew.modal_plant import ModalPlant
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 from spaceslew.physics import SpacecraftPhysics
-from spaceslew.timestep import STABILITY_LIMIT
+from spaceslew.timestep import STABILITY_LIMIT, TIMESTEP_SAFETY
 
 SLEW_ANGLE = math.radians(15.0)  # rad, the paper's Fig 3 manoeuvre
 COAST = 5.0  # s after the slew
@@ -43,8 +45,10 @@ TIP = 0.01  # m, initial first-mode tip deflection
 PERIOD = 1e-3  # s, control period of the slew (1 kHz, as the closed loop)
 
 
-def _physics(params: SpacecraftParams, n: int, integrator: str, dt: float) -> SpacecraftPhysics:
-    model = mjcf.spacecraft_model(params, n, integrator="RK4", timestep=None)
+def _physics(
+    params: SpacecraftParams, n: int, integrator: str, dt: float, calibrated: bool = True
+) -> SpacecraftPhysics:
+    model = mjcf.spacecraft_model(params, n, calibrated=calibrated)
     model.opt.timestep = dt  # the study also runs beyond the accepted range
     model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
     return SpacecraftPhysics.from_mj_model(model)
@@ -80,13 +84,20 @@ def _torque(t: float, u0: float, tf: float) -> float:
     return u0 if t < tf / 2 else (-u0 if t < tf else 0.0)
 
 
-def slew_mujoco(params: SpacecraftParams, n: int, integrator: str, substeps: int) -> np.ndarray:
+def slew_mujoco(
+    params: SpacecraftParams,
+    n: int,
+    integrator: str,
+    substeps: int,
+    calibrated: bool = True,
+    period: float = PERIOD,
+) -> np.ndarray:
     """(t, hub angle, elastic energy) per control period; ``substeps`` physics steps each."""
-    physics = _physics(params, n, integrator, PERIOD / substeps)
+    physics = _physics(params, n, integrator, period / substeps, calibrated)
     u0, tf = _bang_bang(params)
     rows = []
-    for k in range(round((tf + COAST) / PERIOD)):
-        physics.set_control([_torque(k * PERIOD, u0, tf)])
+    for k in range(round((tf + COAST) / period)):
+        physics.set_control([_torque(k * period, u0, tf)])
         physics.step(substeps)
         rows.append((physics.time(), physics.hub_angle(), physics.elastic_energy()))
     return np.array(rows)
@@ -150,59 +161,85 @@ def integrator_rows(params: SpacecraftParams, n: int, fractions: list[float]) ->
     return rows
 
 
-def segment_rows(params: SpacecraftParams, counts: list[int], integrator: str, fraction: float):
+def near_limit_rows(params: SpacecraftParams, n: int, fractions: list[float]) -> list[dict]:
+    """RK4 at ``fractions`` of its limit exactly: free vibration, and the slew with the
+    torque held over two steps against 128 steps per hold (integration error alone)."""
+    omega_max = highest_frequency(mjcf.spacecraft_model(params, n))
+    rows = []
+    for fraction in fractions:
+        dt = fraction * STABILITY_LIMIT["RK4"] / omega_max
+        row = {"fraction": fraction, "dt": dt}
+        row.update(free_vibration(params, n, "RK4", dt))
+        coarse = slew_mujoco(params, n, "RK4", 2, period=2 * dt)
+        fine = slew_mujoco(params, n, "RK4", 128, period=2 * dt)
+        row["self_hub_diff_deg"] = slew_errors(coarse, fine)["hub_diff_deg"]
+        rows.append(row)
+    return rows
+
+
+def segment_rows(params: SpacecraftParams, counts: list[int], integrator: str) -> list[dict]:
+    """Frequency errors (calibrated and k = EI/h) and slew accuracy per segment count, at
+    the default timestep rule (TIMESTEP_SAFETY of the limit, whole steps per period)."""
     modal = slew_modal(params)
     reference = build_modal_model(params).frequencies_hz
     rows = []
     for n in counts:
-        model = mjcf.spacecraft_model(params, n)
-        omega_max = highest_frequency(model)
-        substeps = _substeps(fraction, integrator, omega_max)
-        mj = slew_mujoco(params, n, integrator, substeps)
-        omega, _ = antisymmetric_modes(model, params.n_appendages, n)
-        errors = omega[1:4] / (2 * math.pi) / reference[1:4] - 1.0
-        row = {"n_segments": n, "dt": PERIOD / substeps, "omega_max": omega_max}
-        row.update({f"f{i + 1}_err": float(e) for i, e in enumerate(errors)})
-        row.update(slew_errors(mj, modal))
+        row: dict = {"n_segments": n}
+        for calibrated, tag in ((True, "cal"), (False, "raw")):
+            model = mjcf.spacecraft_model(params, n, calibrated=calibrated)
+            omega, _ = antisymmetric_modes(model, params.n_appendages, n)
+            errors = omega[1:4] / (2 * math.pi) / reference[1:4] - 1.0
+            row.update({f"f{i + 1}_{tag}": float(e) for i, e in enumerate(errors)})
+            substeps = _substeps(TIMESTEP_SAFETY, integrator, highest_frequency(model))
+            mj = slew_mujoco(params, n, integrator, substeps, calibrated)
+            row[f"hub_diff_deg_{tag}"] = slew_errors(mj, modal)["hub_diff_deg"]
+            row[f"final_elastic_J_{tag}"] = float(mj[-1, 2])
+        row["ref_final_elastic_J"] = float(modal[-1, 2])
+        row["dt"] = PERIOD / substeps
         row["cost_s_per_s"] = cost_per_second(params, n, integrator, PERIOD / substeps)
         rows.append(row)
     return rows
+
+
+def markdown(rows: list[dict]) -> str:
+    """A markdown table of ``rows`` (floats to 3 significant digits)."""
+    keys = list(rows[0])
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    for row in rows:
+        cells = [f"{row[k]:.3g}" if isinstance(row[k], float) else str(row[k]) for k in keys]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="N = 10, fewer cases")
     parser.add_argument("--tip-mass", type=float, default=0.0, help="kg, at each tip")
-    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--from-json", help="format a saved --json result instead of running")
     args = parser.parse_args()
-    params = dataclasses.replace(DEFAULT_SPACECRAFT, tip_mass=args.tip_mass)
-    n = 10 if args.quick else mjcf.DEFAULT_N_SEGMENTS
-    fractions = [0.5] if args.quick else [0.25, 0.5, 0.9]
-    counts = [5, 10] if args.quick else [5, 10, 16, 20, 30, 40]
-    result = {
-        "n_segments": n,
-        "integrators": integrator_rows(params, n, fractions),
-        "segments": segment_rows(params, counts, "RK4", 0.5),
-    }
+    if args.from_json:
+        with open(args.from_json, encoding="utf-8") as handle:
+            result = json.load(handle)
+    else:
+        params = dataclasses.replace(DEFAULT_SPACECRAFT, tip_mass=args.tip_mass)
+        n = 10 if args.quick else mjcf.DEFAULT_N_SEGMENTS
+        fractions = [0.5] if args.quick else [0.05, 0.25, 0.5, 0.9]
+        counts = [5, 10] if args.quick else [5, 10, 16, 20, 30, 40]
+        result = {
+            "n_segments": n,
+            "tip_mass": args.tip_mass,
+            "integrators": integrator_rows(params, n, fractions),
+            "rk4_near_limit": near_limit_rows(params, n, [0.75, 0.89]),
+            "segments": segment_rows(params, counts, "RK4"),
+        }
     if args.json:
         print(json.dumps(result, indent=1))
         return
-    print(f"integrators at N = {n}")
-    for row in result["integrators"]:
-        print(
-            "  "
-            + "  ".join(
-                f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()
-            )
-        )
-    print("segment counts (RK4, dt <= 0.5 of the limit)")
-    for row in result["segments"]:
-        print(
-            "  "
-            + "  ".join(
-                f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()
-            )
-        )
+    print(f"Integrators at N = {result['n_segments']}:\n\n{markdown(result['integrators'])}\n")
+    if "rk4_near_limit" in result:
+        print(f"RK4 near its limit:\n\n{markdown(result['rk4_near_limit'])}\n")
+    print(f"Segment counts (RK4, default timestep rule):\n\n{markdown(result['segments'])}")
 
 
 if __name__ == "__main__":

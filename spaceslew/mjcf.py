@@ -42,9 +42,10 @@ from spaceslew.params import DEFAULT_R2P2, DEFAULT_SPACECRAFT, R2P2Params, Space
 from spaceslew.timestep import DEFAULT_INTEGRATOR, INTEGRATORS, check_integrator, resolve_timestep
 
 #: Segments per appendage of the canonical spacecraft model (chosen by measurement:
-#: models/README.md, "Segment count"; scripts/integrator_study.py).
+#: models/README.md, "Convergence table"; scripts/integrator_study.py).
 DEFAULT_N_SEGMENTS = 20
-#: Segments per appendage of the canonical R2P2 model (same measurement, stiffer beams).
+#: Segments per appendage of the canonical R2P2 model (stiffer, shorter beams: flexible
+#: frequencies within 0.23-0.8 % of the N -> infinity extrapolation, models/README.md).
 R2P2_DEFAULT_N_SEGMENTS = 10
 
 #: Reaction wheel spin inertia as a fraction of the carrying body's inertia (project
@@ -57,10 +58,11 @@ WHEEL_INERTIA_RATIO = 0.005
 #: exactly the parameter mass; the wheel sits on the spin axis.
 WHEEL_MASS_RATIO = 0.02
 #: kg, mass of R2P2's gimbal carriage (the body between the lateral slide and the
-#: hinge). MuJoCo refuses massless moving bodies; 1e-6 kg changes the rigid
-#: acceleration map by ~1e-8 relative (R2P2 masses are 40-200 kg), which the derived
-#: equations neglect.
+#: hinge). MuJoCo refuses massless moving bodies. ``r2p2_dynamics`` takes it into account
+#: (``carriage_mass``); ignoring it changes the rigid acceleration map by 5.7e-8 relative.
 CARRIAGE_MASS = 1e-6
+#: kg*m^2, the carriage's (isotropic) inertia: a 1e-6 kg particle of ~1 cm.
+CARRIAGE_INERTIA = 1e-10
 #: Ratio of a slender segment's axial (local x) inertia to its bending inertia: only
 #: keeps the inertia tensor positive definite, no degree of freedom rotates about x.
 AXIAL_INERTIA_RATIO = 1e-3
@@ -354,6 +356,8 @@ def hub_mass(params: SpacecraftParams) -> float:
 def stiffness_calibration(params: SpacecraftParams, n_segments: int) -> float:
     """The factor ``c_N = (f_1 / f_1^RFE)^2`` that makes the first antisymmetric frequency
     of the chain model exact (module docstring)."""
+    _check_params(params, SpacecraftParams)
+    require_int("n_segments", n_segments, minimum=1)
     model = _spacecraft_spec(params, n_segments, None, DEFAULT_INTEGRATOR, 1.0).compile()
     omega, _ = antisymmetric_modes(model, params.n_appendages, n_segments)
     exact = 2.0 * math.pi * float(exact_frequencies_hz(params, 1)[0])
@@ -501,7 +505,7 @@ def r2p2_spec(
     _add_wheel(spec, body_a, names, spin_inertia, wheel_mass, params.max_torque_a)
     gimbal = body_a.add_body(name="gimbal", pos=[params.arm_a, 0.0, 0.0])
     gimbal.add_joint(name="gimbal_y", type=_SLIDE, axis=[0.0, 1.0, 0.0])
-    _set_inertial(gimbal, CARRIAGE_MASS, [0.0, 0.0, 0.0], [CARRIAGE_MASS * 1e-4] * 3)
+    _set_inertial(gimbal, CARRIAGE_MASS, [0.0, 0.0, 0.0], [CARRIAGE_INERTIA] * 3)
     gimbal.add_geom(
         name="gimbal_geom",
         type=mujoco.mjtGeom.mjGEOM_SPHERE,

@@ -16,7 +16,7 @@ For a linear modal model this is ``1/2 sum_{i>=2} (eta_dot_i^2 + omega_i^2 eta_i
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Self
 
 import mujoco
 import numpy as np
@@ -119,7 +119,7 @@ class _PlanarPhysics(Physics):
     #: dm_control steps with mj_step1 after mj_step so mjData stays in sync (see module doc).
     legacy_step = True
 
-    def _reload_from_data(self, data) -> None:  # noqa: ANN001 (dm_control signature)
+    def _reload_from_data(self, data: wrapper.MjData) -> None:
         super()._reload_from_data(data)
         self._springs = _Springs.of(self.model.ptr)
         self._setup()
@@ -128,7 +128,7 @@ class _PlanarPhysics(Physics):
         """Cache model-constant layout data (subclasses)."""
 
     @classmethod
-    def from_mj_model(cls, model: mujoco.MjModel):  # noqa: ANN206 (returns cls)
+    def from_mj_model(cls, model: mujoco.MjModel) -> Self:
         """A physics of a compiled ``mujoco.MjModel`` (dm_control wraps it)."""
         return cls.from_model(wrapper.MjModel(model))
 
@@ -145,10 +145,6 @@ class _PlanarPhysics(Physics):
     def generalised_coordinates(self) -> np.ndarray:
         """A copy of ``qpos`` (rad for hinges, m for slides; order of ``model.jnt_*``)."""
         return self.data.qpos.copy()
-
-    def timestep_s(self) -> float:
-        """s, the integrator's timestep."""
-        return float(self.model.opt.timestep)
 
 
 class SpacecraftPhysics(_PlanarPhysics):

@@ -42,7 +42,7 @@ STABILITY_LIMIT: dict[str, float] = {
 #: The project's integrator (measured: models/README.md, "Integrator and timestep").
 DEFAULT_INTEGRATOR = "RK4"
 #: Default timestep as a fraction of the stability limit (measured, same section).
-TIMESTEP_SAFETY = 0.7
+TIMESTEP_SAFETY = 0.75
 #: A user timestep above this fraction of the stability limit is refused.
 ACCEPT_FRACTION = 0.9
 
