@@ -72,3 +72,4 @@ def _smooth(
 SMOOTH_SETTINGS = frozenset({"T1", "alpha", "beta", "phi", "tanh_unit", "feedforward"})
 register("bang-bang", _bang_bang, set())
 register("smooth", _smooth, SMOOTH_SETTINGS)
+from spaceslew import baseline_laws  # noqa: E402, F401  (registers the baseline laws)

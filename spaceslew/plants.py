@@ -24,8 +24,9 @@ from dm_control.rl.control import PhysicsError
 
 from spaceslew.control.base import Measurement, Target
 from spaceslew.errors import ParameterError, SimulationError
-from spaceslew.modal import DEFAULT_N_MODES, build_modal_model
+from spaceslew.modal import DEFAULT_N_MODES, ModalModel, build_modal_model
 from spaceslew.modal_plant import ModalPlant
+from spaceslew.modal_projection import MujocoModalProjection, modal_to_basis
 from spaceslew.params import SpacecraftParams
 from spaceslew.task import SlewTask, make_environment
 
@@ -57,6 +58,10 @@ class Plant(Protocol):
     def step(self, torque: float) -> Measurement: ...
     def time(self) -> float: ...
     def sample(self) -> PlantSample: ...
+    def modal_state(self, basis: ModalModel | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(eta, eta_dot) in ``basis``'s modes (default: the plant's own spacecraft's
+        modal model); privileged information, for the LQR baseline only."""
+        ...
 
 
 def _initial_hub_state(target: Target, e0: float, e_dot0: float) -> tuple[float, float]:
@@ -98,6 +103,8 @@ class MujocoPlant:
         self.control_dt = control_dt
         self.timestep = float(self.physics.timestep())
         self.n_segments = self.physics.n_segments
+        self._params = params
+        self._projection: MujocoModalProjection | None = None
 
     def _measure(self, observation: dict) -> Measurement:
         m = Measurement(float(observation["hub_angle"][0]), float(observation["hub_rate"][0]))
@@ -124,6 +131,15 @@ class MujocoPlant:
             float(self.physics.tip_deflections()[0]),
             self.physics.generalised_coordinates(),
         )
+
+    def modal_state(self, basis: ModalModel | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(eta, eta_dot): qpos and qvel projected on ``basis``'s modes
+        (:mod:`spaceslew.modal_projection`; default basis: this spacecraft's modal model)."""
+        projection = self._projection
+        if projection is None or (basis is not None and basis is not projection.basis):
+            basis = build_modal_model(self._params) if basis is None else basis
+            projection = self._projection = MujocoModalProjection(self.physics.model.ptr, basis)
+        return projection(self.physics.data.qpos, self.physics.data.qvel)
 
 
 class ModalReferencePlant:
@@ -176,3 +192,8 @@ class ModalReferencePlant:
     def sample(self) -> PlantSample:
         p = self._plant
         return PlantSample(float(p.elastic_energy), float(p.tip_deflection), p.eta)
+
+    def modal_state(self, basis: ModalModel | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(eta, eta_dot) of the integrated modes, or in ``basis``'s modes if given."""
+        basis = self.model if basis is None else basis
+        return modal_to_basis(self.model, basis, self._plant.eta, self._plant.eta_dot)

@@ -4,6 +4,11 @@ At every control step k (t_k = k * control_dt) the controller is called with the
 plant's hub measurement, its torque is recorded and then held over [t_k, t_k+1)
 (zero-order hold). Sample 0 is the initial state; the last sample's torque is the
 command the controller would apply next (it is not simulated).
+
+A controller with ``needs_modal_state = True`` (the LQR baseline, the one law allowed
+privileged information) receives a :class:`~spaceslew.control.lqr.ModalMeasurement`
+instead: the hub measurement plus the plant's modal coordinates in the modes of the
+controller's design model (:mod:`spaceslew.modal_projection`).
 """
 
 from __future__ import annotations
@@ -15,26 +20,44 @@ from typing import Any
 import numpy as np
 
 import spaceslew
-from spaceslew.control.base import Controller, Target
+from spaceslew.control.base import Controller, Measurement, Target
 from spaceslew.control.rigid import minimum_time
 from spaceslew.errors import ParameterError, SimulationError
 from spaceslew.laws import build_controller
+from spaceslew.modal import ModalModel, build_modal_model
+from spaceslew.modal_projection import modal_measurement
 from spaceslew.plants import ModalReferencePlant, MujocoPlant, Plant
 from spaceslew.results import SERIES, SlewResult
+from spaceslew.rotating_modal import RotatingReferencePlant
 from spaceslew.scenario import DURATION_FACTOR, DURATION_MARGIN_S, Scenario
 
 
 def slew(
-    plant: Plant, controller: Controller, target: Target, duration: float
+    plant: Plant,
+    controller: Controller,
+    target: Target,
+    duration: float,
+    modal_basis: ModalModel | None = None,
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """Run the closed loop for ``duration`` s; return the series and coordinates."""
+    """Run the closed loop for ``duration`` s; return the series and coordinates.
+
+    ``modal_basis``: the modes in which a controller that ``needs_modal_state`` gets the
+    plant's modal coordinates (default: the plant's own spacecraft's modal model).
+    """
     n_steps = round(duration / plant.control_dt)
     if n_steps < 1:
         raise ParameterError(
             f"duration {duration} s is shorter than one control period {plant.control_dt} s"
         )
     series = {name: np.empty(n_steps + 1) for name in SERIES}
-    measurement = plant.reset()
+    with_modes = bool(getattr(controller, "needs_modal_state", False))
+
+    def measured(measurement: Measurement) -> Measurement:
+        if not with_modes:
+            return measurement
+        return modal_measurement(measurement, *plant.modal_state(modal_basis))
+
+    measurement = measured(plant.reset())
     controller.plan(plant.time(), measurement, target)
     rows = []
     for k in range(n_steps + 1):
@@ -60,7 +83,7 @@ def slew(
             series[name][k] = value
         rows.append(sample.coordinates)
         if k < n_steps:
-            measurement = plant.step(torque)
+            measurement = measured(plant.step(torque))
     return series, np.asarray(rows)
 
 
@@ -86,6 +109,8 @@ def build_plant(scenario: Scenario, target: Target) -> Plant:
     )
     if scenario.plant == "mujoco":
         return MujocoPlant(*args, n_segments=scenario.n_segments)
+    if scenario.plant == "modal-rotating":
+        return RotatingReferencePlant(*args)
     return ModalReferencePlant(*args, method=scenario.modal_method)
 
 
@@ -107,7 +132,10 @@ def run(scenario: Scenario) -> SlewResult:
     )
     plant = build_plant(scenario, target)
     duration = scenario.duration or default_duration(scenario)
-    series, coordinates = slew(plant, controller, target, duration)
+    basis = None
+    if getattr(controller, "needs_modal_state", False):
+        basis = build_modal_model(scenario.design_params)  # the design model's modes
+    series, coordinates = slew(plant, controller, target, duration, basis)
     return SlewResult(
         series,
         plant.coordinate_name,

@@ -17,7 +17,17 @@ from typing import NoReturn
 from spaceslew.errors import ParameterError, SimulationError
 
 #: Subcommand modules, in the order ``spaceslew --help`` lists them.
-SUBCOMMANDS = ("modes", "slew", "validate", "replay", "figures", "r2p2")
+SUBCOMMANDS = (
+    "modes",
+    "slew",
+    "validate",
+    "replay",
+    "figures",
+    "r2p2",
+    "compare",
+    "tune",
+    "robustness",
+)
 
 
 class OneLineErrorParser(argparse.ArgumentParser):
