@@ -13,6 +13,12 @@ bang-bang's, the peak torque and the torque sign changes (metrics of
 (``concurrent.futures.ProcessPoolExecutor``; a :class:`~spaceslew.scenario.Scenario` is
 picklable) with a progress bar; the tuner and the robustness study use it too.
 
+Measured (15 deg, default spacecraft, ``spaceslew compare --plant modal`` and
+``--plant mujoco``, the two agree to 1 ms in settle time): bang-bang 4.74 s (1.87
+t_rigid, it chatters), smooth Fig 3 7.25 s, Fig 4 7.81 s, tuned smooth 4.55 s (1.80
+t_rigid, energy ratio 7.8e-4), LQR 3.45 s (1.36), ZV 3.15 s (1.24, the one row that meets
+the goal), ZVD 3.75 s (1.48).
+
 Importing this module also adds the LQR run to Fig 4 of :mod:`spaceslew.figures` (the
 paper compares its Fig 4 law with the terminally constrained LQR).
 """

@@ -18,6 +18,14 @@ as infinitely slow and energetic; the statistics are order statistics (no
 interpolation), so they stay defined (``inf``) when such runs are among them.
 
 The runs go in parallel over the machine's cores (:func:`spaceslew.compare.run_parallel`).
+
+Measured (15 deg, modal plant, ``spaceslew robustness --grid``, 27 plants, 1.7 min on 2
+cores): the tuned smooth law settles on every plant, median 5.01 s (1.99 t_rigid), p90
+5.65 s, max 5.73 s, residual energy median 1.3e-5 J, max 2.6e-5 J; the open-loop ZVD
+shaped bang-bang settles on 2 of 27 (a total-inertia error leaves the hub short of the
+target, median 0.53 deg, max 1.7 deg); the terminal LQR with the privileged modal state
+on 5 of 27 (its re-planning near t_f saturates the torque when the first-mode frequency
+is off, and the regulator after t_f does not remove what is left).
 """
 
 from __future__ import annotations

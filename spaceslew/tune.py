@@ -31,8 +31,9 @@ Search
 2. Nelder-Mead (``scipy.optimize.minimize``, bounded) from the best few points, on the
    penalised objective ``t_settle + ENERGY_PENALTY_S * max(0, log10(E / bound))``
    (never settled: the run length and the final energy), in parallel.
-3. The best feasible candidate is rounded to 4 significant digits, re-run on the
-   search plant and on the confirmation plant.
+3. The best feasible candidate (every candidate's settings are already rounded to 4
+   significant digits, so the winner is exactly what was run and what is saved) is run
+   on the confirmation plant, against that plant's own bang-bang.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -272,7 +273,7 @@ class TuneResult:
             :func:`spaceslew.settings_file.settings_toml`).
         bound: J, the residual-energy bound on the search plant.
         reference: bang-bang's metrics on the search plant.
-        winner: the winner re-run on the search plant.
+        winner: the winning candidate (its metrics on the search plant).
         candidates: every evaluated candidate, in order.
         confirmation: on the confirmation plant, ``{"plant", "bang_bang", "winner",
             "bound", "feasible"}``, or None if not confirmed.
@@ -348,7 +349,7 @@ def tune(
     for found in run_parallel(jobs, _refine, workers, "tune: refine", progress, _job_note):
         candidates.extend(found)
     best = _best(candidates, bound, duration)
-    winner = evaluate(base, best.settings, "winner")
+    winner = replace(best, stage="winner")
     result = TuneResult(dict(best.settings), bound, reference, winner, candidates)
     if confirm_plant is not None:
         result.confirmation = confirm(
