@@ -261,7 +261,7 @@ _REGISTRY = _Registry()
 #: Modules imported before the registry is read, so that they can register their own
 #: figures and overlays at import time (e.g. the R2P2 issue's Fig 8, the baselines'
 #: LQR overlay on Fig 4): adding a figure is one entry here plus the module itself.
-FIGURE_MODULES: tuple[str, ...] = ("spaceslew.compare",)
+FIGURE_MODULES: tuple[str, ...] = ("spaceslew.compare", "spaceslew.r2p2_figures")
 
 
 def _load_figure_modules() -> None:

@@ -33,7 +33,6 @@ from spaceslew.params import R2P2Params
 from spaceslew.r2p2_simulate import RIGID_JOINTS, as_r2p2_result, body_b_run
 from spaceslew.replay import (
     _COLOURS,
-    APPLICATION_ID,
     ENERGY_FLOOR_J,
     FRAME_RATE_HZ,
     TIMELINE,
@@ -45,7 +44,7 @@ from spaceslew.replay import (
     _xyzw,
     _yaw_xyzw,
     frame_indices,
-    staged_file,
+    write_recording,
 )
 from spaceslew.results import SlewResult
 
@@ -256,20 +255,13 @@ def write_r2p2_replay(
         The path written.
     """
     result = as_r2p2_result(result)
-    path = Path(path)
     poses = body_poses(result, exaggeration, rate_hz)
-    import rerun as rr
+    meta = result.metadata
 
-    with staged_file(path) as temporary:
-        rec = rr.RecordingStream(APPLICATION_ID, make_default=False, make_thread_default=False)
-        try:
-            rec.save(temporary, default_blueprint=blueprint(result))
-            meta = result.metadata
-            rec.send_recording_name(f"R2P2 {meta.get('scenario')} on {meta.get('plant')}")
-            _log_world(rec, rr, result, poses)
-            _log_series(rec, rr, result)
-            _log_phase(rec, rr, body_b_run(result), poses)
-            rec.flush()
-        finally:
-            rec.disconnect()
-    return path
+    def log(rec: Any, rr: Any) -> None:
+        _log_world(rec, rr, result, poses)
+        _log_series(rec, rr, result)
+        _log_phase(rec, rr, body_b_run(result), poses)
+
+    name = f"R2P2 {meta.get('scenario')} on {meta.get('plant')}"
+    return write_recording(path, name, blueprint(result), log)

@@ -45,7 +45,7 @@ import os
 import shutil
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -520,17 +520,32 @@ def write_replay(
         The path written.
     """
     require_positive("exaggeration", exaggeration, allow_zero=True)
-    path = Path(path)
+    if result.metadata.get("system") == "r2p2":  # two-body results have their own scene
+        from spaceslew.r2p2_replay import write_r2p2_replay
+
+        return write_r2p2_replay(result, path, exaggeration, rate_hz)
     poses = body_poses(result, exaggeration, rate_hz)
+
+    def log(rec: Any, rr: Any) -> None:
+        _log_world(rec, rr, result, poses)
+        _log_series(rec, rr, result)
+        _log_phase(rec, rr, result, poses)
+
+    return write_recording(path, _recording_name(result, exaggeration), blueprint(result), log)
+
+
+def write_recording(
+    path: str | Path, name: str, default_blueprint: Any, log: Callable[[Any, Any], None]
+) -> Path:
+    """Write one rerun recording to ``path`` atomically: ``log(rec, rr)`` logs its content."""
+    path = Path(path)
     rr = _rerun()
     with staged_file(path) as temporary:
         rec = rr.RecordingStream(APPLICATION_ID, make_default=False, make_thread_default=False)
         try:
-            rec.save(temporary, default_blueprint=blueprint(result))
-            rec.send_recording_name(_recording_name(result, exaggeration))
-            _log_world(rec, rr, result, poses)
-            _log_series(rec, rr, result)
-            _log_phase(rec, rr, result, poses)
+            rec.save(temporary, default_blueprint=default_blueprint)
+            rec.send_recording_name(name)
+            log(rec, rr)
             rec.flush()
         finally:
             rec.disconnect()

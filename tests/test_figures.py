@@ -37,7 +37,7 @@ from spaceslew.scenario import rest_to_rest  # noqa: E402
 
 I_TOTAL = DEFAULT_SPACECRAFT.total_inertia
 U0 = DEFAULT_SPACECRAFT.max_torque
-PAPER_FIGURES = ["fig2", "fig3", "fig4", "fig5", "fig6"]
+PAPER_FIGURES = ["fig2", "fig3", "fig4", "fig5", "fig6", "fig8", "fig8_flexible_only"]
 FIG6 = {"e0": -math.radians(57.3), "e_dot0": math.radians(2.0), "accel": math.radians(5.0)}
 
 
@@ -123,11 +123,16 @@ def test_quick_figures_write_every_png_with_its_runs_and_report(quick_figures):
         assert result.metadata["plant"] == "modal"
         assert (out / name / "summary.json").is_file()
         assert (out / name / "replay.rrd").stat().st_size > 0
+    # two-body results are replayed with their own scene (write_replay dispatches)
+    assert load_result(out / "fig8").metadata["system"] == "r2p2"
+    assert (out / "fig8" / "replay.rrd").stat().st_size > 0
     lines = report.report.read_text().splitlines()
     table = [
         line for line in lines if line.startswith("| fig") and not line.startswith("| figure")
     ]
-    assert [line.split(" | ")[0] for line in table] == ["| fig3", "| fig4", "| fig6"]
+    # Fig 4 carries the LQR overlay run (spaceslew.compare) beside the smooth law.
+    expected = ["| fig3", "| fig4", "| fig4", "| fig6", "| fig8", "| fig8_flexible_only"]
+    assert [line.split(" | ")[0] for line in table] == expected
 
 
 def test_figures_have_labelled_axes_with_units(quick_figures):
