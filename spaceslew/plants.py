@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from dm_control.rl.control import PhysicsError
@@ -142,37 +142,43 @@ class MujocoPlant:
         return projection(self.physics.data.qpos, self.physics.data.qvel)
 
 
-class ModalReferencePlant:
-    """The paper's truncated modal model (eqs 1-5), the reference for cross-validation."""
+def rk4_substeps(omega_max: float, control_dt: float) -> int:
+    """RK4 steps per control period: at least RK4_STEPS_PER_MIN_PERIOD per period of the
+    highest retained mode (``omega_max`` rad/s)."""
+    min_period = 2 * math.pi / omega_max
+    return max(1, math.ceil(control_dt * RK4_STEPS_PER_MIN_PERIOD / min_period))
 
-    name = "modal"
+
+class ModalAdapter:
+    """The closed-loop face of an integrator of modal coordinates (linear or rotating).
+
+    ``integrator`` offers reset(angle, rate), step(torque), and the properties time,
+    hub_angle, hub_rate, elastic_energy, tip_deflection, eta, eta_dot; ``modes`` is the
+    modal model its eta refer to. Each control period runs ``substeps`` integrator steps.
+    """
+
     coordinate_name = "eta"
     n_segments = None
 
     def __init__(
         self,
-        params: SpacecraftParams,
-        target: Target,
-        initial_error: float,
-        initial_error_rate: float,
+        integrator: Any,
+        modes: ModalModel,
         control_dt: float,
-        method: str = "zoh",
-        n_modes: int = DEFAULT_N_MODES,
+        substeps: int,
+        initial: tuple[float, float],
     ) -> None:
-        self.model = build_modal_model(params, n_modes=n_modes)
+        self._plant = integrator
+        self._modes = modes
         self.control_dt = control_dt
-        self._substeps = self._substeps_for(method, control_dt)
-        self.timestep = control_dt / self._substeps
-        self._plant = ModalPlant(self.model, self.timestep, method=method)
-        self._initial = _initial_hub_state(target, initial_error, initial_error_rate)
+        self._substeps = substeps
+        self.timestep = control_dt / substeps
+        self._initial = initial
 
-    def _substeps_for(self, method: str, control_dt: float) -> int:
-        if method == "zoh":
-            return 1  # exact under a zero-order hold over the whole control period
-        if method == "rk4":
-            min_period = 2 * math.pi / float(self.model.omega[-1])
-            return max(1, math.ceil(control_dt * RK4_STEPS_PER_MIN_PERIOD / min_period))
-        raise ParameterError(f"modal method must be 'zoh' or 'rk4', got {method!r}")
+    @property
+    def plant(self) -> Any:
+        """The underlying integrator (for studies that read more than the protocol)."""
+        return self._plant
 
     def _measure(self) -> Measurement:
         return _checked(Measurement(self._plant.hub_angle, self._plant.hub_rate), self.time())
@@ -195,5 +201,32 @@ class ModalReferencePlant:
 
     def modal_state(self, basis: ModalModel | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(eta, eta_dot) of the integrated modes, or in ``basis``'s modes if given."""
-        basis = self.model if basis is None else basis
-        return modal_to_basis(self.model, basis, self._plant.eta, self._plant.eta_dot)
+        basis = self._modes if basis is None else basis
+        return modal_to_basis(self._modes, basis, self._plant.eta, self._plant.eta_dot)
+
+
+class ModalReferencePlant(ModalAdapter):
+    """The paper's truncated modal model (eqs 1-5), the reference for cross-validation."""
+
+    name = "modal"
+
+    def __init__(
+        self,
+        params: SpacecraftParams,
+        target: Target,
+        initial_error: float,
+        initial_error_rate: float,
+        control_dt: float,
+        method: str = "zoh",
+        n_modes: int = DEFAULT_N_MODES,
+    ) -> None:
+        self.model = build_modal_model(params, n_modes=n_modes)
+        if method == "zoh":
+            substeps = 1  # exact under a zero-order hold over the whole control period
+        elif method == "rk4":
+            substeps = rk4_substeps(float(self.model.omega[-1]), control_dt)
+        else:
+            raise ParameterError(f"modal method must be 'zoh' or 'rk4', got {method!r}")
+        integrator = ModalPlant(self.model, control_dt / substeps, method=method)
+        initial = _initial_hub_state(target, initial_error, initial_error_rate)
+        super().__init__(integrator, self.model, control_dt, substeps, initial)

@@ -101,7 +101,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from spaceslew.control.base import Measurement, Target
+from spaceslew.control.base import Target
 from spaceslew.errors import ParameterError, SimulationError, TimestepError, require_finite
 from spaceslew.modal import (
     DEFAULT_N_ELEMENTS,
@@ -112,9 +112,8 @@ from spaceslew.modal import (
     build_modal_model,
 )
 from spaceslew.modal_plant import RK4_STABILITY_LIMIT
-from spaceslew.modal_projection import modal_to_basis
 from spaceslew.params import SpacecraftParams
-from spaceslew.plants import RK4_STEPS_PER_MIN_PERIOD, PlantSample, _checked, _initial_hub_state
+from spaceslew.plants import ModalAdapter, _initial_hub_state, rk4_substeps
 
 FloatArray = NDArray[np.float64]
 
@@ -423,7 +422,7 @@ class RotatingModalPlant:
 # ----------------------------------------------------------------------------- adapter
 
 
-class RotatingReferencePlant:
+class RotatingReferencePlant(ModalAdapter):
     """The rotating modal model as a closed-loop plant (:class:`spaceslew.plants.Plant`).
 
     RK4 substeps per control period: at least :data:`spaceslew.plants.
@@ -431,8 +430,6 @@ class RotatingReferencePlant:
     """
 
     name = "modal-rotating"
-    coordinate_name = "eta"
-    n_segments = None
 
     def __init__(
         self,
@@ -444,38 +441,7 @@ class RotatingReferencePlant:
         n_modes: int = DEFAULT_N_MODES,
     ) -> None:
         self.model = build_rotating_model(params, n_modes=n_modes)
-        self.control_dt = control_dt
-        min_period = 2 * math.pi / float(self.model.base.omega[-1])
-        self._substeps = max(1, math.ceil(control_dt * RK4_STEPS_PER_MIN_PERIOD / min_period))
-        self.timestep = control_dt / self._substeps
-        self._plant = RotatingModalPlant(self.model, self.timestep)
-        self._initial = _initial_hub_state(target, initial_error, initial_error_rate)
-
-    @property
-    def plant(self) -> RotatingModalPlant:
-        return self._plant
-
-    def _measure(self) -> Measurement:
-        return _checked(Measurement(self._plant.hub_angle, self._plant.hub_rate), self.time())
-
-    def reset(self) -> Measurement:
-        self._plant.reset(*self._initial)
-        return self._measure()
-
-    def step(self, torque: float) -> Measurement:
-        for _ in range(self._substeps):
-            self._plant.step(torque)
-        return self._measure()
-
-    def time(self) -> float:
-        return float(self._plant.time)
-
-    def sample(self) -> PlantSample:
-        p = self._plant
-        return PlantSample(float(p.elastic_energy), float(p.tip_deflection), p.eta)
-
-    def modal_state(self, basis: ModalModel | None = None) -> tuple[FloatArray, FloatArray]:
-        """(eta, eta_dot) of the integrated modes, or in ``basis``'s modes if given."""
-        base = self.model.base
-        basis = base if basis is None else basis
-        return modal_to_basis(base, basis, self._plant.eta, self._plant.eta_dot)
+        substeps = rk4_substeps(float(self.model.base.omega[-1]), control_dt)
+        integrator = RotatingModalPlant(self.model, control_dt / substeps)
+        initial = _initial_hub_state(target, initial_error, initial_error_rate)
+        super().__init__(integrator, self.model.base, control_dt, substeps, initial)
