@@ -37,13 +37,12 @@ from spaceslew.replay import (
     FRAME_RATE_HZ,
     TIMELINE,
     Poses,
-    _geom_shapes,
     _joint_address,
     _kinematics,
     _log_phase,
-    _xyzw,
     _yaw_xyzw,
     frame_indices,
+    log_bodies,
     write_recording,
 )
 from spaceslew.results import SlewResult
@@ -93,21 +92,7 @@ def body_poses(
 
 
 def _log_world(rec: Any, rr: Any, result: SlewResult, poses: Poses) -> None:
-    import mujoco
-
-    model = poses.model
-    rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    time = rr.TimeColumn(TIMELINE, duration=poses.times)
-    for index, body in enumerate(poses.bodies):
-        path = f"/world/{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body)}"
-        _geom_shapes(rec, rr, model, body, path)
-        rec.send_columns(
-            path,
-            indexes=[time],
-            columns=rr.Transform3D.columns(
-                translation=poses.xpos[:, index], quaternion=_xyzw(poses.xquat[:, index])
-            ),
-        )
+    log_bodies(rec, rr, poses)
     _log_joint_and_pointers(rec, rr, result, poses)
 
 

@@ -291,7 +291,9 @@ def _geom_shapes(rec: Any, rr: Any, model: Any, body: int, path: str) -> None:
         rec.log(f"{path}/geom{geom}", shape, static=True)
 
 
-def _log_world(rec: Any, rr: Any, result: SlewResult, poses: Poses) -> None:
+def log_bodies(rec: Any, rr: Any, poses: Poses) -> Any:
+    """Every posed body under ``/world/<body name>``: its geoms (static) and its pose at
+    each 3D frame (one bulk ``send_columns``); returns the frames' time column."""
     model = poses.model
     rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     time = rr.TimeColumn(TIMELINE, duration=poses.times)
@@ -305,6 +307,11 @@ def _log_world(rec: Any, rr: Any, result: SlewResult, poses: Poses) -> None:
                 translation=poses.xpos[:, index], quaternion=_xyzw(poses.xquat[:, index])
             ),
         )
+    return time
+
+
+def _log_world(rec: Any, rr: Any, result: SlewResult, poses: Poses) -> None:
+    time = log_bodies(rec, rr, poses)
     _log_markers(rec, rr, result, poses, time)
 
 
