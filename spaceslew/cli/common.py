@@ -43,6 +43,31 @@ def add_spacecraft_option(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_discretisation_options(parser: argparse.ArgumentParser) -> None:
+    """``--n-segments`` (MuJoCo segments per appendage) and ``--control-dt`` (s)."""
+    from spaceslew.scenario import DEFAULT_CONTROL_DT
+
+    parser.add_argument(
+        "--n-segments",
+        type=positive_int,
+        default=None,
+        help="MuJoCo segments per appendage (default: the model's)",
+    )
+    parser.add_argument(
+        "--control-dt",
+        type=finite_float,
+        default=DEFAULT_CONTROL_DT,
+        metavar="S",
+        help="control period in s (zero-order hold)",
+    )
+
+
+def add_parallel_options(parser: argparse.ArgumentParser) -> None:
+    """``--workers`` (processes; default: the machine's cores) and ``--quiet``."""
+    parser.add_argument("--workers", type=positive_int, default=None, help="default: cores")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def spacecraft_from_args(args: argparse.Namespace) -> SpacecraftParams:
     return load_spacecraft(args.spacecraft)
 

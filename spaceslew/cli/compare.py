@@ -16,14 +16,15 @@ import sys
 from typing import Any
 
 from spaceslew.cli.common import (
+    add_discretisation_options,
+    add_parallel_options,
     add_spacecraft_option,
     finite_float,
-    positive_int,
     print_json,
     spacecraft_from_args,
 )
 from spaceslew.errors import ParameterError
-from spaceslew.scenario import DEFAULT_CONTROL_DT, PLANTS, rest_to_rest
+from spaceslew.scenario import PLANTS, rest_to_rest
 from spaceslew.settings_file import load_settings
 
 DEFAULT_ANGLE_DEG = 15.0
@@ -58,17 +59,15 @@ def register(subparsers: Any) -> None:
         default=None,
         help="only these rows (bang-bang, the energy reference, always runs)",
     )
-    parser.add_argument("--n-segments", type=positive_int, default=None)
-    parser.add_argument("--control-dt", type=finite_float, default=DEFAULT_CONTROL_DT, metavar="S")
+    add_discretisation_options(parser)
     parser.add_argument(
         "--duration", type=finite_float, default=None, metavar="S", help="run length in s"
     )
-    parser.add_argument("--workers", type=positive_int, default=None, help="default: cores")
+    add_parallel_options(parser)
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
     parser.add_argument(
         "--out", metavar="DIR", default=None, help="save DIR/<law>/ per run and DIR/compare.json"
     )
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=run_command)
 
 

@@ -14,13 +14,15 @@ from pathlib import Path
 from typing import Any
 
 from spaceslew.cli.common import (
+    add_discretisation_options,
+    add_parallel_options,
     add_spacecraft_option,
     finite_float,
     positive_int,
     print_json,
     spacecraft_from_args,
 )
-from spaceslew.scenario import DEFAULT_CONTROL_DT, PLANTS, rest_to_rest
+from spaceslew.scenario import PLANTS, rest_to_rest
 from spaceslew.settings_file import load_settings
 
 DEFAULT_ANGLE_DEG = 15.0
@@ -47,12 +49,10 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--tuned", metavar="FILE.toml", default=None, help="smooth-tuned settings file"
     )
-    parser.add_argument("--n-segments", type=positive_int, default=None)
-    parser.add_argument("--control-dt", type=finite_float, default=DEFAULT_CONTROL_DT, metavar="S")
-    parser.add_argument("--workers", type=positive_int, default=None, help="default: cores")
+    add_discretisation_options(parser)
+    add_parallel_options(parser)
     parser.add_argument("--json", action="store_true", help="print the study as JSON")
     parser.add_argument("--out", metavar="DIR", default=None, help=f"write DIR/{RESULT_FILE}")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=run_command)
 
 

@@ -9,15 +9,15 @@ from pathlib import Path
 from typing import Any
 
 from spaceslew.cli.common import (
+    add_discretisation_options,
     add_spacecraft_option,
     finite_float,
-    positive_int,
     print_json,
     spacecraft_from_args,
 )
 from spaceslew.errors import ParameterError
 from spaceslew.results import SlewResult, save_result
-from spaceslew.scenario import DEFAULT_CONTROL_DT, FIG3_SETTINGS, PLANTS, Scenario
+from spaceslew.scenario import FIG3_SETTINGS, PLANTS, Scenario
 from spaceslew.settings_file import load_settings
 
 #: Smooth-law flags -> settings keys (units: T1 s, phi in the tanh unit's rate unit).
@@ -49,12 +49,7 @@ def register(subparsers: Any) -> None:
         default=None,
         help="law settings from a TOML [settings] table (e.g. from `spaceslew tune`)",
     )
-    parser.add_argument(
-        "--n-segments",
-        type=positive_int,
-        default=None,
-        help="MuJoCo segments per appendage (default: the model's)",
-    )
+    add_discretisation_options(parser)
     parser.add_argument(
         "--duration",
         type=finite_float,
@@ -62,7 +57,6 @@ def register(subparsers: Any) -> None:
         metavar="S",
         help="run length in s (default: 2.5 t_rigid + 5 s)",
     )
-    parser.add_argument("--control-dt", type=finite_float, default=DEFAULT_CONTROL_DT, metavar="S")
     parser.add_argument(
         "--out",
         metavar="DIR",

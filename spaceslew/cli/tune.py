@@ -14,6 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from spaceslew.cli.common import (
+    add_discretisation_options,
+    add_parallel_options,
     add_spacecraft_option,
     finite_float,
     positive_int,
@@ -21,7 +23,7 @@ from spaceslew.cli.common import (
     spacecraft_from_args,
 )
 from spaceslew.errors import ParameterError
-from spaceslew.scenario import DEFAULT_CONTROL_DT, PLANTS, rest_to_rest
+from spaceslew.scenario import PLANTS, rest_to_rest
 
 DEFAULT_ANGLE_DEG = 15.0
 DEFAULT_OUT = "tuned_smooth.toml"
@@ -57,12 +59,10 @@ def register(subparsers: Any) -> None:
         default="mujoco",
         help="plant the winner is confirmed on",
     )
-    parser.add_argument("--n-segments", type=positive_int, default=None)
-    parser.add_argument("--control-dt", type=finite_float, default=DEFAULT_CONTROL_DT, metavar="S")
-    parser.add_argument("--workers", type=positive_int, default=None, help="default: cores")
+    add_discretisation_options(parser)
+    add_parallel_options(parser)
     parser.add_argument("--out", metavar="FILE.toml", default=DEFAULT_OUT)
     parser.add_argument("--json", action="store_true", help="print the outcome as JSON")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
     parser.set_defaults(func=run_command)
 
 
