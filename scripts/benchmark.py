@@ -16,11 +16,11 @@ import math
 import time
 
 import mujoco
-from spaceslew.control.base import Target
-from spaceslew.modal_plant import ModalPlant
 
+from spaceslew.control.base import Target
 from spaceslew.laws import build_controller
 from spaceslew.modal import build_modal_model
+from spaceslew.modal_plant import ModalPlant
 from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.plants import MujocoPlant
 from spaceslew.scenario import FIG3_SETTINGS

@@ -24,9 +24,7 @@ def test_inertia_of_rods_matches_quadrature():
     p = SpacecraftParams(hub_radius=0.3, appendage_length=1.7, linear_density=2.3)
     n = 20000
     dx = p.appendage_length / n
-    numeric = sum(
-        p.linear_density * (p.hub_radius + (i + 0.5) * dx) ** 2 * dx for i in range(n)
-    )
+    numeric = sum(p.linear_density * (p.hub_radius + (i + 0.5) * dx) ** 2 * dx for i in range(n))
     assert p.appendage_inertia == pytest.approx(numeric, rel=1e-8)
 
 

@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 import pytest
-from spaceslew.control.base import Target
 
+from spaceslew.control.base import Target
 from spaceslew.errors import SimulationError
 from spaceslew.laws import build_controller
 from spaceslew.params import DEFAULT_SPACECRAFT

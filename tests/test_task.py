@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 import pytest
-from spaceslew.control.base import Target
 
+from spaceslew.control.base import Target
 from spaceslew.errors import ParameterError
 from spaceslew.task import SUITE, SlewTask, load, make_environment
 
