@@ -26,14 +26,15 @@ paper compares its Fig 4 law with the terminally constrained LQR).
 from __future__ import annotations
 
 import json
-import math
 import os
+import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
+from spaceslew.atomic import staged_file
 from spaceslew.errors import ParameterError
 from spaceslew.progress import ProgressBar
 from spaceslew.results import SlewResult, save_result
@@ -258,11 +259,9 @@ def save_comparison(
 
 def write_json(document: Any, path: Path) -> Path:
     """Write ``document`` as JSON to ``path`` atomically (a temporary file, then rename)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
     text = json.dumps(document, indent=2, allow_nan=False) + "\n"
-    temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text(text, encoding="utf-8")
-    os.replace(temporary, path)
+    with staged_file(path) as temporary:
+        temporary.write_text(text, encoding="utf-8")
     return path
 
 

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from spaceslew import plots
+from spaceslew.atomic import staged_file
 from spaceslew.control.rigid import arc_times
 from spaceslew.control.tracking import (
     arc_torques,
@@ -42,7 +43,7 @@ from spaceslew.control.tracking import (
 from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 from spaceslew.progress import ProgressBar
-from spaceslew.replay import REPLAY_FILE, staged_file, write_replay
+from spaceslew.replay import REPLAY_FILE, write_replay
 from spaceslew.results import SlewResult, save_result
 from spaceslew.scenario import (
     FIG3_SETTINGS,

@@ -44,9 +44,7 @@ from __future__ import annotations
 import os
 import shutil
 import sys
-import tempfile
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -54,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from spaceslew import plots
+from spaceslew.atomic import staged_file
 from spaceslew.errors import ParameterError, require_positive
 from spaceslew.params import SpacecraftParams
 from spaceslew.results import SlewResult
@@ -479,34 +478,6 @@ def blueprint(result: SlewResult) -> Any:
 
 
 # --- the file ----------------------------------------------------------------------------
-
-
-@contextmanager
-def staged_file(path: Path) -> Iterator[Path]:
-    """A temporary path beside ``path``, renamed onto it if the block completes.
-
-    An interrupted write leaves ``path`` as it was (absent or the previous file). The
-    file gets the permissions of a plain ``open`` (0o666 minus the umask), not the
-    0o600 of a temporary file.
-    """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle = tempfile.NamedTemporaryFile(
-        dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix, delete=False
-    )
-    handle.close()
-    temporary = Path(handle.name)
-    try:
-        yield temporary
-        os.chmod(temporary, 0o666 & ~_umask())
-        os.replace(temporary, path)
-    finally:
-        temporary.unlink(missing_ok=True)
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def write_replay(

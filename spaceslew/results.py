@@ -12,14 +12,13 @@ re-run a simulation.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from spaceslew.atomic import staged_file
 from spaceslew.errors import ParameterError
 
 #: Time series every result carries, all of shape (n_samples,), SI units.
@@ -170,38 +169,16 @@ def save_result(result: SlewResult, directory: str | Path) -> Path:
     """Write ``result.npz`` and ``summary.json`` into ``directory`` (created if needed).
 
     Both files are first written completely to temporary names in the same directory,
-    then renamed: an interrupted save leaves no half-written result behind.
+    then renamed (:mod:`spaceslew.atomic`): a failed save leaves no result behind.
     """
     directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
     arrays = {**result.series, result.coordinate_name: result.coordinates}
     arrays["metadata_json"] = np.array(_dumps(result.metadata))
     summary_text = _dumps(result.summary())
-    staged: list[tuple[str, Path]] = []
-    try:
-        with tempfile.NamedTemporaryFile(dir=directory, suffix=".npz", delete=False) as handle:
-            staged.append((handle.name, directory / RESULT_FILE))
-            np.savez_compressed(handle, **arrays)
-        with tempfile.NamedTemporaryFile(
-            "w", dir=directory, suffix=".json", delete=False, encoding="utf-8"
-        ) as handle:
-            staged.append((handle.name, directory / SUMMARY_FILE))
-            handle.write(summary_text)
-    except BaseException:
-        for temporary, _ in staged:
-            Path(temporary).unlink(missing_ok=True)
-        raise
-    mode = 0o666 & ~_umask()  # tempfile creates 0600; give the files the usual mode
-    for temporary, final in staged:
-        os.chmod(temporary, mode)
-        os.replace(temporary, final)
+    with staged_file(directory / RESULT_FILE) as npz, staged_file(directory / SUMMARY_FILE) as js:
+        np.savez_compressed(npz, **arrays)
+        js.write_text(summary_text, encoding="utf-8")
     return directory
-
-
-def _umask() -> int:
-    current = os.umask(0)
-    os.umask(current)
-    return current
 
 
 def load_result(path: str | Path) -> SlewResult:

@@ -85,12 +85,21 @@ def test_save_load_round_trip_is_exact(tmp_path):
     assert sorted(p.name for p in (tmp_path / "run").iterdir()) == [RESULT_FILE, SUMMARY_FILE]
 
 
-def test_failed_save_leaves_nothing_behind(tmp_path):
+def test_failed_save_leaves_nothing_behind(tmp_path, monkeypatch):
     result = rigid_bang_bang()
-    result.metadata["bad"] = object()  # not serialisable
+    result.metadata["bad"] = object()  # not serialisable: fails before any file
     with pytest.raises(TypeError):
         save_result(result, tmp_path / "run")
-    assert list((tmp_path / "run").iterdir()) == []
+    assert not (tmp_path / "run").exists()
+
+    def broken_savez(*args, **kwargs):
+        raise OSError("disk full")
+
+    result.metadata.pop("bad")
+    monkeypatch.setattr(np, "savez_compressed", broken_savez)
+    with pytest.raises(OSError, match="disk full"):
+        save_result(result, tmp_path / "run")
+    assert list((tmp_path / "run").iterdir()) == []  # no result, no summary, no temporaries
 
 
 def test_inconsistent_lengths_and_missing_files_are_refused(tmp_path):
