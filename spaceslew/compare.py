@@ -26,8 +26,8 @@ paper compares its Fig 4 law with the terminally constrained LQR).
 from __future__ import annotations
 
 import json
-import os
 import math
+import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
