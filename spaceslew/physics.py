@@ -46,6 +46,19 @@ class BodySums(NamedTuple):
     kinetic_energy: float
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (n, 3) arrays (np.cross's axis handling costs ~10x more
+    than the arithmetic for the few bodies here; this runs at every control step)."""
+    return np.stack(
+        (
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ),
+        axis=1,
+    )
+
+
 def body_sums(
     model: mujoco.MjModel, data: mujoco.MjData, body_ids: np.ndarray, point: np.ndarray
 ) -> BodySums:
@@ -60,16 +73,16 @@ def body_sums(
     pos = data.xipos[body_ids]
     omega = data.cvel[body_ids, :3]
     origin = data.subtree_com[model.body_rootid[body_ids]]
-    velocity = data.cvel[body_ids, 3:] + np.cross(omega, pos - origin)
+    velocity = data.cvel[body_ids, 3:] + _cross(omega, pos - origin)
     rot = data.ximat[body_ids].reshape(-1, 3, 3)
-    local = np.einsum("bji,bj->bi", rot, omega)
-    spin = np.einsum("bij,bj->bi", rot, model.body_inertia[body_ids] * local)
+    local = np.matmul(omega[:, None, :], rot)[:, 0]  # R^T omega, per body
+    spin = np.matmul(rot, (model.body_inertia[body_ids] * local)[:, :, None])[:, :, 0]
     total = float(mass.sum())
     return BodySums(
         mass=total,
         com=(mass[:, None] * pos).sum(axis=0) / total,
         momentum=(mass[:, None] * velocity).sum(axis=0),
-        angular_momentum=(mass[:, None] * np.cross(pos - point, velocity) + spin).sum(axis=0),
+        angular_momentum=(mass[:, None] * _cross(pos - point, velocity) + spin).sum(axis=0),
         kinetic_energy=0.5
         * float((mass * (velocity**2).sum(axis=1)).sum() + (omega * spin).sum()),
     )
