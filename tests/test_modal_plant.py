@@ -142,6 +142,27 @@ def test_rk4_energy_drift_is_its_analytic_dissipation(model: ModalModel) -> None
     assert measured == pytest.approx(predicted, rel=1e-4)
 
 
+def test_rk4_drift_of_a_first_mode_vibration_meets_1e_8_at_t_min_over_50(
+    model: ModalModel,
+) -> None:
+    """The issue's criterion as stated (dt = T_min/50, 100 first-mode periods), for a state
+    excited at the first mode: a Hann-windowed torque at omega_1 puts energy in mode 1 and
+    almost none in the top modes, whose RK4 dissipation (omega dt)^6/72 per step is what
+    breaks 1e-8 for the bang-bang state above."""
+    dt = _t_min(model) / 50
+    plant = ModalPlant(model, dt, "rk4")
+    omega_1 = float(model.omega[1])
+    n_drive = int(round(5 * 2 * math.pi / omega_1 / dt))  # five first-mode periods
+    for k in range(n_drive):
+        window = math.sin(math.pi * k / n_drive) ** 2
+        plant.step(U0 * window * math.sin(omega_1 * k * dt))
+    energies = model.modal_energies(plant.eta, plant.eta_dot)
+    assert energies[1] > 0.99 * energies[1:].sum() > 0  # a first-mode vibration
+    start = plant.total_energy
+    _free_run(plant, 100)
+    assert abs(plant.total_energy / start - 1) <= 1e-8
+
+
 def test_rk4_energy_drift_meets_1e_8_at_t_min_over_250(model: ModalModel) -> None:
     """Drift ~ N (omega dt)^6 ~ dt^5: T_min/250 gives ~2.7e-9 (T_min/200: 8.3e-9)."""
     plant = _excited(model, "rk4", _t_min(model) / 250)
