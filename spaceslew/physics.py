@@ -135,6 +135,11 @@ class _PlanarPhysics(Physics):
     def _reload_from_data(self, data: wrapper.MjData) -> None:
         super()._reload_from_data(data)
         self._springs = _Springs.of(self.model.ptr)
+        model = self.model.ptr
+        #: sensordata address of each named sensor, resolved once from its name
+        self._sensor_adr = {
+            model.sensor(i).name: int(model.sensor_adr[i]) for i in range(model.nsensor)
+        }
         self._setup()
 
     def _setup(self) -> None:
@@ -146,7 +151,8 @@ class _PlanarPhysics(Physics):
         return cls.from_model(wrapper.MjModel(model))
 
     def _sensor(self, name: str, index: int = 0) -> float:
-        return float(self.named.data.sensordata[name][index])
+        """Component ``index`` of the sensor called ``name`` (address cached by name)."""
+        return float(self.data.sensordata[self._sensor_adr[name] + index])
 
     def _bodies(self, ids: np.ndarray, point: np.ndarray) -> BodySums:
         return body_sums(self.model.ptr, self.data.ptr, ids, point)
@@ -171,6 +177,10 @@ class SpacecraftPhysics(_PlanarPhysics):
         self._structure = self._all[self._all != wheel]
         self._origin = np.zeros(3)
         self._inertia = rigid_inertia_z(model, self._structure, self._origin)
+        self._hub_dof = int(model.jnt_dofadr[model.joint("hub_hinge").id])
+        self._wheel_dof = int(model.jnt_dofadr[model.joint("wheel_spin").id])
+        self._wheel_spin_inertia = float(model.body_inertia[wheel][2])
+        self._momenta = np.zeros(model.nv)
         self._n_segments = sum(model.joint(j).name.startswith("app0_j") for j in range(model.njnt))
         tips = [
             model.site(s).id for s in range(model.nsite) if model.site(s).name.endswith("_tip")
@@ -254,7 +264,25 @@ class SpacecraftPhysics(_PlanarPhysics):
         return self._bodies(self._structure, self._origin)
 
     def elastic_energy(self) -> float:
-        """J, springs + structure kinetic energy - ``H_s^2 / (2 I_total)``."""
+        """J, springs + structure kinetic energy - ``H_s^2 / (2 I_total)``.
+
+        Computed from MuJoCo's own energies and generalised momenta ``p = M q_dot``
+        (one ``mj_mulM``; this runs at every control step): the hub hinge rotates every
+        body rigidly about the axis, so ``p_hub`` is the total angular momentum about it,
+        and ``p_wheel = I_w omega_wheel`` the wheel's spin momentum. The wheel sits on the
+        axis, so the structure's kinetic energy is the total minus ``p_wheel^2/(2 I_w)``
+        and ``H_s = p_hub - p_wheel``. :meth:`elastic_energy_from_bodies` sums the same
+        quantity body by body; the tests hold the two equal.
+        """
+        mujoco.mj_mulM(self.model.ptr, self.data.ptr, self._momenta, self.data.qvel)
+        p_hub, p_wheel = self._momenta[self._hub_dof], self._momenta[self._wheel_dof]
+        potential, kinetic = self.data.energy
+        structure_kinetic = kinetic - p_wheel**2 / (2.0 * self._wheel_spin_inertia)
+        rigid = (p_hub - p_wheel) ** 2 / (2.0 * self._inertia)
+        return float(potential + structure_kinetic - rigid)
+
+    def elastic_energy_from_bodies(self) -> float:
+        """J, the same as :meth:`elastic_energy`, summed over the structure's bodies."""
         sums = self.structure()
         rigid = sums.angular_momentum[2] ** 2 / (2.0 * self._inertia)
         return self.strain_energy() + sums.kinetic_energy - rigid

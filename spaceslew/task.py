@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from dm_control.rl import control
 from dm_control.suite import base
-from dm_control.utils import containers, rewards
+from dm_control.utils import containers
 
 from spaceslew.control.base import Target
 from spaceslew.errors import ParameterError, require_finite, require_positive
@@ -103,17 +103,23 @@ class SlewTask(base.Task):
         target_angle, target_rate, _ = self._target.state(physics.time())
         error_deg = math.degrees(physics.hub_angle() - target_angle)
         rate_deg = math.degrees(physics.hub_rate() - target_rate)
-        on_target = rewards.tolerance(
-            error_deg,
-            bounds=(-SETTLE_ANGLE_TOL_DEG, SETTLE_ANGLE_TOL_DEG),
-            margin=_REWARD_MARGIN_DEG,
-        )
-        still = rewards.tolerance(
-            rate_deg,
-            bounds=(-SETTLE_RATE_TOL_DEG_S, SETTLE_RATE_TOL_DEG_S),
-            margin=_REWARD_MARGIN_DEG,
-        )
-        return float(on_target * still)
+        on_target = tolerance(error_deg, SETTLE_ANGLE_TOL_DEG, _REWARD_MARGIN_DEG)
+        still = tolerance(rate_deg, SETTLE_RATE_TOL_DEG_S, _REWARD_MARGIN_DEG)
+        return on_target * still
+
+
+#: Gaussian fall-off of :func:`tolerance`: exp(-(d/margin)^2 * ln 10) is 0.1 at d = margin.
+_LN_VALUE_AT_MARGIN = math.log(0.1)
+
+
+def tolerance(x: float, bound: float, margin: float) -> float:
+    """1 for |x| <= bound, else a Gaussian of the distance d = |x| - bound that is 0.1 at
+    d = margin: the value of ``dm_control.utils.rewards.tolerance(x, (-bound, bound),
+    margin, sigmoid="gaussian")``, in scalar float arithmetic (it runs every step)."""
+    distance = abs(x) - bound
+    if distance <= 0.0:
+        return 1.0
+    return math.exp(_LN_VALUE_AT_MARGIN * (distance / margin) ** 2)
 
 
 def make_environment(

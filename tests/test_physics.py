@@ -11,7 +11,7 @@ import pytest
 
 from spaceslew import mjcf
 from spaceslew.linearize import antisymmetric_modes, mode_qpos
-from spaceslew.params import DEFAULT_SPACECRAFT
+from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 from spaceslew.physics import SpacecraftPhysics
 
 TIP_MASS = dataclasses.replace(DEFAULT_SPACECRAFT, tip_mass=0.5)
@@ -208,3 +208,20 @@ def test_every_variant_steps_2s_under_random_control(params, n: int) -> None:
     assert np.all(physics.data.warning.number == 0)
     assert np.all(np.isfinite(physics.data.qpos)) and np.all(np.isfinite(physics.data.qvel))
     assert abs(physics.structure().angular_momentum[2]) > 1e-3
+
+
+@pytest.mark.parametrize("tip_mass", [0.0, 0.5])
+def test_fast_elastic_energy_equals_the_body_by_body_sum(tip_mass: float) -> None:
+    """The per-step path (MuJoCo energies and generalised momenta) and the body sums are
+    two computations of one definition: they agree through a bang-bang slew."""
+    physics = SpacecraftPhysics.for_control_period(SpacecraftParams(tip_mass=tip_mass), 1e-3, 10)
+    with physics.reset_context():
+        physics.set_rigid_state(-0.3, 0.0)
+    peak = 0.0
+    for k in range(2000):
+        physics.set_control([5.0 if k < 1000 else -5.0])
+        physics.step(round(1e-3 / physics.timestep()))
+        fast, summed = physics.elastic_energy(), physics.elastic_energy_from_bodies()
+        peak = max(peak, summed)
+        assert fast == pytest.approx(summed, rel=1e-8, abs=1e-12 * peak)
+    assert peak > 1e-3  # the slew did bend the appendages

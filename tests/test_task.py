@@ -107,3 +107,13 @@ def test_the_registry_holds_the_single_body_tasks():
 def test_unknown_task_lists_the_available_ones():
     with pytest.raises(ParameterError, match="available tasks"):
         load("spin_forever")
+
+
+@pytest.mark.parametrize("x", [-7.3, -5.05, -0.05, 0.0, 0.03, 0.051, 1.0, 5.05, 12.0])
+def test_scalar_tolerance_is_dm_controls_gaussian_tolerance(x):
+    from dm_control.utils import rewards
+
+    from spaceslew.task import tolerance
+
+    expected = rewards.tolerance(x, bounds=(-0.05, 0.05), margin=5.0, sigmoid="gaussian")
+    assert tolerance(x, 0.05, 5.0) == pytest.approx(float(expected), rel=1e-12, abs=1e-300)
