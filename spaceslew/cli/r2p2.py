@@ -12,13 +12,11 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 from typing import Any
 
 from spaceslew.cli.common import finite_float, positive_int
-from spaceslew.cli.slew import add_smooth_options, report
+from spaceslew.cli.slew import add_smooth_options, check_output_flags, finish
 from spaceslew.control.multibody import SCENARIOS
-from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
 from spaceslew.r2p2_simulate import DEFAULT_ANGLE_DEG, PLANTS, R2P2Scenario, default_settings
 from spaceslew.scenario import DEFAULT_CONTROL_DT
@@ -109,18 +107,8 @@ def scenario_from_args(args: argparse.Namespace) -> R2P2Scenario:
 
 def run_command(args: argparse.Namespace) -> int:
     from spaceslew.r2p2_simulate import run
-    from spaceslew.results import save_result
 
-    if args.rerun and not args.out:
-        raise ParameterError("--rerun writes DIR/replay.rrd: give --out DIR too")
+    check_output_flags(args)
     result = run(scenario_from_args(args))
-    if args.out:
-        out = Path(args.out)
-        save_result(result, out)
-        if args.rerun:
-            from spaceslew.r2p2_replay import write_r2p2_replay
-            from spaceslew.replay import REPLAY_FILE
-
-            write_r2p2_replay(result, out / REPLAY_FILE)
-    report(result, args.json)
+    finish(result, args)
     return 0

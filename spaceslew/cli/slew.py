@@ -165,21 +165,28 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 def run_command(args: argparse.Namespace) -> int:
     from spaceslew.simulate import run
 
-    if args.rerun and not args.out:
-        raise ParameterError("--rerun writes DIR/replay.rrd: give --out DIR too")
+    check_output_flags(args)
     result = run(scenario_from_args(args))
-    if args.out:
-        write_outputs(result, Path(args.out), args.rerun)
-    report(result, args.json)
+    finish(result, args)
     return 0
 
 
-def write_outputs(result: SlewResult, out: Path, with_replay: bool) -> None:
-    save_result(result, out)
-    if with_replay:
-        from spaceslew.replay import REPLAY_FILE, write_replay
+def check_output_flags(args: argparse.Namespace) -> None:
+    """Refuse --rerun without --out before anything runs."""
+    if args.rerun and not args.out:
+        raise ParameterError("--rerun writes DIR/replay.rrd: give --out DIR too")
 
-        write_replay(result, out / REPLAY_FILE)
+
+def finish(result: SlewResult, args: argparse.Namespace) -> None:
+    """Save the completed run to --out (with its replay if --rerun), then report it."""
+    if args.out:
+        out = Path(args.out)
+        save_result(result, out)
+        if args.rerun:
+            from spaceslew.replay import REPLAY_FILE, write_replay
+
+            write_replay(result, out / REPLAY_FILE)  # dispatches two-body results
+    report(result, args.json)
 
 
 def report(result: SlewResult, as_json: bool) -> None:
