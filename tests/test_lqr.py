@@ -213,3 +213,46 @@ def test_controller_identity_and_privileged_measurement(design):
 def test_bad_settings_are_refused(build, value):
     with pytest.raises(ParameterError, match=value):
         build()
+
+
+def test_bisected_horizon_limits_the_applied_torque_for_an_accelerating_target():
+    """The error state's torque is measured from I a_target: the horizon must make the
+    applied torque (that plus I a_target), not the error torque, just reach u0. Checked
+    on the controller's own unclipped torque state through a closed-loop run."""
+    from spaceslew.control.base import Target as _Target
+    from spaceslew.laws import build_controller
+    from spaceslew.plants import ModalReferencePlant
+    from spaceslew.simulate import slew
+
+    u0, inertia = DEFAULT_SPACECRAFT.max_torque, DEFAULT_SPACECRAFT.total_inertia
+    target = _Target(acceleration=0.5 * u0 / inertia)  # holding it takes u0 / 2
+    controller = build_controller("lqr-modal", DEFAULT_SPACECRAFT)
+    plant = ModalReferencePlant(DEFAULT_SPACECRAFT, target, -math.radians(15), 0.0, 1e-3)
+    internal = []
+
+    def recording(t, measurement):
+        torque = controller(t, measurement)
+        internal.append(controller.internal_torque[0])
+        return torque
+
+    slew(plant, _Recorder(controller, recording), target, 5.0)
+    peak = max(abs(u) for u in internal)
+    assert u0 * (1 - 0.02) <= peak <= u0 * (1 + 1e-3), peak
+
+
+class _Recorder:
+    """A controller that forwards to another and records through ``call``."""
+
+    def __init__(self, inner, call):
+        self._inner, self._call = inner, call
+        self.name = inner.name
+        self.needs_modal_state = getattr(inner, "needs_modal_state", False)
+
+    def plan(self, t0, measurement, target):
+        self._inner.plan(t0, measurement, target)
+
+    def __call__(self, t, measurement):
+        return self._call(t, measurement)
+
+    def settings(self):
+        return self._inner.settings()

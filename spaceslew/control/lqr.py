@@ -463,16 +463,26 @@ def horizon_for_peak(
     guess: float,
     weights: LQRWeights = DEFAULT_WEIGHTS,
     tol: float = DEFAULT_BISECT_TOL,
+    reference_torque: float = 0.0,
 ) -> float:
-    """s, bisection on the horizon from state ``x0`` (``guess`` > 0 s starts the bracket)."""
+    """s, bisection on the horizon from state ``x0`` (``guess`` > 0 s starts the bracket)
+    so that the applied torque ``reference_torque + u_error(t)`` (N*m; the error state's
+    torque is measured from the torque that holds the target, ``I a_target``) just
+    reaches u0."""
     if not 0.0 < tol < 1.0:
         raise ParameterError(f"tol must satisfy 0 < tol < 1, got {tol!r}")
-    if not np.any(x0) or guess <= 0.0:
+    if not np.any(x0):
         raise ParameterError(f"nothing to slew: initial error state {x0.tolist()} is zero")
+    if guess <= 0.0:
+        raise ParameterError(
+            f"horizon guess must be > 0 s, got {guess!r} (the rigid-body error is zero: "
+            "give the LQR a fixed horizon to damp a vibrating structure on target)"
+        )
     u0 = design.max_torque
 
     def peak(horizon: float) -> float:
-        return open_loop(design, x0, horizon, weights).peak_torque
+        torque = open_loop(design, x0, horizon, weights).torque
+        return float(np.max(np.abs(torque + reference_torque)))
 
     low, high = _bracket(peak, guess, u0)
     peak_high = peak(high)
@@ -575,8 +585,11 @@ class TerminalLQRModal:
                 measurement.rate - rate,
                 self.design.inertia,
                 self.design.max_torque,
+                target=self.design.inertia * target.acceleration,
             )
-            self.horizon = horizon_for_peak(self.design, x0, guess, self.weights, self.bisect_tol)
+            self.horizon = horizon_for_peak(
+                self.design, x0, guess, self.weights, self.bisect_tol, self._u_ref
+            )
         self._solver = solver_for(self.design, self.horizon, self.weights)
         self._gain = self._solver.steady_gain()
 
