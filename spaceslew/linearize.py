@@ -17,12 +17,12 @@ import numpy as np
 import scipy.linalg
 
 from spaceslew.errors import ParameterError, require_int
-from spaceslew.params import R2P2Params, SpacecraftParams
+from spaceslew.params import SpacecraftParams
+from spaceslew.r2p2_dynamics import INPUTS as R2P2_INPUTS
 
 #: |omega^2| below this fraction of the largest one counts as a zero (rigid) mode.
 _ZERO_MODE_TOL = 1e-10
 #: Actuator order of the R2P2 rigid acceleration map (inputs F_y, U_A, U_B).
-R2P2_INPUTS = ("F_y", "U_A", "U_B")
 
 
 def rest_data(model: mujoco.MjModel) -> mujoco.MjData:
@@ -187,14 +187,6 @@ def r2p2_rigid_acceleration_map(model: mujoco.MjModel) -> np.ndarray:
     row = {d: i for i, d in enumerate(rigid)}
     theta_a, phi, lateral = (row[_dof(model, n)] for n in ("a_theta", "gimbal_phi", "gimbal_y"))
     return np.vstack([qacc[theta_a] + qacc[phi], qacc[phi], qacc[lateral]])
-
-
-def r2p2_model_rigid_map(params: R2P2Params, n_segments: int | None = None) -> np.ndarray:
-    """:func:`r2p2_rigid_acceleration_map` of the R2P2 model built from ``params``."""
-    from spaceslew import mjcf  # local: see mujoco_frequencies_hz
-
-    n = mjcf.R2P2_DEFAULT_N_SEGMENTS if n_segments is None else n_segments
-    return r2p2_rigid_acceleration_map(mjcf.r2p2_model(params, n_segments=n))
 
 
 def mode_qpos(

@@ -77,8 +77,6 @@ COORDINATES = ("x_a", "y_a", "theta_a", "y", "phi")
 X_A, Y_A, THETA_A, LATERAL, PHI = range(5)
 #: Inputs (N, N*m, N*m), in the order of eq (49).
 INPUTS = ("F_y", "U_A", "U_B")
-#: Rows of the eq (49) map: theta_B_ddot, phi_ddot, Y_ddot (rad/s^2, rad/s^2, m/s^2).
-MAP_OUTPUTS = ("theta_b", "phi", "y")
 
 Vector = NDArray[np.float64]
 #: A closed-loop policy: (t s, q, q_dot) -> inputs (F_y, U_A, U_B).

@@ -24,6 +24,7 @@ import math
 import mujoco
 
 from spaceslew.errors import ParameterError, TimestepError, require_positive
+from spaceslew.modal_plant import RK4_STABILITY_LIMIT
 
 #: MuJoCo integrators accepted by the builders, by their MJCF names.
 INTEGRATORS: dict[str, mujoco.mjtIntegrator] = {
@@ -34,7 +35,7 @@ INTEGRATORS: dict[str, mujoco.mjtIntegrator] = {
 }
 #: Largest stable ``omega * dt`` of each integrator for an undamped oscillator.
 STABILITY_LIMIT: dict[str, float] = {
-    "RK4": 2.0 * math.sqrt(2.0),
+    "RK4": RK4_STABILITY_LIMIT,  # 2 sqrt(2): the RK4 region's reach on the imaginary axis
     "implicitfast": 2.0,
     "implicit": 2.0,
     "Euler": 2.0,

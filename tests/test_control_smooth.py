@@ -92,12 +92,14 @@ def _planned(**kwargs) -> SmoothSlew:
 def test_torque_never_exceeds_u0(
     T1, alpha, beta, phi, unit, accel_fraction, feedforward, t, e, e_dot
 ):
-    """|u| <= u0 for any state, setting and reachable target (law (44), and (20))."""
+    """|u| <= u0 for any state, setting and reachable target (law (44), and (20)): the
+    law itself, before the output clamp that only removes a rounding ulp."""
     controller = SmoothSlew(INERTIA, U0, T1, alpha, beta, phi, unit, feedforward)
     target = Target(acceleration=accel_fraction * U0 / INERTIA)
     controller.plan(0.0, Measurement(SLEW, 0.0), target)
     angle, rate, _ = target.state(t)
-    assert abs(controller(t, Measurement(angle + e, rate + e_dot))) <= U0
+    e, e_dot = controller.error(t, Measurement(angle + e, rate + e_dot))
+    assert abs(controller.law_torque(t, e, e_dot)) <= U0 * (1.0 + 1e-14)
 
 
 @settings(max_examples=30, deadline=None)

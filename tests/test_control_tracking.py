@@ -221,3 +221,12 @@ def test_unreachable_target_is_refused_at_plan(accel: float) -> None:
     controller = SmoothSlew(INERTIA, U0)
     with pytest.raises(UnreachableTargetError, match=f"{accel!r} rad/s"):
         controller.plan(0.0, Measurement(0.0, 0.0), Target(acceleration=accel))
+
+
+@pytest.mark.parametrize("target", [5.0, -6.0])
+def test_steady_state_error_refuses_an_unreachable_target(target):
+    from spaceslew.control.tracking import steady_state_error
+    from spaceslew.errors import UnreachableTargetError
+
+    with pytest.raises(UnreachableTargetError, match="u0 = 5.0"):
+        steady_state_error(0.9, target, 5.0)

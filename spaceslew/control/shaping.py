@@ -35,7 +35,7 @@ Shapers (own derivations; ``K = exp(-zeta pi / sqrt(1 - zeta^2))``, half period
   exactly ``V`` at the design frequency, with zero slope there (a local maximum), and
   exactly zero at one frequency below and one above it. Undamped, the symmetric
   sequence ``t = (0, T/2, T)``, ``A = ((1+V)/4, (1-V)/2, (1+V)/4)`` (``T = 2 pi/omega``)
-  satisfies this in closed form (``Z = e^{-i x}[(1+V)/2 cos x - (1-V)/2]``,
+  satisfies this in closed form (``Z = e^{-i x}[(1+V)/2 cos x + (1-V)/2]``,
   ``x = omega T/2``). Damped, the seven conditions (sum, value, slope, two complex zeros)
   on the seven unknowns (three amplitudes, two times, two zero frequencies) are solved
   by Newton's method, continued in ``zeta`` from the undamped solution.

@@ -249,7 +249,12 @@ class SmoothSlew(ErrorFeedback):
         return 2.0 * self.inertia / rate_gain if rate_gain > 0.0 else math.inf
 
     def _torque(self, tau: float, e: float, e_dot: float) -> float:
-        """Eqs (12), (21), (44): plain float maths, no allocation (called every step)."""
+        u0 = self.max_torque
+        return min(max(self.law_torque(tau, e, e_dot), -u0), u0)  # removes a rounding ulp
+
+    def law_torque(self, tau: float, e: float, e_dot: float) -> float:
+        """N*m, eqs (12), (21), (44) before the output's ulp clamp, at ``tau = t - t0`` (s)
+        and error ``(e, e_dot)`` (rad, rad/s): plain float maths (called every step)."""
         m = _multiplier(tau, self.T1)
         k = self._scale
         s = _line(k * e, k * e_dot, self._half_line, self._beta_gain, self.phi)
@@ -257,5 +262,4 @@ class SmoothSlew(ErrorFeedback):
         if not self.feedforward:
             return -self.max_torque * smoothed * m
         a, u0 = self.target_torque, self.max_torque
-        u = (a - (u0 + (a if s >= 0.0 else -a)) * smoothed) * m
-        return min(max(u, -u0), u0)  # |u| < u0 exactly; this only removes a rounding ulp
+        return (a - (u0 + (a if s >= 0.0 else -a)) * smoothed) * m  # |u| <= u0 by (44)

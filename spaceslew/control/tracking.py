@@ -247,5 +247,10 @@ def steady_state_error(
     """
     require_in_unit_interval("alpha", alpha)
     require_positive("tanh_scale", tanh_scale)
+    if not abs(target) < require_positive("max_torque", max_torque):
+        raise UnreachableTargetError(
+            f"steady state needs |I a_target| < u0: got |{target!r}| N*m >= u0 = "
+            f"{max_torque!r} N*m"
+        )
     ratio = (max_torque - target) / (max_torque + target)
     return 0.5 * (1.0 - alpha) * math.log(ratio) / tanh_scale
