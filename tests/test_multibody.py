@@ -169,9 +169,11 @@ def run_slew(scenario, y0=0.0, duration=12.0, dt=0.005, linear=False, carriage=0
     commands = []
 
     def policy(t, q, q_dot):
-        command = controller(t, TwoBodyMeasurement.from_state(q, q_dot))
-        commands.append(command)
-        return command.map_inputs()
+        measurement = TwoBodyMeasurement.from_state(q, q_dot)
+        # record the law's command before the controller's safety clip, so the limit
+        # checks below test the law, not the clip
+        commands.append(Actuators.from_map_inputs(controller.law_command(t, measurement)))
+        return controller(t, measurement).map_inputs()
 
     t, states, _ = simulate(model, policy, q0, np.zeros(5), duration, dt, linear=linear)
     return t, states, np.array(commands), controller

@@ -312,12 +312,17 @@ class TwoBodySlew:
         self._law.plan(t0, self._body_b(measurement), target)
 
     def __call__(self, t: float, measurement: TwoBodyMeasurement) -> Actuators:
-        """The command (U_A N*m, U_B N*m, F_y N) at time ``t`` s."""
+        """The command (U_A N*m, U_B N*m, F_y N) at time ``t`` s, within the physical
+        limits (the clip acts only if the damping term pushes past them)."""
+        bound = physical_limits(self.params).map_inputs()
+        return Actuators.from_map_inputs(np.clip(self.law_command(t, measurement), -bound, bound))
+
+    def law_command(self, t: float, measurement: TwoBodyMeasurement) -> np.ndarray:
+        """(F_y, U_A, U_B) in eq (49)'s order: the smooth profile scaled by the derived
+        limits plus the lateral damping (57), before any clipping."""
         u = self._law(t, self._body_b(measurement))
         d = lateral_damping(measurement.y, measurement.y_rate, self.omega_n, self.zeta)
-        command = self.limits.map_inputs() * (u / self._u0) + self._per_unit_damping * d
-        bound = physical_limits(self.params).map_inputs()
-        return Actuators.from_map_inputs(np.clip(command, -bound, bound))
+        return self.limits.map_inputs() * (u / self._u0) + self._per_unit_damping * d
 
     def settings(self) -> dict[str, float | str | bool]:
         """Every setting, flat and JSON-serialisable; the smooth law's prefixed ``smooth_``."""
