@@ -112,6 +112,19 @@ class RigidPiece:
         return self.end - self.start
 
 
+#: Most segments per appendage a model may have: stepping cost grows about as N^3 and
+#: the timestep as 1/N^2 (N = 40 already runs ~2.3 s per simulated second).
+MAX_N_SEGMENTS = 200
+
+
+def checked_segments(n_segments: object) -> int:
+    """``n_segments`` if it is an integer in [1, MAX_N_SEGMENTS]."""
+    n = require_int("n_segments", n_segments, minimum=1)
+    if n > MAX_N_SEGMENTS:
+        raise ParameterError(f"n_segments must be <= {MAX_N_SEGMENTS}, got {n}")
+    return n
+
+
 def element_layout(length: float, n_segments: int) -> list[RigidPiece]:
     """The rigid pieces of the rigid-finite-element chain (derivation step 2).
 
@@ -122,7 +135,7 @@ def element_layout(length: float, n_segments: int) -> list[RigidPiece]:
     Raises:
         ParameterError: if ``n_segments < 1`` or ``length <= 0``.
     """
-    n = require_int("n_segments", n_segments, minimum=1)
+    n = checked_segments(n_segments)
     h = require_positive("length", length) / n
     bounds = [0.0] + [(j + 0.5) * h for j in range(n)] + [length]
     return [
@@ -138,7 +151,7 @@ def spring_stiffness(beam: Beam, n_segments: int) -> float:
     sections by ``m h / EI`` relative to each other: the spring at its centre with
     ``k = EI/h`` gives the same relative rotation.
     """
-    n = require_int("n_segments", n_segments, minimum=1)
+    n = checked_segments(n_segments)
     return beam.flexural_rigidity * n / beam.length
 
 
@@ -357,7 +370,7 @@ def stiffness_calibration(params: SpacecraftParams, n_segments: int) -> float:
     """The factor ``c_N = (f_1 / f_1^RFE)^2`` that makes the first antisymmetric frequency
     of the chain model exact (module docstring)."""
     _check_params(params, SpacecraftParams)
-    require_int("n_segments", n_segments, minimum=1)
+    checked_segments(n_segments)
     model = _spacecraft_spec(params, n_segments, None, DEFAULT_INTEGRATOR, 1.0).compile()
     omega, _ = antisymmetric_modes(model, params.n_appendages, n_segments)
     exact = 2.0 * math.pi * float(exact_frequencies_hz(params, 1)[0])
@@ -387,7 +400,7 @@ def spacecraft_spec(
         TimestepError: ``timestep`` above the integrator's stability limit.
     """
     _check_params(params, SpacecraftParams)
-    require_int("n_segments", n_segments, minimum=1)
+    checked_segments(n_segments)
     check_integrator(integrator)
     factor = stiffness_calibration(params, n_segments) if calibrated else 1.0
     return _spacecraft_spec(params, n_segments, timestep, integrator, factor)
@@ -477,7 +490,7 @@ def r2p2_spec(
         TimestepError: ``timestep`` above the integrator's stability limit.
     """
     _check_params(params, R2P2Params)
-    require_int("n_segments", n_segments, minimum=1)
+    checked_segments(n_segments)
     if params.n_appendages_b < 2:
         raise ParameterError(
             f"n_appendages_b must be >= 2 (equally spaced, so B's centroid is its centre of "

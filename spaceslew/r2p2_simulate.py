@@ -61,7 +61,7 @@ from spaceslew.results import (
     load_result,
 )
 from spaceslew.scenario import DEFAULT_CONTROL_DT, DURATION_FACTOR, DURATION_MARGIN_S
-from spaceslew.simulate import package_versions
+from spaceslew.simulate import control_steps, package_versions
 
 PLANTS = ("mujoco", "rigid")
 #: deg, default rest-to-rest slew of body B (the paper's Fig 8).
@@ -349,11 +349,7 @@ def slew(
     plant: TwoBodyPlant, controller: TwoBodySlew, target_angle: float, duration: float
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Run the closed loop for ``duration`` s; return the series and the coordinates."""
-    n_steps = round(duration / plant.control_dt)
-    if n_steps < 1:
-        raise ParameterError(
-            f"duration {duration} s is shorter than one control period {plant.control_dt} s"
-        )
+    n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in (*SERIES, *EXTRA_SERIES)}
     measurement = plant.reset()
     controller.plan(plant.time(), measurement, target_angle)

@@ -31,6 +31,25 @@ from spaceslew.results import SERIES, SlewResult
 from spaceslew.rotating_modal import RotatingReferencePlant
 from spaceslew.scenario import DURATION_FACTOR, DURATION_MARGIN_S, Scenario
 
+#: Most control steps one run may take (a result holds every sample in memory:
+#: 2e6 steps at 1 kHz is 2000 s of simulated time, ~1.4 GB of qpos at 20 segments).
+MAX_CONTROL_STEPS = 2_000_000
+
+
+def control_steps(duration: float, control_dt: float) -> int:
+    """Control steps of a run of ``duration`` s at period ``control_dt`` s (validated)."""
+    n_steps = round(duration / control_dt)
+    if n_steps < 1:
+        raise ParameterError(
+            f"duration {duration} s is shorter than one control period {control_dt} s"
+        )
+    if n_steps > MAX_CONTROL_STEPS:
+        raise ParameterError(
+            f"duration {duration} s at control period {control_dt} s is {n_steps} steps; "
+            f"at most {MAX_CONTROL_STEPS} are allowed (shorten the run or coarsen the period)"
+        )
+    return n_steps
+
 
 def slew(
     plant: Plant,
@@ -44,11 +63,7 @@ def slew(
     ``modal_basis``: the modes in which a controller that ``needs_modal_state`` gets the
     plant's modal coordinates (default: the plant's own spacecraft's modal model).
     """
-    n_steps = round(duration / plant.control_dt)
-    if n_steps < 1:
-        raise ParameterError(
-            f"duration {duration} s is shorter than one control period {plant.control_dt} s"
-        )
+    n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in SERIES}
     with_modes = bool(getattr(controller, "needs_modal_state", False))
 

@@ -39,6 +39,9 @@ from spaceslew.scenario import FIG3_SETTINGS, FIG4_SETTINGS, Scenario, fig6_trac
 
 #: J, energies below this are not compared (issue 5).
 ENERGY_FLOOR_J = 1e-9
+#: s, the Fig 6 case's run: its tracking error slides in with a ~9 s time constant after
+#: the interception, so it settles (0.05 deg, 0.05 deg/s) only at ~33 s.
+FIG6_DURATION_S = 40.0
 #: The flexible modes whose frequencies are compared.
 N_FREQUENCIES_COMPARED = 3
 
@@ -96,10 +99,12 @@ class ValidationReport:
                 {
                     "case": c.case,
                     "quantity": c.quantity,
-                    "value": c.value,
+                    "reference": c.reference,
+                    "value": c.value if math.isfinite(c.value) else None,
                     "threshold": c.threshold,
                     "unit": c.unit,
                     "passed": c.passed,
+                    "counted": c.counted,
                 }
                 for c in self.checks
             ],
@@ -111,7 +116,9 @@ def validation_cases(duration_s: float | None = None) -> dict[str, Scenario]:
     return {
         "fig3": rest_to_rest(15.0, settings=dict(FIG3_SETTINGS), duration=duration_s),
         "fig4": rest_to_rest(15.0, settings=dict(FIG4_SETTINGS), duration=duration_s),
-        "fig6": fig6_tracking(settings=dict(FIG3_SETTINGS), duration=duration_s),
+        "fig6": fig6_tracking(
+            settings=dict(FIG3_SETTINGS), duration=duration_s or FIG6_DURATION_S
+        ),
     }
 
 
@@ -142,10 +149,9 @@ def compare_runs(
 
 
 def settle_time_gap(first: SlewResult, second: SlewResult) -> float:
-    """s, |settle_1 - settle_2|; 0 when neither run settles (they agree), inf when one does."""
+    """s, |settle_1 - settle_2|; inf when either run never settles (nothing to compare:
+    a case must be long enough to settle on both plants)."""
     settle = [r.metrics()["settle_time"] for r in (first, second)]
-    if settle[0] is None and settle[1] is None:
-        return 0.0
     if settle[0] is None or settle[1] is None:
         return math.inf
     return abs(float(settle[0]) - float(settle[1]))

@@ -3,16 +3,20 @@
 Each subcommand lives in its own module of this package and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` (args -> exit status).
 Every :class:`~spaceslew.errors.ParameterError` becomes one line on stderr and exit
-status 2; argparse usage errors also exit 2.
+status 2, as do argparse usage errors, unreadable or unwritable files, and inputs beyond
+what the numerics can handle; a diverging simulation exits 1.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 from typing import NoReturn
+
+import numpy as np
 
 from spaceslew.errors import ParameterError, SimulationError
 
@@ -59,6 +63,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SimulationError as exc:
         print(f"spaceslew {args.command}: simulation failed: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # stdout closed early (e.g. piped into head)
+        return 0
+    except OSError as exc:  # a file that cannot be read or written
+        print(f"spaceslew {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+        # Input that passed every check but is still outside what the numerics can do
+        # (overflow, a singular design): one line, not a traceback. SPACESLEW_DEBUG=1
+        # re-raises for a developer.
+        if os.environ.get("SPACESLEW_DEBUG"):
+            raise
+        print(
+            f"spaceslew {args.command}: error: input outside the numerically valid range "
+            f"({type(exc).__name__}: {exc})",
+            file=sys.stderr,
+        )
+        return 2
     return status
 
 

@@ -20,6 +20,7 @@ from spaceslew.cli.common import (
     add_parallel_options,
     add_spacecraft_option,
     finite_float,
+    output_dir,
     print_json,
     spacecraft_from_args,
 )
@@ -66,7 +67,11 @@ def register(subparsers: Any) -> None:
     add_parallel_options(parser)
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
     parser.add_argument(
-        "--out", metavar="DIR", default=None, help="save DIR/<law>/ per run and DIR/compare.json"
+        "--out",
+        type=output_dir,
+        metavar="DIR",
+        default=None,
+        help="save DIR/<law>/ per run and DIR/compare.json",
     )
     parser.set_defaults(func=run_command)
 

@@ -10,7 +10,12 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from spaceslew.cli.common import add_spacecraft_option, positive_int, spacecraft_from_args
+from spaceslew.cli.common import (
+    add_spacecraft_option,
+    output_dir,
+    positive_int,
+    spacecraft_from_args,
+)
 from spaceslew.scenario import PLANTS
 
 
@@ -18,7 +23,9 @@ def register(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "figures", help="reproduce the paper's figures", description=__doc__
     )
-    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    parser.add_argument(
+        "--out", type=output_dir, required=True, metavar="DIR", help="output directory"
+    )
     parser.add_argument(
         "--plant", choices=PLANTS, default="mujoco", help="plant of every run (default mujoco)"
     )

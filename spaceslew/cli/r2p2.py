@@ -14,7 +14,7 @@ import argparse
 import math
 from typing import Any
 
-from spaceslew.cli.common import finite_float, positive_int
+from spaceslew.cli.common import finite_float, output_dir, positive_int
 from spaceslew.cli.slew import add_smooth_options, check_output_flags, finish
 from spaceslew.control.multibody import SCENARIOS
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
@@ -75,7 +75,11 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--control-dt", type=finite_float, default=DEFAULT_CONTROL_DT, metavar="S")
     parser.add_argument(
-        "--out", metavar="DIR", default=None, help="write result.npz and summary.json here"
+        "--out",
+        type=output_dir,
+        metavar="DIR",
+        default=None,
+        help="write result.npz and summary.json here",
     )
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument(

@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from spaceslew.cli.common import finite_float
+from spaceslew.cli.common import finite_float, output_file
 
 
 def register(subparsers: Any) -> None:
@@ -22,6 +22,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "-o",
         "--out",
+        type=output_file,
         metavar="OUT.rrd",
         default=None,
         help="file to write (default: replay.rrd beside the result)",

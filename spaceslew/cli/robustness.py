@@ -18,6 +18,8 @@ from spaceslew.cli.common import (
     add_parallel_options,
     add_spacecraft_option,
     finite_float,
+    non_negative_int,
+    output_dir,
     positive_int,
     print_json,
     spacecraft_from_args,
@@ -44,7 +46,7 @@ def register(subparsers: Any) -> None:
     sampling = parser.add_mutually_exclusive_group()
     sampling.add_argument("--samples", type=positive_int, default=DEFAULT_SAMPLES)
     sampling.add_argument("--grid", action="store_true", help="the 27-plant grid instead")
-    parser.add_argument("--seed", type=int, default=0, help="Monte Carlo seed")
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="Monte Carlo seed")
     parser.add_argument("--laws", nargs="+", default=list(DEFAULT_LAWS), metavar="LABEL")
     parser.add_argument(
         "--tuned", metavar="FILE.toml", default=None, help="smooth-tuned settings file"
@@ -52,7 +54,9 @@ def register(subparsers: Any) -> None:
     add_discretisation_options(parser)
     add_parallel_options(parser)
     parser.add_argument("--json", action="store_true", help="print the study as JSON")
-    parser.add_argument("--out", metavar="DIR", default=None, help=f"write DIR/{RESULT_FILE}")
+    parser.add_argument(
+        "--out", type=output_dir, metavar="DIR", default=None, help=f"write DIR/{RESULT_FILE}"
+    )
     parser.set_defaults(func=run_command)
 
 

@@ -12,6 +12,7 @@ from spaceslew.cli.common import (
     add_discretisation_options,
     add_spacecraft_option,
     finite_float,
+    output_dir,
     print_json,
     spacecraft_from_args,
 )
@@ -59,6 +60,7 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--out",
+        type=output_dir,
         metavar="DIR",
         default=None,
         help="write result.npz and summary.json here (only if the run completes)",
@@ -180,12 +182,14 @@ def check_output_flags(args: argparse.Namespace) -> None:
 def finish(result: SlewResult, args: argparse.Namespace) -> None:
     """Save the completed run to --out (with its replay if --rerun), then report it."""
     if args.out:
+        from spaceslew.replay import REPLAY_FILE, write_replay
+
         out = Path(args.out)
         save_result(result, out)
         if args.rerun:
-            from spaceslew.replay import REPLAY_FILE, write_replay
-
             write_replay(result, out / REPLAY_FILE)  # dispatches two-body results
+        else:
+            (out / REPLAY_FILE).unlink(missing_ok=True)  # a replay of an earlier run
     report(result, args.json)
 
 

@@ -13,11 +13,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from spaceslew.atomic import staged_file
 from spaceslew.cli.common import (
     add_discretisation_options,
     add_parallel_options,
     add_spacecraft_option,
     finite_float,
+    non_negative_int,
+    output_file,
     positive_int,
     print_json,
     spacecraft_from_args,
@@ -51,7 +54,7 @@ def register(subparsers: Any) -> None:
         "--starts", type=int, default=tune.DEFAULT_STARTS, help="Nelder-Mead starts (0: none)"
     )
     parser.add_argument("--max-evals", type=positive_int, default=tune.DEFAULT_MAX_EVALS)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
     parser.add_argument("--search-plant", choices=PLANTS, default="modal")
     parser.add_argument(
         "--confirm-plant",
@@ -61,7 +64,7 @@ def register(subparsers: Any) -> None:
     )
     add_discretisation_options(parser)
     add_parallel_options(parser)
-    parser.add_argument("--out", metavar="FILE.toml", default=DEFAULT_OUT)
+    parser.add_argument("--out", type=output_file, metavar="FILE.toml", default=DEFAULT_OUT)
     parser.add_argument("--json", action="store_true", help="print the outcome as JSON")
     parser.set_defaults(func=run_command)
 
@@ -92,8 +95,8 @@ def run_command(args: argparse.Namespace) -> int:
     )
     text = settings_toml("smooth", result.settings) + _verdict(result) + "\n"
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
+    with staged_file(out) as temporary:
+        temporary.write_text(text, encoding="utf-8")
     if args.json:
         print_json(result.as_dict() | {"out": str(out)})
         return 0
