@@ -34,6 +34,7 @@ from spaceslew.control.shaping import (
     first_mode_shaper,
 )
 from spaceslew.control.smooth import SmoothSlew
+from spaceslew.errors import require_int
 from spaceslew.laws import SMOOTH_SETTINGS, register
 from spaceslew.modal import build_modal_model
 from spaceslew.params import SpacecraftParams
@@ -52,7 +53,7 @@ def design_shaper_for(kind: str, design: SpacecraftParams, settings: Mapping[str
     """The ``kind`` shaper of the design spacecraft's first flexible mode(s)."""
     keys = shaper_keys(kind)
     options = {key: value for key, value in settings.items() if key in keys}
-    n_modes = int(options.pop("n_modes", 1))
+    n_modes = require_int("n_modes", options.pop("n_modes", 1), minimum=1)
     model = build_modal_model(design, n_modes=max(2, 1 + n_modes))
     return first_mode_shaper(model, kind, n_modes=n_modes, **options)
 

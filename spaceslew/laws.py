@@ -31,6 +31,11 @@ def law_names() -> list[str]:
     return sorted(_LAWS)
 
 
+def takes_smooth_settings(law: str) -> bool:
+    """Whether ``law`` is the smooth law or a variant of it (it takes its settings)."""
+    return law in _LAWS and SMOOTH_SETTINGS <= _LAWS[law][1]
+
+
 def build_controller(
     law: str,
     design: SpacecraftParams,

@@ -195,7 +195,12 @@ def load_result(path: str | Path) -> SlewResult:
             arrays = {key: data[key] for key in data.files}
     except (OSError, ValueError) as exc:
         raise ParameterError(f"cannot read result {str(npz)!r}: {exc}") from None
-    metadata = json.loads(str(arrays.pop("metadata_json")))
+    try:
+        metadata = json.loads(str(arrays.pop("metadata_json")))
+    except KeyError:
+        raise ParameterError(f"{str(npz)!r} is not a spaceslew result (no metadata)") from None
+    except json.JSONDecodeError as exc:
+        raise ParameterError(f"{str(npz)!r} has unreadable metadata: {exc}") from None
     coordinate_name = next((n for n in COORDINATE_NAMES if n in arrays), None)
     if coordinate_name is None:
         raise ParameterError(f"{str(npz)!r} holds no generalised coordinates {COORDINATE_NAMES}")

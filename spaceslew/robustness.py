@@ -98,6 +98,9 @@ def robustness_entries(
     unknown = [label for label in labels if label not in known]
     if unknown:
         raise ParameterError(f"unknown law(s) {unknown}; available: {sorted(known)}")
+    repeated = sorted({label for label in labels if list(labels).count(label) > 1})
+    if repeated:
+        raise ParameterError(f"law(s) {repeated} given more than once")
     return [known[label] for label in labels]
 
 

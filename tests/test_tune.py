@@ -53,16 +53,18 @@ def test_the_search_box_corners_are_its_bounds():
 
 
 def test_a_small_search_returns_a_winner_within_the_energy_bound():
-    result = tune(BASE, samples=2, starts=1, max_evals=3, confirm_plant=None, progress=False)
+    # A loose bound (0.1 of bang-bang's residual energy) and a run long enough to settle,
+    # so the small search has feasible candidates and the winner's choice is tested.
+    base = BASE.with_(duration=10.0)
+    result = tune(base, 0.1, samples=4, starts=1, max_evals=3, confirm_plant=None, progress=False)
     winner = result.winner
-    assert result.bound == pytest.approx(1e-3 * result.reference["residual_elastic_energy"])
-    assert len(result.candidates) >= 3  # 2 samples + the refinement's new points
-    if any(c.feasible(result.bound) for c in result.candidates):
-        assert winner.feasible(result.bound)
-        assert winner.settle_time == min(
-            c.settle_time for c in result.candidates if c.feasible(result.bound)
-        )
-    assert winner.settle_time is None or winner.settle_time > 0.99 * winner.metrics["t_rigid"]
+    assert result.bound == pytest.approx(0.1 * result.reference["residual_elastic_energy"])
+    assert len(result.candidates) >= 5  # 4 samples + the refinement's new points
+    feasible = [c for c in result.candidates if c.feasible(result.bound)]
+    assert feasible, [c.settle_time for c in result.candidates]
+    assert winner.feasible(result.bound)
+    assert winner.settle_time == min(c.settle_time for c in feasible)
+    assert winner.settle_time > 0.99 * winner.metrics["t_rigid"]  # no law beats eq (10)
 
 
 def test_cli_writes_settings_that_slew_reads(tmp_path, capsys):

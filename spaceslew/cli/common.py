@@ -24,6 +24,18 @@ def finite_float(text: str) -> float:
     return value
 
 
+def slew_angle(text: str) -> float:
+    """argparse type: a finite, non-zero slew angle in degrees."""
+    value = finite_float(text)
+    if value == 0.0:
+        raise argparse.ArgumentTypeError("expected a non-zero slew angle in degrees, got 0")
+    return value
+
+
+#: deg, the rest-to-rest slew of the paper's Figs 3 and 4: the commands' default angle.
+DEFAULT_ANGLE_DEG = 15.0
+
+
 def positive_int(text: str) -> int:
     """argparse type: an integer >= 1."""
     try:

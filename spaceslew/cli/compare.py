@@ -11,24 +11,23 @@ The runs go in parallel over the machine's cores.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from typing import Any
 
 from spaceslew.cli.common import (
+    DEFAULT_ANGLE_DEG,
     add_discretisation_options,
     add_parallel_options,
     add_spacecraft_option,
     finite_float,
     output_dir,
     print_json,
+    slew_angle,
     spacecraft_from_args,
 )
 from spaceslew.errors import ParameterError
 from spaceslew.scenario import PLANTS, rest_to_rest
 from spaceslew.settings_file import load_settings
-
-DEFAULT_ANGLE_DEG = 15.0
 
 
 def register(subparsers: Any) -> None:
@@ -40,7 +39,7 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--angle",
-        type=finite_float,
+        type=slew_angle,
         default=DEFAULT_ANGLE_DEG,
         metavar="DEG",
         help="rest-to-rest slew angle",
@@ -93,8 +92,6 @@ def _entries(args: argparse.Namespace) -> list:
 def run_command(args: argparse.Namespace) -> int:
     from spaceslew.compare import compare, format_table, save_comparison
 
-    if not args.angle or not math.isfinite(args.angle):
-        raise ParameterError(f"--angle must be a non-zero number of degrees, got {args.angle}")
     entries = _entries(args)
     base = rest_to_rest(
         args.angle,

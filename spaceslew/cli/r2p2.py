@@ -15,13 +15,11 @@ import math
 from typing import Any
 
 from spaceslew.cli.common import finite_float, output_dir, positive_int
-from spaceslew.cli.slew import add_smooth_options, check_output_flags, finish
+from spaceslew.cli.slew import SMOOTH_FLAGS, add_smooth_options, check_output_flags, finish
 from spaceslew.control.multibody import SCENARIOS
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
 from spaceslew.r2p2_simulate import DEFAULT_ANGLE_DEG, PLANTS, R2P2Scenario, default_settings
 from spaceslew.scenario import DEFAULT_CONTROL_DT
-
-_SMOOTH_KEYS = ("T1", "alpha", "beta", "phi", "tanh_unit")
 
 
 def register(subparsers: Any) -> None:
@@ -94,7 +92,7 @@ def _params(path: str | None) -> R2P2Params:
 
 def scenario_from_args(args: argparse.Namespace) -> R2P2Scenario:
     """The :class:`spaceslew.r2p2_simulate.R2P2Scenario` of the flags."""
-    flags = {key: getattr(args, key) for key in _SMOOTH_KEYS if getattr(args, key) is not None}
+    flags = {key: getattr(args, key) for key in SMOOTH_FLAGS if getattr(args, key) is not None}
     return R2P2Scenario(
         params=_params(args.params),
         scenario=args.scenario,

@@ -14,20 +14,20 @@ from pathlib import Path
 from typing import Any
 
 from spaceslew.cli.common import (
+    DEFAULT_ANGLE_DEG,
     add_discretisation_options,
     add_parallel_options,
     add_spacecraft_option,
-    finite_float,
     non_negative_int,
     output_dir,
     positive_int,
     print_json,
+    slew_angle,
     spacecraft_from_args,
 )
 from spaceslew.scenario import PLANTS, rest_to_rest
 from spaceslew.settings_file import load_settings
 
-DEFAULT_ANGLE_DEG = 15.0
 RESULT_FILE = "robustness.json"
 
 
@@ -40,7 +40,7 @@ def register(subparsers: Any) -> None:
         description=__doc__,
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    parser.add_argument("--angle", type=finite_float, default=DEFAULT_ANGLE_DEG, metavar="DEG")
+    parser.add_argument("--angle", type=slew_angle, default=DEFAULT_ANGLE_DEG, metavar="DEG")
     parser.add_argument("--plant", choices=PLANTS, default="modal")
     add_spacecraft_option(parser)
     sampling = parser.add_mutually_exclusive_group()

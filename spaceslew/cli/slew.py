@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from spaceslew.cli.common import (
+    DEFAULT_ANGLE_DEG,
     add_discretisation_options,
     add_spacecraft_option,
     finite_float,
@@ -17,19 +18,13 @@ from spaceslew.cli.common import (
     spacecraft_from_args,
 )
 from spaceslew.errors import ParameterError
+from spaceslew.laws import law_names
 from spaceslew.results import SlewResult, save_result
 from spaceslew.scenario import FIG3_SETTINGS, PLANTS, Scenario
 from spaceslew.settings_file import load_settings
 
-#: Smooth-law flags -> settings keys (units: T1 s, phi in the tanh unit's rate unit).
-SMOOTH_FLAGS = {
-    "T1": "T1",
-    "alpha": "alpha",
-    "beta": "beta",
-    "phi": "phi",
-    "tanh_unit": "tanh_unit",
-}
-DEFAULT_ANGLE_DEG = 15.0
+#: Smooth-law flags, named as the settings (units: T1 s, phi in the tanh unit's rate unit).
+SMOOTH_FLAGS = ("T1", "alpha", "beta", "phi", "tanh_unit")
 
 
 def register(subparsers: Any) -> None:
@@ -41,7 +36,7 @@ def register(subparsers: Any) -> None:
     )
     add_spacecraft_option(parser)
     parser.add_argument("--plant", choices=PLANTS, default="mujoco")
-    parser.add_argument("--law", default="smooth", help="control law (see `spaceslew laws`)")
+    parser.add_argument("--law", default="smooth", help=f"control law: {', '.join(law_names())}")
     add_motion_options(parser)
     add_smooth_options(parser)
     parser.add_argument(
@@ -131,18 +126,17 @@ def initial_error_from_args(args: argparse.Namespace) -> tuple[float, float, flo
 
 
 def settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
-    """Law settings: the smooth law starts from the paper's Fig 3 settings, then the
-    --settings file, then explicit flags; other laws take no smooth-law flags."""
-    flags = {
-        key: getattr(args, flag)
-        for flag, key in SMOOTH_FLAGS.items()
-        if getattr(args, flag, None) is not None
-    }
+    """Law settings: the smooth law (and its shaped variants) start from the paper's
+    Fig 3 settings, then the --settings file, then explicit flags; other laws take no
+    smooth-law flags."""
+    from spaceslew.laws import takes_smooth_settings
+
+    flags = {key: getattr(args, key) for key in SMOOTH_FLAGS if getattr(args, key) is not None}
     from_file = load_settings(args.settings, args.law) if args.settings else {}
-    if args.law != "smooth":
+    if not takes_smooth_settings(args.law):
         if flags:
             raise ParameterError(
-                f"flags {sorted(flags)} apply to --law smooth only, not {args.law!r}"
+                f"flags {sorted(flags)} apply to the smooth laws only, not {args.law!r}"
             )
         return from_file
     return {**FIG3_SETTINGS, **from_file, **flags}

@@ -15,6 +15,7 @@ from typing import Any
 
 from spaceslew.atomic import staged_file
 from spaceslew.cli.common import (
+    DEFAULT_ANGLE_DEG,
     add_discretisation_options,
     add_parallel_options,
     add_spacecraft_option,
@@ -23,12 +24,12 @@ from spaceslew.cli.common import (
     output_file,
     positive_int,
     print_json,
+    slew_angle,
     spacecraft_from_args,
 )
 from spaceslew.errors import ParameterError
 from spaceslew.scenario import PLANTS, rest_to_rest
 
-DEFAULT_ANGLE_DEG = 15.0
 DEFAULT_OUT = "tuned_smooth.toml"
 
 
@@ -41,7 +42,7 @@ def register(subparsers: Any) -> None:
         description=__doc__,
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    parser.add_argument("--angle", type=finite_float, default=DEFAULT_ANGLE_DEG, metavar="DEG")
+    parser.add_argument("--angle", type=slew_angle, default=DEFAULT_ANGLE_DEG, metavar="DEG")
     add_spacecraft_option(parser)
     parser.add_argument(
         "--bound-factor",
