@@ -37,7 +37,7 @@ from typing import Any, TypeVar
 from spaceslew.atomic import staged_file
 from spaceslew.errors import ParameterError
 from spaceslew.progress import ProgressBar
-from spaceslew.results import SlewResult, save_result
+from spaceslew.results import SETTLE_RULE, SlewResult, format_metric, save_result
 from spaceslew.scenario import FIG3_SETTINGS, FIG4_SETTINGS, Scenario
 
 #: The project's goal (issue 7): settle within 1.3 t_rigid ...
@@ -279,14 +279,6 @@ _COLUMNS = (
 )
 
 
-def _cell(value: Any, fmt: str) -> str:
-    if value is None:
-        return "never"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    return fmt.format(value)
-
-
 def _aligned(cells: Sequence[str], widths: Sequence[int]) -> str:
     """The first cell left-aligned, the others right-aligned."""
     padded = [cells[0].ljust(widths[0])]
@@ -297,15 +289,15 @@ def _aligned(cells: Sequence[str], widths: Sequence[int]) -> str:
 def format_table(rows: Sequence[CompareRow]) -> str:
     """An aligned text table of the rows, with t_rigid and the goal underneath."""
     head = [title for _, title, _ in _COLUMNS]
-    body = [[_cell(row.as_dict()[key], fmt) for key, _, fmt in _COLUMNS] for row in rows]
+    body = [[format_metric(row.as_dict()[key], fmt) for key, _, fmt in _COLUMNS] for row in rows]
     widths = [max(len(r[i]) for r in [head, *body]) for i in range(len(head))]
     lines = [_aligned(cells, widths) for cells in [head, *body]]
     lines.insert(1, "  ".join("-" * w for w in widths))
     t_rigid = rows[0].metrics["t_rigid"] if rows else math.nan
     lines.append(
         f"t_rigid = {t_rigid:.3f} s (eq 10); goal: settle <= {GOAL_SETTLE_RATIO} t_rigid with "
-        f"residual energy <= {GOAL_ENERGY_RATIO:g} x bang-bang's. Settled: |e| <= 0.05 deg and "
-        "|e_dot| <= 0.05 deg/s from then on; residual energy: elastic energy at that time."
+        f"residual energy <= {GOAL_ENERGY_RATIO:g} x bang-bang's. Settled: {SETTLE_RULE}; "
+        "residual energy: elastic energy at that time."
     )
     return "\n".join(lines)
 

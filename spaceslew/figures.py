@@ -44,7 +44,7 @@ from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 from spaceslew.progress import ProgressBar
 from spaceslew.replay import REPLAY_FILE, write_replay
-from spaceslew.results import SlewResult, save_result
+from spaceslew.results import SETTLE_RULE, SlewResult, format_metric, save_result
 from spaceslew.scenario import (
     FIG3_SETTINGS,
     FIG4_SETTINGS,
@@ -414,12 +414,6 @@ _REPORT_COLUMNS = (
 )
 
 
-def _cell(value: Any, fmt: str) -> str:
-    if value is None:
-        return "never"
-    return fmt.format(value)
-
-
 def report_table(runs: Sequence[RunRecord]) -> str:
     """The metrics of every run as a markdown table."""
     head = ["figure", "run", "plant", "law", *(title for _, title, _ in _REPORT_COLUMNS)]
@@ -428,7 +422,7 @@ def report_table(runs: Sequence[RunRecord]) -> str:
         metrics = record.result.metrics()
         meta = record.result.metadata
         cells = [record.figure, record.label, str(meta.get("plant")), str(meta.get("law"))]
-        cells += [_cell(metrics[key], fmt) for key, _, fmt in _REPORT_COLUMNS]
+        cells += [format_metric(metrics[key], fmt) for key, _, fmt in _REPORT_COLUMNS]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -449,9 +443,8 @@ def write_report(report: FiguresReport, options: FigureOptions) -> Path:
         lines.append(f"- `{png.name}`: {spec.caption}")
     lines += ["", "## Metrics of every run", "", report_table(report.runs), ""]
     lines.append(
-        "Settle time: first time after which |e| <= 0.05 deg and |e_dot| <= 0.05 deg/s "
-        "hold to the end of the run (`never` if they do not); residual energy: the "
-        "elastic energy at that time."
+        f"Settle time: first time after which {SETTLE_RULE} (`never` if they do not); "
+        "residual energy: the elastic energy at that time."
     )
     path = report.out_dir / REPORT_FILE
     with staged_file(path) as temporary:

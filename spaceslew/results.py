@@ -12,6 +12,7 @@ re-run a simulation.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,7 +30,8 @@ SERIES = (
     "error",  # rad, e = theta - theta_target
     "error_rate",  # rad/s
     "target_angle",  # rad
-    "torque",  # N*m, applied during [t_k, t_k+1) (zero-order hold); last sample repeats
+    "torque",  # N*m, applied during [t_k, t_k+1) (zero-order hold); the last sample's is
+    # the command the controller would apply next (computed, not simulated)
     "elastic_energy",  # J
     "tip_deflection",  # m, appendage 0's tip, elastic part in the hub frame
 )
@@ -98,6 +100,23 @@ class SlewResult:
         meta = self.metadata
         head = {key: meta.get(key) for key in ("plant", "law", "n_segments", "duration")}
         return {**head, **self.metrics(), "metadata": meta}
+
+
+#: The settling rule in words, for reports and tables.
+SETTLE_RULE = (
+    f"|e| <= {SETTLE_ANGLE_TOL_DEG:g} deg and |e_dot| <= {SETTLE_RATE_TOL_DEG_S:g} deg/s "
+    "from then on to the end of the run"
+)
+
+
+def format_metric(value: Any, fmt: str) -> str:
+    """A metric for a table: ``never`` for an unsettled run (None or inf), yes/no for a
+    flag, else ``fmt.format(value)``."""
+    if value is None or (isinstance(value, float) and math.isinf(value)):
+        return "never"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    return fmt.format(value)
 
 
 def settle_index(result: SlewResult, angle_tol_deg: float, rate_tol_deg_s: float) -> int | None:

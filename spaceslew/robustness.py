@@ -41,6 +41,7 @@ import numpy as np
 from spaceslew.compare import Entry, default_entries, run_parallel, simulate_metrics
 from spaceslew.errors import ParameterError, require_int
 from spaceslew.params import SpacecraftParams
+from spaceslew.results import format_metric
 from spaceslew.scenario import Scenario
 
 #: Relative half-widths of the dispersion (issue 7).
@@ -241,7 +242,7 @@ def format_summary(result: RobustnessStudy) -> str:
     body = []
     for law, dist in summary.items():
         for key, title, fmt in _TABLE_ROWS:
-            cells = [_cell(dist[key][name], fmt) for name, _ in QUANTILES]
+            cells = [format_metric(dist[key][name], fmt) for name, _ in QUANTILES]
             body.append([law, title, *cells])
         body.append([law, "never settled", f"{dist['never_settled']}/{dist['runs']}", "", ""])
     widths = [max(len(row[i]) for row in [head, *body]) for i in range(len(head))]
@@ -250,7 +251,3 @@ def format_summary(result: RobustnessStudy) -> str:
     ]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(line.rstrip() for line in lines)
-
-
-def _cell(value: float, fmt: str) -> str:
-    return "never" if math.isinf(value) else fmt.format(value)
