@@ -61,7 +61,7 @@ from spaceslew.results import (
     load_result,
 )
 from spaceslew.scenario import DEFAULT_CONTROL_DT, DURATION_FACTOR, DURATION_MARGIN_S
-from spaceslew.simulate import control_steps, package_versions
+from spaceslew.simulate import closed_loop, control_steps, package_versions
 
 PLANTS = ("mujoco", "rigid")
 #: deg, default rest-to-rest slew of body B (the paper's Fig 8).
@@ -351,20 +351,22 @@ def slew(
     """Run the closed loop for ``duration`` s; return the series and the coordinates."""
     n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in (*SERIES, *EXTRA_SERIES)}
-    measurement = plant.reset()
-    controller.plan(plant.time(), measurement, target_angle)
-    rows = []
-    for k in range(n_steps + 1):
-        t = plant.time()
+
+    def begin(t0: float, measurement: TwoBodyMeasurement) -> None:
+        controller.plan(t0, measurement, target_angle)
+
+    def decide(t: float, measurement: TwoBodyMeasurement) -> Actuators:
         command = controller(t, measurement)
         if not all(math.isfinite(v) for v in command):
             raise SimulationError(f"controller {controller.name!r} gave {command} at t = {t} s")
-        sample = plant.sample()
-        _record(series, k, t, measurement, command, target_angle, sample)
-        rows.append(sample.coordinates)
-        if k < n_steps:
-            measurement = plant.step(command)
-    return series, np.asarray(rows)
+        return command
+
+    def record(
+        k: int, t: float, m: TwoBodyMeasurement, command: Actuators, sample: PlantSample
+    ) -> None:
+        _record(series, k, t, m, command, target_angle, sample)
+
+    return series, closed_loop(plant, n_steps, begin, decide, record)
 
 
 def _record(

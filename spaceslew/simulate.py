@@ -14,6 +14,7 @@ controller's design model (:mod:`spaceslew.modal_projection`).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from importlib import metadata as importlib_metadata
 from typing import Any
 
@@ -26,7 +27,7 @@ from spaceslew.errors import ParameterError, SimulationError
 from spaceslew.laws import build_controller
 from spaceslew.modal import ModalModel, build_modal_model
 from spaceslew.modal_projection import modal_measurement
-from spaceslew.plants import ModalReferencePlant, MujocoPlant, Plant
+from spaceslew.plants import ModalReferencePlant, MujocoPlant, Plant, PlantSample
 from spaceslew.results import SERIES, SlewResult
 from spaceslew.rotating_modal import RotatingReferencePlant
 from spaceslew.scenario import DURATION_FACTOR, DURATION_MARGIN_S, Scenario
@@ -51,6 +52,37 @@ def control_steps(duration: float, control_dt: float) -> int:
     return n_steps
 
 
+def closed_loop(
+    plant: Any,
+    n_steps: int,
+    begin: Callable[[float, Any], None],
+    decide: Callable[[float, Any], Any],
+    record: Callable[[int, float, Any, Any, PlantSample], None],
+    observe: Callable[[Any], Any] = lambda measurement: measurement,
+) -> np.ndarray:
+    """The sampled loop shared by every slew (one body or two).
+
+    After ``plant.reset()``, ``begin(t0, measurement)`` plans; then at each of the
+    ``n_steps + 1`` samples ``decide(t, measurement)`` gives the command held over the
+    next control period, ``record(k, t, measurement, command, sample)`` stores the
+    sample, and the plant steps (not after the last sample). ``observe`` turns what the
+    plant reports into what the controller sees. Returns the generalised coordinates,
+    one row per sample.
+    """
+    measurement = observe(plant.reset())
+    begin(plant.time(), measurement)
+    rows = []
+    for k in range(n_steps + 1):
+        t = plant.time()
+        command = decide(t, measurement)
+        sample = plant.sample()
+        record(k, t, measurement, command, sample)
+        rows.append(sample.coordinates)
+        if k < n_steps:
+            measurement = observe(plant.step(command))
+    return np.asarray(rows)
+
+
 def slew(
     plant: Plant,
     controller: Controller,
@@ -65,41 +97,39 @@ def slew(
     """
     n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in SERIES}
-    with_modes = bool(getattr(controller, "needs_modal_state", False))
 
-    def measured(measurement: Measurement) -> Measurement:
-        if not with_modes:
+    def observe(measurement: Measurement) -> Measurement:
+        if not getattr(controller, "needs_modal_state", False):
             return measurement
         return modal_measurement(measurement, *plant.modal_state(modal_basis))
 
-    measurement = measured(plant.reset())
-    controller.plan(plant.time(), measurement, target)
-    rows = []
-    for k in range(n_steps + 1):
-        t = plant.time()
+    def decide(t: float, measurement: Measurement) -> float:
         torque = float(controller(t, measurement))
         if not math.isfinite(torque):
             raise SimulationError(
                 f"controller {controller.name!r} gave torque {torque} at t = {t} s"
             )
-        sample = plant.sample()
+        return torque
+
+    def record(k: int, t: float, m: Measurement, torque: float, sample: PlantSample) -> None:
         target_angle, target_rate, _ = target.state(t)
         for name, value in (
             ("t", t),
-            ("hub_angle", measurement.angle),
-            ("hub_rate", measurement.rate),
-            ("error", measurement.angle - target_angle),
-            ("error_rate", measurement.rate - target_rate),
+            ("hub_angle", m.angle),
+            ("hub_rate", m.rate),
+            ("error", m.angle - target_angle),
+            ("error_rate", m.rate - target_rate),
             ("target_angle", target_angle),
             ("torque", torque),
             ("elastic_energy", sample.elastic_energy),
             ("tip_deflection", sample.tip_deflection),
         ):
             series[name][k] = value
-        rows.append(sample.coordinates)
-        if k < n_steps:
-            measurement = measured(plant.step(torque))
-    return series, np.asarray(rows)
+
+    def begin(t0: float, measurement: Measurement) -> None:
+        controller.plan(t0, measurement, target)
+
+    return series, closed_loop(plant, n_steps, begin, decide, record, observe)
 
 
 def default_duration(scenario: Scenario) -> float:
