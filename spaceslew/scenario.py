@@ -93,8 +93,15 @@ def rest_to_rest(angle_deg: float, **kwargs: Any) -> Scenario:
     return Scenario(initial_error=-math.radians(angle_deg), **kwargs)
 
 
+#: s, the Fig 6 run: after the interception (~5.4 s) the tracking error slides in with a
+#: ~9 s time constant, so the slew settles (0.05 deg, 0.05 deg/s) only at ~33 s.
+FIG6_DURATION_S = 40.0
+
+
 def fig6_tracking(**kwargs: Any) -> Scenario:
-    """The paper's Fig 6 case: e0 = -57.3 deg, e_dot0 = 2 deg/s, target accel 5 deg/s^2."""
+    """The paper's Fig 6 case: e0 = -57.3 deg, e_dot0 = 2 deg/s, target accel 5 deg/s^2,
+    run for FIG6_DURATION_S unless ``duration`` is given."""
+    kwargs.setdefault("duration", FIG6_DURATION_S)
     return Scenario(
         initial_error=-math.radians(57.3),
         initial_error_rate=math.radians(2.0),

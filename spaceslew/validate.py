@@ -35,13 +35,17 @@ import numpy as np
 
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 from spaceslew.results import SlewResult
-from spaceslew.scenario import FIG3_SETTINGS, FIG4_SETTINGS, Scenario, fig6_tracking, rest_to_rest
+from spaceslew.scenario import (
+    FIG3_SETTINGS,
+    FIG4_SETTINGS,
+    FIG6_DURATION_S,
+    Scenario,
+    fig6_tracking,
+    rest_to_rest,
+)
 
 #: J, energies below this are not compared (issue 5).
 ENERGY_FLOOR_J = 1e-9
-#: s, the Fig 6 case's run: its tracking error slides in with a ~9 s time constant after
-#: the interception, so it settles (0.05 deg, 0.05 deg/s) only at ~33 s.
-FIG6_DURATION_S = 40.0
 #: The flexible modes whose frequencies are compared.
 N_FREQUENCIES_COMPARED = 3
 
