@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Callable, Sequence
+from typing import Any
 from dataclasses import dataclass
 
 import mujoco
@@ -606,7 +607,7 @@ def canonical_xml() -> dict[str, str]:
 
 #: Numeric attributes patched by :func:`full_precision_xml`, by MJCF tag: attribute ->
 #: the spec element's values. ``inertial`` reads its parent body.
-_NUMERIC_ATTRIBUTES: dict[str, dict[str, Callable[[object], Sequence[float]]]] = {
+_NUMERIC_ATTRIBUTES: dict[str, dict[str, Callable[[Any], Any]]] = {
     "body": {"pos": lambda e: e.pos, "quat": lambda e: e.quat},
     "inertial": {
         "pos": lambda b: b.ipos,
@@ -622,7 +623,7 @@ _NUMERIC_ATTRIBUTES: dict[str, dict[str, Callable[[object], Sequence[float]]]] =
     "site": {"pos": lambda e: e.pos},
     "general": {"ctrlrange": lambda e: e.ctrlrange, "gear": lambda e: e.gear},
 }
-_FINDERS: dict[str, Callable[[mujoco.MjSpec, str], object]] = {
+_FINDERS: dict[str, Callable[[mujoco.MjSpec, str], Any]] = {
     "body": lambda spec, name: spec.body(name),
     "joint": lambda spec, name: spec.joint(name),
     "geom": lambda spec, name: spec.geom(name),
@@ -637,7 +638,7 @@ def _number(value: float) -> str:
     return text[:-2] if text.endswith(".0") else text
 
 
-def _patch(element: ElementTree.Element, source: object, attributes: dict) -> None:
+def _patch(element: ElementTree.Element, source: Any, attributes: dict) -> None:
     for attribute, values in attributes.items():
         if attribute in element.attrib:
             count = len(element.attrib[attribute].split())

@@ -158,7 +158,7 @@ class ModalAdapter:
     """
 
     coordinate_name = "eta"
-    n_segments = None
+    n_segments: int | None = None  # no segments: a modal model
 
     def __init__(
         self,

@@ -45,9 +45,9 @@ SWITCHING_SAMPLES = 2001
 #: Fractional margin around the trajectories in the phase plane.
 PHASE_MARGIN = 0.12
 
-_REFERENCE_STYLE = {"color": "black", "linestyle": "--", "linewidth": 1.2}
-_LIMIT_STYLE = {"color": "0.45", "linestyle": ":", "linewidth": 1.0}
-_SWITCHING_STYLE = {"color": "tab:red", "linestyle": "-.", "linewidth": 1.0}
+_REFERENCE_STYLE: dict[str, Any] = {"color": "black", "linestyle": "--", "linewidth": 1.2}
+_LIMIT_STYLE: dict[str, Any] = {"color": "0.45", "linestyle": ":", "linewidth": 1.0}
+_SWITCHING_STYLE: dict[str, Any] = {"color": "tab:red", "linestyle": "-.", "linewidth": 1.0}
 
 
 class Trace(Protocol):
@@ -167,8 +167,8 @@ def draw_phase_plane(
         )
     e_lim, rate_lim = phase_limits(traces)
     if switching is not None:
-        for k, line in enumerate(switching_curve(switching, e_lim, rate_lim)):
-            ax.plot(*line.T, label=switching_label if k == 0 else None, **_SWITCHING_STYLE)
+        for k, curve in enumerate(switching_curve(switching, e_lim, rate_lim)):
+            ax.plot(*curve.T, label=switching_label if k == 0 else None, **_SWITCHING_STYLE)
     ax.axhline(0.0, color="0.6", linewidth=0.6)
     ax.axvline(0.0, color="0.6", linewidth=0.6)
     ax.set_xlim(*e_lim)
@@ -289,7 +289,7 @@ def plot_smoothing_functions(
         ax_tanh.plot(s, curve, label=f"tanh(s/(1 − α)), α = {alpha:g}")
     _finish(ax_tanh, "switching function s (rad)", "smoothed sign (dimensionless)", None)
     ax_tanh.set_title("(a) tanh approximation of sgn(s), eq (11)")
-    rise_times = [float(T1)] if np.isscalar(T1) else [float(x) for x in T1]  # type: ignore[arg-type]
+    rise_times = [float(x) for x in np.atleast_1d(T1)]
     t = np.linspace(-0.1 * max(rise_times), 1.5 * max(rise_times), 601)
     for rise in rise_times:
         ax_m.plot(
@@ -414,8 +414,8 @@ def _smooth_switching(
 
     keys = ("T1", "alpha", "beta", "phi", "tanh_unit", "feedforward")
     controller = SmoothSlew(inertia, u0, **{k: settings[k] for k in keys if k in settings})
-    target = dict(result.metadata.get("target") or {})
-    target = Target(**{k: float(target.get(k, 0.0)) for k in ("angle", "rate", "acceleration")})
+    stored = dict(result.metadata.get("target") or {})
+    target = Target(**{k: float(stored.get(k, 0.0)) for k in ("angle", "rate", "acceleration")})
     start = Measurement(float(result.hub_angle[0]), float(result.hub_rate[0]))
     controller.plan(float(result.t[0]), start, target)
     k = TANH_UNITS[controller.tanh_unit]

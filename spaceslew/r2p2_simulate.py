@@ -290,8 +290,8 @@ class RigidTwoBodyPlant:
     """The nonlinear rigid two-body model (no flexibility), RK4 over each control period."""
 
     name = "rigid"
-    n_segments = None
-    coordinate_joints = RIGID_JOINTS
+    n_segments: int | None = None  # the rigid model has no segments
+    coordinate_joints: tuple[str, ...] = RIGID_JOINTS
 
     def __init__(self, params: R2P2Params, offset: float, control_dt: float) -> None:
         self.model = RigidTwoBody.from_params(params)

@@ -195,7 +195,7 @@ def save_result(result: SlewResult, directory: str | Path) -> Path:
     arrays["metadata_json"] = np.array(_dumps(result.metadata))
     summary_text = _dumps(result.summary())
     with staged_file(directory / RESULT_FILE) as npz, staged_file(directory / SUMMARY_FILE) as js:
-        np.savez_compressed(npz, **arrays)
+        np.savez_compressed(npz, allow_pickle=False, **arrays)
         js.write_text(summary_text, encoding="utf-8")
     return directory
 
