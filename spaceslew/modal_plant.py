@@ -56,6 +56,25 @@ def discrete_matrices(
     raise ParameterError(f"method must be one of {list(METHODS)}, got {method!r}")
 
 
+def checked_timestep(dt: object) -> float:
+    """``dt`` (s) as a float if it is finite and > 0, else TimestepError / ParameterError."""
+    step = float(require_finite("dt", dt))
+    if step <= 0.0:
+        raise TimestepError(f"dt must be > 0 s, got {dt!r}")
+    return step
+
+
+def checked_torque(torque: object) -> float:
+    """``torque`` (N*m) as a float if it is a finite real number, else ParameterError."""
+    try:
+        u = float(torque)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(f"torque must be a real number, got {torque!r}") from None
+    if not math.isfinite(u):
+        raise ParameterError(f"torque must be finite, got {torque!r}")
+    return u
+
+
 class ModalPlant:
     """The truncated modal model integrated with a hub torque held over each step.
 
@@ -72,9 +91,7 @@ class ModalPlant:
     def __init__(self, model: ModalModel, dt: float, method: str = "zoh") -> None:
         if method not in METHODS:
             raise ParameterError(f"method must be one of {list(METHODS)}, got {method!r}")
-        dt = float(require_finite("dt", dt))
-        if dt <= 0.0:
-            raise TimestepError(f"dt must be > 0 s, got {dt!r}")
+        dt = checked_timestep(dt)
         omega_max = float(model.omega[-1])
         if method == "rk4" and omega_max * dt > RK4_STABILITY_LIMIT:
             raise TimestepError(
@@ -118,12 +135,7 @@ class ModalPlant:
             SimulationError: the state became non-finite (the state is left unchanged;
                 numpy may first warn of the overflow in the matrix product).
         """
-        try:
-            u = float(torque)
-        except (TypeError, ValueError):
-            raise ParameterError(f"torque must be a real number, got {torque!r}") from None
-        if not math.isfinite(u):
-            raise ParameterError(f"torque must be finite, got {torque!r}")
+        u = checked_torque(torque)
         self._zu[-1] = u
         np.matmul(self._step_matrix, self._zu, out=self._next)
         if not math.isfinite(sum(self._next.tolist())):  # inf or nan anywhere; no warning

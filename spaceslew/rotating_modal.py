@@ -102,7 +102,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spaceslew.control.base import Target
-from spaceslew.errors import ParameterError, SimulationError, TimestepError, require_finite
+from spaceslew.errors import ParameterError, SimulationError, TimestepError
 from spaceslew.modal import (
     DEFAULT_N_ELEMENTS,
     DEFAULT_N_MODES,
@@ -111,7 +111,7 @@ from spaceslew.modal import (
     assemble_matrices,
     build_modal_model,
 )
-from spaceslew.modal_plant import RK4_STABILITY_LIMIT
+from spaceslew.modal_plant import RK4_STABILITY_LIMIT, checked_timestep, checked_torque
 from spaceslew.params import SpacecraftParams
 from spaceslew.plants import ModalAdapter, _initial_hub_state, rk4_substeps
 
@@ -256,10 +256,7 @@ class RotatingModalPlant:
     """
 
     def __init__(self, model: RotatingModalModel, dt: float) -> None:
-        dt = float(require_finite("dt", dt))
-        if dt <= 0.0:
-            raise TimestepError(f"dt must be > 0 s, got {dt!r}")
-        self._model, self._dt = model, dt
+        self._model, self._dt = model, checked_timestep(dt)
         self._lam = np.array(model.base.omega**2)
         self._gamma = np.array(model.centrifugal)
         self._c = model.hub_row
@@ -337,12 +334,7 @@ class RotatingModalPlant:
             TimestepError: the hub rate stiffened the modes past RK4's stability limit.
             SimulationError: the state became non-finite (the state is left unchanged).
         """
-        try:
-            u = float(torque)
-        except (TypeError, ValueError):
-            raise ParameterError(f"torque must be a real number, got {torque!r}") from None
-        if not math.isfinite(u):
-            raise ParameterError(f"torque must be finite, got {torque!r}")
+        u = checked_torque(torque)
         eta, p, dt = self._eta, self._p, self._dt
         k1 = self._derivative(eta, p, u)
         self._check_stability(k1[2])
