@@ -18,13 +18,13 @@ import time
 import mujoco
 
 from spaceslew.control.base import Target
-from spaceslew.laws import build_controller
-from spaceslew.modal import build_modal_model
-from spaceslew.modal_plant import ModalPlant
+from spaceslew.control.registry import build_controller
 from spaceslew.params import DEFAULT_SPACECRAFT
-from spaceslew.plants import MujocoPlant
-from spaceslew.scenario import FIG3_SETTINGS
-from spaceslew.simulate import slew
+from spaceslew.reference.modal import build_modal_model
+from spaceslew.reference.modal_plant import ModalPlant
+from spaceslew.sim.plants import MujocoPlant
+from spaceslew.sim.scenario import FIG3_SETTINGS
+from spaceslew.sim.simulate import slew
 
 SEGMENT_COUNTS = (5, 10, 20, 40)
 CONTROL_DT_S = 1e-3

@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from spaceslew.mjcf import canonical_xml
+from spaceslew.models.canonical import canonical_xml
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
 

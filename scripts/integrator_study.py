@@ -30,13 +30,13 @@ import time
 import mujoco
 import numpy as np
 
-from spaceslew import mjcf
-from spaceslew.linearize import antisymmetric_modes, highest_frequency, mode_qpos
-from spaceslew.modal import build_modal_model
-from spaceslew.modal_plant import ModalPlant
+from spaceslew.models import mjcf
+from spaceslew.models.linearize import antisymmetric_modes, highest_frequency, mode_qpos
+from spaceslew.models.physics import SpacecraftPhysics
+from spaceslew.models.timestep import STABILITY_LIMIT, TIMESTEP_SAFETY
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
-from spaceslew.physics import SpacecraftPhysics
-from spaceslew.timestep import STABILITY_LIMIT, TIMESTEP_SAFETY
+from spaceslew.reference.modal import build_modal_model
+from spaceslew.reference.modal_plant import ModalPlant
 
 SLEW_ANGLE = math.radians(15.0)  # rad, the paper's Fig 3 manoeuvre
 COAST = 5.0  # s after the slew

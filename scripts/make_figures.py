@@ -13,7 +13,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from spaceslew.figures import FigureOptions, make_figures
+from spaceslew.viz.figures import FigureOptions, make_figures
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "figures"
 #: The PNGs the README shows (the others stay in OUT_DIR: docs/ is kept small).

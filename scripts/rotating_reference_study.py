@@ -1,9 +1,9 @@
 """MuJoCo versus the linear and the rotating modal reference on the validation cases.
 
-For each case of :func:`spaceslew.validate.validation_cases` (Fig 3, Fig 4, Fig 6) the
+For each case of :func:`spaceslew.studies.validate.validation_cases` (Fig 3, Fig 4, Fig 6) the
 same scenario runs on MuJoCo (default segment count), on the linear modal reference and
-on :class:`spaceslew.rotating_modal.RotatingReferencePlant`; printed are the checks of
-:func:`spaceslew.validate.compare_runs` (largest hub-angle difference, largest
+on :class:`spaceslew.sim.plants.RotatingReferencePlant`; printed are the checks of
+:func:`spaceslew.studies.validate.compare_runs` (largest hub-angle difference, largest
 elastic-energy relative difference where the reference holds more than
 ``ENERGY_FLOOR_J``, settle-time difference) of MuJoCo against each reference. For the
 rotating reference the energy is compared twice: its own ``E - H^2/(2 I)`` (MuJoCo's
@@ -21,13 +21,13 @@ import dataclasses
 import numpy as np
 
 from spaceslew.control.base import Target
-from spaceslew.laws import build_controller
+from spaceslew.control.registry import build_controller
 from spaceslew.params import SpacecraftParams
-from spaceslew.results import SlewResult
-from spaceslew.rotating_modal import RotatingReferencePlant
-from spaceslew.scenario import Scenario
-from spaceslew.simulate import _metadata, default_duration, run, slew
-from spaceslew.validate import Thresholds, compare_runs, validation_cases
+from spaceslew.sim.plants import RotatingReferencePlant
+from spaceslew.sim.results import SlewResult
+from spaceslew.sim.scenario import Scenario
+from spaceslew.sim.simulate import _metadata, default_duration, run, slew
+from spaceslew.studies.validate import Thresholds, compare_runs, validation_cases
 
 
 class _RecordingPlant(RotatingReferencePlant):

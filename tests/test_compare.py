@@ -6,7 +6,9 @@ import math
 import pytest
 
 from spaceslew.cli import main
-from spaceslew.compare import (
+from spaceslew.errors import ParameterError
+from spaceslew.sim.scenario import rest_to_rest
+from spaceslew.studies.compare import (
     COMPARE_FILE,
     FIG4_LQR_LABEL,
     TUNED_SMOOTH_SETTINGS,
@@ -17,8 +19,6 @@ from spaceslew.compare import (
     run_parallel,
     simulate_metrics,
 )
-from spaceslew.errors import ParameterError
-from spaceslew.scenario import rest_to_rest
 
 #: Coarser control period and shorter runs than the defaults: fast, still settled.
 DT = 2e-3
@@ -92,7 +92,7 @@ def test_default_entries_are_the_issues_laws():
 
 
 def test_fig4_gains_the_lqr_overlay():
-    from spaceslew.figures import FigureOptions, figure_spec, planned_runs
+    from spaceslew.viz.figures import FigureOptions, figure_spec, planned_runs
 
     runs = planned_runs(figure_spec("fig4"), FigureOptions(plant="modal", quick=True))
     assert runs[FIG4_LQR_LABEL].law == "lqr-modal"

@@ -16,12 +16,16 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
-from spaceslew import figures  # noqa: E402
 from spaceslew.cli import figures as cli_figures  # noqa: E402
 from spaceslew.control.rigid import rest_to_rest_time  # noqa: E402
 from spaceslew.control.tracking import parabolic_switching_function  # noqa: E402
 from spaceslew.errors import ParameterError  # noqa: E402
-from spaceslew.figures import (  # noqa: E402
+from spaceslew.io.progress import ProgressBar  # noqa: E402
+from spaceslew.params import DEFAULT_SPACECRAFT  # noqa: E402
+from spaceslew.sim.results import load_result  # noqa: E402
+from spaceslew.sim.scenario import rest_to_rest  # noqa: E402
+from spaceslew.viz import figures  # noqa: E402
+from spaceslew.viz.figures import (  # noqa: E402
     FigureOptions,
     FigureSpec,
     RigidIntercept,
@@ -30,10 +34,6 @@ from spaceslew.figures import (  # noqa: E402
     make_figures,
     register_figure,
 )
-from spaceslew.params import DEFAULT_SPACECRAFT  # noqa: E402
-from spaceslew.progress import ProgressBar  # noqa: E402
-from spaceslew.results import load_result  # noqa: E402
-from spaceslew.scenario import rest_to_rest  # noqa: E402
 
 I_TOTAL = DEFAULT_SPACECRAFT.total_inertia
 U0 = DEFAULT_SPACECRAFT.max_torque
@@ -130,7 +130,7 @@ def test_quick_figures_write_every_png_with_its_runs_and_report(quick_figures):
     table = [
         line for line in lines if line.startswith("| fig") and not line.startswith("| figure")
     ]
-    # Fig 4 carries the LQR overlay run (spaceslew.compare) beside the smooth law.
+    # Fig 4 carries the LQR overlay run (spaceslew.studies.compare) beside the smooth law.
     expected = ["| fig3", "| fig4", "| fig4", "| fig6", "| fig8", "| fig8_flexible_only"]
     assert [line.split(" | ")[0] for line in table] == expected
 

@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 
 from spaceslew.errors import ParameterError
-from spaceslew.frequency_equation import (
+from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
+from spaceslew.reference.frequency_equation import (
     antisymmetric_frequencies_hz,
     antisymmetric_roots,
     cantilever_roots,
     frequency_function,
     pinned_free_roots,
 )
-from spaceslew.modal import HubBeamSystem
-from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
+from spaceslew.reference.modal import HubBeamSystem
 
 # Published beta*L of the uniform beam (Blevins, Formulas for Natural Frequency and Mode
 # Shape, table 8-1): clamped-free and pinned-free.

@@ -10,12 +10,11 @@ import pytest
 import scipy.integrate
 import scipy.linalg
 
-from spaceslew.control.base import Measurement, Target
+from spaceslew.control.base import Measurement, ModalMeasurement, Target
 from spaceslew.control.lqr import (
     DEFAULT_WEIGHTS,
     LQRDesign,
     LQRWeights,
-    ModalMeasurement,
     TerminalLQR,
     TerminalLQRModal,
     bisect_final_time,
@@ -26,9 +25,9 @@ from spaceslew.control.lqr import (
 )
 from spaceslew.control.rigid import rest_to_rest_time
 from spaceslew.errors import ParameterError
-from spaceslew.modal import build_modal_model
-from spaceslew.modal_plant import ModalPlant
 from spaceslew.params import DEFAULT_SPACECRAFT
+from spaceslew.reference.modal import build_modal_model
+from spaceslew.reference.modal_plant import ModalPlant
 
 SLEW = math.radians(15.0)  # rad, the paper's Fig 4 rest-to-rest slew
 E0 = -SLEW  # e0 = theta0 - theta_target
@@ -220,9 +219,9 @@ def test_bisected_horizon_limits_the_applied_torque_for_an_accelerating_target()
     applied torque (that plus I a_target), not the error torque, just reach u0. Checked
     on the controller's own unclipped torque state through a closed-loop run."""
     from spaceslew.control.base import Target as _Target
-    from spaceslew.laws import build_controller
-    from spaceslew.plants import ModalReferencePlant
-    from spaceslew.simulate import slew
+    from spaceslew.control.registry import build_controller
+    from spaceslew.sim.plants import ModalReferencePlant
+    from spaceslew.sim.simulate import slew
 
     u0, inertia = DEFAULT_SPACECRAFT.max_torque, DEFAULT_SPACECRAFT.total_inertia
     target = _Target(acceleration=0.5 * u0 / inertia)  # holding it takes u0 / 2

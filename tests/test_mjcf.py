@@ -10,25 +10,25 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from spaceslew import mjcf
 from spaceslew.errors import ParameterError, TimestepError
-from spaceslew.linearize import (
+from spaceslew.models import mjcf
+from spaceslew.models.linearize import (
     antisymmetric_modes,
     highest_frequency,
     mass_matrix,
     mujoco_frequencies_hz,
     stiffness_matrix,
 )
-from spaceslew.modal import build_modal_model
-from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
-from spaceslew.physics import rigid_inertia_z
-from spaceslew.timestep import (
+from spaceslew.models.physics import rigid_inertia_z
+from spaceslew.models.timestep import (
     ACCEPT_FRACTION,
     STABILITY_LIMIT,
     TIMESTEP_SAFETY,
     stability_limit,
     substeps_for_period,
 )
+from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
+from spaceslew.reference.modal import build_modal_model
 
 TIP_MASS = dataclasses.replace(DEFAULT_SPACECRAFT, tip_mass=0.5)
 SPACECRAFTS = {"default": DEFAULT_SPACECRAFT, "tip_mass": TIP_MASS}

@@ -9,12 +9,13 @@ import numpy as np
 import pytest
 
 from spaceslew.errors import ParameterError
-from spaceslew.frequency_equation import (
+from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
+from spaceslew.reference.frequency_equation import (
     antisymmetric_frequencies_hz,
     cantilever_roots,
     pinned_free_roots,
 )
-from spaceslew.modal import (
+from spaceslew.reference.modal import (
     DEFAULT_N_ELEMENTS,
     DEFAULT_N_MODES,
     HubBeamSystem,
@@ -24,7 +25,6 @@ from spaceslew.modal import (
     build_modal_model,
     normal_modes,
 )
-from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 
 TIP_MASS = SpacecraftParams(tip_mass=0.5)
 SPACECRAFT = [DEFAULT_SPACECRAFT, TIP_MASS]

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from spaceslew.errors import ParameterError, SimulationError, TimestepError
-from spaceslew.modal import ModalModel, build_modal_model
-from spaceslew.modal_plant import RK4_STABILITY_LIMIT, ModalPlant, discrete_matrices
 from spaceslew.params import DEFAULT_SPACECRAFT
+from spaceslew.reference.modal import ModalModel, build_modal_model
+from spaceslew.reference.modal_plant import ModalPlant, discrete_matrices
+from spaceslew.reference.rk4 import RK4_STABILITY_LIMIT
 
 U0 = DEFAULT_SPACECRAFT.max_torque  # N*m
 

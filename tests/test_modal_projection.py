@@ -7,15 +7,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from spaceslew.control.base import Measurement, Target
-from spaceslew.control.lqr import ModalMeasurement
+from spaceslew.control.base import Measurement, ModalMeasurement, Target
 from spaceslew.errors import ParameterError
-from spaceslew.modal import build_modal_model
-from spaceslew.modal_projection import MujocoModalProjection, modal_to_basis
+from spaceslew.models.physics import SpacecraftPhysics
 from spaceslew.params import DEFAULT_SPACECRAFT
-from spaceslew.physics import SpacecraftPhysics
-from spaceslew.plants import ModalReferencePlant, MujocoPlant
-from spaceslew.simulate import slew
+from spaceslew.reference.modal import build_modal_model
+from spaceslew.reference.projection import MujocoModalProjection, modal_to_basis
+from spaceslew.sim.plants import ModalReferencePlant, MujocoPlant
+from spaceslew.sim.simulate import slew
 
 BASIS = build_modal_model(DEFAULT_SPACECRAFT)
 SQRT_I = math.sqrt(DEFAULT_SPACECRAFT.total_inertia)
@@ -71,7 +70,7 @@ def test_a_chain_bent_into_a_mode_projects_back_onto_it_with_second_order_error(
 
 
 def test_projected_modal_energy_agrees_with_mujocos_elastic_energy_during_a_slew():
-    from spaceslew.laws import build_controller
+    from spaceslew.control.registry import build_controller
 
     target = Target()
     plant = MujocoPlant(DEFAULT_SPACECRAFT, target, -math.radians(15), 0.0, 1e-3)

@@ -24,7 +24,7 @@ from spaceslew.control.multibody import (
 from spaceslew.control.smooth import SmoothSlew
 from spaceslew.errors import ParameterError
 from spaceslew.params import R2P2Params
-from spaceslew.r2p2_dynamics import LATERAL, PHI, THETA_A, RigidTwoBody, simulate
+from spaceslew.reference.two_body import LATERAL, PHI, THETA_A, RigidTwoBody, simulate
 
 # The default system with a wheel strong enough for both scenarios (with the default
 # max_torque_a = 10 N*m, holding A during a flexible-only slew needs 18.4 N*m).

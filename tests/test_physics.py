@@ -9,10 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from spaceslew import mjcf
-from spaceslew.linearize import antisymmetric_modes, mode_qpos
+from spaceslew.models import mjcf
+from spaceslew.models.linearize import antisymmetric_modes, mode_qpos
+from spaceslew.models.physics import SpacecraftPhysics
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
-from spaceslew.physics import SpacecraftPhysics
 
 TIP_MASS = dataclasses.replace(DEFAULT_SPACECRAFT, tip_mass=0.5)
 TIP = 0.01  # m, first-mode initial tip deflection

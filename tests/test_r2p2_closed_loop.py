@@ -17,7 +17,7 @@ from spaceslew.control.multibody import synchronized_limits
 from spaceslew.control.smooth import SmoothSlew
 from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
-from spaceslew.r2p2_simulate import (
+from spaceslew.r2p2.simulate import (
     EXTRA_SERIES,
     R2P2Scenario,
     body_b_run,
@@ -25,9 +25,9 @@ from spaceslew.r2p2_simulate import (
     rigid_time,
     run,
 )
-from spaceslew.r2p2_task import ACTUATORS, OBSERVATIONS
-from spaceslew.results import SERIES, save_result
-from spaceslew.task import SUITE, load
+from spaceslew.r2p2.task import ACTUATORS, OBSERVATIONS
+from spaceslew.sim.results import SERIES, save_result
+from spaceslew.suite import SUITE, load
 
 N_SEGMENTS = 2  # the smallest chain: B keeps a flexible mode (first at ~22 rad/s)
 CONTROL_DT = 2e-3  # s
@@ -176,7 +176,7 @@ def test_t_rigid_is_eq_10_of_the_equivalent_system(synchronized):
 
 
 def test_body_b_view_rebuilds_the_planned_switching_line(synchronized):
-    from spaceslew.plots import result_switching_function
+    from spaceslew.viz.plots import result_switching_function
 
     result = synchronized["rigid"]
     settings = {k[7:]: v for k, v in result.metadata["controller_settings"].items()}
@@ -226,8 +226,8 @@ def _yaw(quaternions_xyzw: np.ndarray) -> np.ndarray:
 
 @pytest.mark.parametrize("plant", ["mujoco", "rigid"])
 def test_replay_poses_both_bodies_and_the_joint(plant, tmp_path):
-    from spaceslew.r2p2_replay import write_r2p2_replay
-    from spaceslew.replay import frame_indices
+    from spaceslew.viz.recording import frame_indices
+    from spaceslew.viz.two_body_replay import write_r2p2_replay
 
     result = run(short("synchronized", plant, offset=Y0, duration=1.0))
     data = _read(write_r2p2_replay(result, tmp_path / "replay.rrd"))
@@ -245,8 +245,8 @@ def test_replay_poses_both_bodies_and_the_joint(plant, tmp_path):
 
 
 def test_replay_refuses_a_single_body_result(tmp_path):
-    from spaceslew.r2p2_replay import write_r2p2_replay
-    from spaceslew.results import SlewResult
+    from spaceslew.sim.results import SlewResult
+    from spaceslew.viz.two_body_replay import write_r2p2_replay
 
     n = 3
     series = {name: np.zeros(n) for name in SERIES}
@@ -258,17 +258,17 @@ def test_replay_refuses_a_single_body_result(tmp_path):
 @pytest.fixture
 def r2p2_registry(monkeypatch):
     """A private figure registry holding only the R2P2 figures."""
-    from spaceslew import figures
+    from spaceslew.viz import figures
 
     monkeypatch.setattr(figures, "_REGISTRY", figures._Registry({}, {}))
-    module = importlib.import_module("spaceslew.r2p2_figures")
+    module = importlib.import_module("spaceslew.viz.two_body_figures")
     for spec in module.R2P2_FIGURES:
         figures.register_figure(spec)
     return module
 
 
 def test_fig8_and_its_companion_are_drawn_with_labelled_axes(r2p2_registry, tmp_path):
-    from spaceslew.figures import FigureOptions, make_figures
+    from spaceslew.viz.figures import FigureOptions, make_figures
 
     options = FigureOptions(plant="modal", quick=True, replays=False)
     report = make_figures(tmp_path, options, progress=False)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
-from spaceslew.r2p2_dynamics import (
+from spaceslew.reference.two_body import (
     LATERAL,
     PHI,
     THETA_A,

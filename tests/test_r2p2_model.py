@@ -9,16 +9,17 @@ import mujoco
 import numpy as np
 import pytest
 
-from spaceslew import mjcf, r2p2_dynamics
 from spaceslew.errors import ParameterError, TimestepError
-from spaceslew.linearize import (
+from spaceslew.models import two_body
+from spaceslew.models.linearize import (
     actuator_matrix,
     highest_frequency,
     r2p2_rigid_acceleration_map,
 )
+from spaceslew.models.physics import R2P2Physics, rigid_inertia_z, subtree_ids
+from spaceslew.models.timestep import max_accepted_timestep
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
-from spaceslew.physics import R2P2Physics, rigid_inertia_z, subtree_ids
-from spaceslew.timestep import max_accepted_timestep
+from spaceslew.reference import two_body as r2p2_dynamics
 
 N = 4  # segments per appendage in the fast tests
 
@@ -37,7 +38,7 @@ def _carriage(model: mujoco.MjModel) -> tuple[float, float]:
 def test_rigid_linearisation_matches_derived_equations(params: R2P2Params) -> None:
     """MuJoCo's M(q0)^-1 B (appendage joints frozen) equals r2p2_dynamics' map to 1e-6
     relative, entry by entry (zero entries: absolute to 1e-6 of the largest)."""
-    model = mjcf.r2p2_model(params, N)
+    model = two_body.r2p2_model(params, N)
     mass, inertia = _carriage(model)
     expected = r2p2_dynamics.rigid_acceleration_map(params, mass, inertia)
     measured = r2p2_rigid_acceleration_map(model)
@@ -49,7 +50,7 @@ def test_rigid_linearisation_matches_derived_equations(params: R2P2Params) -> No
 
 def test_mass_properties_and_actuators() -> None:
     params = DEFAULT_R2P2
-    model = mjcf.r2p2_model(params, N)
+    model = two_body.r2p2_model(params, N)
     body_a, wheel = model.body("body_a").id, model.body("wheel_a").id
     assert model.body_mass[[body_a, wheel]].sum() == pytest.approx(params.mass_a, rel=1e-15)
     assert model.body_inertia[body_a][2] == params.inertia_a
@@ -74,7 +75,7 @@ def test_mass_properties_and_actuators() -> None:
 
 def test_geometry_appendages_along_b_y() -> None:
     params = DEFAULT_R2P2
-    model = mjcf.r2p2_model(params, N)
+    model = two_body.r2p2_model(params, N)
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     centroid = np.array([params.arm_a + params.arm_b, 0.0, 0.0])
@@ -165,13 +166,13 @@ def test_default_model_steps_2s_under_random_control() -> None:
 
 def test_bad_input() -> None:
     with pytest.raises(ParameterError, match="n_appendages_b"):
-        mjcf.r2p2_spec(dataclasses.replace(DEFAULT_R2P2, n_appendages_b=1), N)
+        two_body.r2p2_spec(dataclasses.replace(DEFAULT_R2P2, n_appendages_b=1), N)
     with pytest.raises(ParameterError, match="R2P2Params"):
-        mjcf.r2p2_spec(mjcf.DEFAULT_SPACECRAFT, N)  # type: ignore[arg-type]
+        two_body.r2p2_spec(DEFAULT_SPACECRAFT, N)  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="n_segments"):
-        mjcf.r2p2_spec(DEFAULT_R2P2, 0)
-    omega_max = highest_frequency(mjcf.r2p2_model(DEFAULT_R2P2, N))
+        two_body.r2p2_spec(DEFAULT_R2P2, 0)
+    omega_max = highest_frequency(two_body.r2p2_model(DEFAULT_R2P2, N))
     with pytest.raises(TimestepError, match="above the stable limit"):
-        mjcf.r2p2_spec(DEFAULT_R2P2, N, timestep=1.1 * max_accepted_timestep(omega_max, "RK4"))
+        two_body.r2p2_spec(DEFAULT_R2P2, N, timestep=1.1 * max_accepted_timestep(omega_max, "RK4"))
     with pytest.raises(ParameterError, match="mass_a"):
         dataclasses.replace(DEFAULT_R2P2, mass_a=0.0)

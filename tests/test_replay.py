@@ -17,20 +17,15 @@ import pytest
 
 from spaceslew.cli import replay as cli_replay
 from spaceslew.errors import ParameterError
-from spaceslew.mjcf import DEFAULT_N_SEGMENTS, element_layout, spacecraft_model
-from spaceslew.modal import build_modal_model
+from spaceslew.models.mjcf import DEFAULT_N_SEGMENTS, element_layout, spacecraft_model
 from spaceslew.params import DEFAULT_SPACECRAFT
-from spaceslew.replay import (
-    REPLAY_FILE,
-    body_poses,
-    frame_indices,
-    rerun_cli,
-    rerun_cli_env,
-    write_replay,
-)
-from spaceslew.results import SlewResult, save_result
-from spaceslew.scenario import rest_to_rest
-from spaceslew.simulate import run
+from spaceslew.reference.modal import build_modal_model
+from spaceslew.sim.results import SlewResult, save_result
+from spaceslew.sim.scenario import rest_to_rest
+from spaceslew.sim.simulate import run
+from spaceslew.viz.recording import REPLAY_FILE, frame_indices, rerun_cli, rerun_cli_env
+from spaceslew.viz.replay import write_replay
+from spaceslew.viz.spacecraft_replay import body_poses
 
 #: Short runs: 1.2 s of a 15 deg slew at a 2 ms control period, 4 segments.
 N_SEGMENTS = 4
@@ -231,7 +226,7 @@ def test_negative_exaggeration_is_refused(mujoco_result, tmp_path):
 
 
 def test_interrupted_write_leaves_nothing(mujoco_result, tmp_path, monkeypatch):
-    import spaceslew.replay as replay_module
+    import spaceslew.viz.replay as replay_module
 
     def fail(*args, **kwargs):
         raise RuntimeError("interrupted")
@@ -266,7 +261,7 @@ def test_a_20_s_run_at_1_khz_writes_in_under_a_second(mujoco_result, tmp_path):
 def test_writing_a_replay_opens_no_network_connection(mujoco_result, tmp_path):
     save_result(mujoco_result, tmp_path / "run")
     script = (
-        "from spaceslew.results import load_result; from spaceslew.replay import write_replay;"
+        "from spaceslew.sim.results import load_result; from spaceslew.viz.replay import write_replay;"
         f"write_replay(load_result({str(tmp_path / 'run')!r}), {str(tmp_path / 'x.rrd')!r})"
     )
     log = tmp_path / "strace.log"

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from spaceslew.errors import ParameterError
-from spaceslew.results import (
+from spaceslew.sim.results import (
     RESULT_FILE,
     SERIES,
     SUMMARY_FILE,

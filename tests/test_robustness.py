@@ -7,16 +7,16 @@ from dataclasses import replace
 import pytest
 
 from spaceslew.cli import main
-from spaceslew.compare import Entry
 from spaceslew.params import DEFAULT_SPACECRAFT
-from spaceslew.robustness import (
+from spaceslew.sim.scenario import FIG4_SETTINGS, rest_to_rest
+from spaceslew.studies.compare import Entry
+from spaceslew.studies.robustness import (
     DISPERSION,
     grid_plants,
     monte_carlo_plants,
     order_statistic,
     study,
 )
-from spaceslew.scenario import FIG4_SETTINGS, rest_to_rest
 
 DT = 2e-3
 

@@ -15,12 +15,11 @@ from numpy.polynomial import Polynomial
 
 from spaceslew.control.base import Target
 from spaceslew.errors import ParameterError, TimestepError
-from spaceslew.modal import HubBeamSystem, assemble_matrices, build_modal_model
-from spaceslew.modal_plant import ModalPlant
+from spaceslew.models.physics import SpacecraftPhysics
 from spaceslew.params import DEFAULT_SPACECRAFT
-from spaceslew.physics import SpacecraftPhysics
-from spaceslew.plants import ModalReferencePlant
-from spaceslew.rotating_modal import (
+from spaceslew.reference.modal import HubBeamSystem, assemble_matrices, build_modal_model
+from spaceslew.reference.modal_plant import ModalPlant
+from spaceslew.reference.rotating import (
     RotatingModalModel,
     RotatingModalPlant,
     RotatingReferencePlant,
@@ -29,6 +28,7 @@ from spaceslew.rotating_modal import (
     geometric_stiffness,
     tension_per_rate_squared,
 )
+from spaceslew.sim.plants import ModalReferencePlant
 
 #: Southwell coefficient of the first out-of-plane mode of a uniform cantilever clamped
 #: on the axis (as quoted by Wright, Smith, Thresher & Wang, J. Appl. Mech. 49, 1982;

@@ -24,9 +24,9 @@ from spaceslew.control.shaping import (
     zv_family,
 )
 from spaceslew.errors import ParameterError
-from spaceslew.modal import build_modal_model
-from spaceslew.modal_plant import ModalPlant
 from spaceslew.params import DEFAULT_SPACECRAFT
+from spaceslew.reference.modal import build_modal_model
+from spaceslew.reference.modal_plant import ModalPlant
 
 OMEGA = 2 * math.pi  # rad/s, a 1 Hz design mode for the analytic tests
 DAMPINGS = (0.0, 0.05, 0.2)

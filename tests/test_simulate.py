@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from spaceslew.control.base import Target
+from spaceslew.control.registry import build_controller
 from spaceslew.errors import SimulationError
-from spaceslew.laws import build_controller
 from spaceslew.params import DEFAULT_SPACECRAFT
-from spaceslew.plants import MujocoPlant
-from spaceslew.scenario import FIG4_SETTINGS, rest_to_rest
-from spaceslew.simulate import run, slew
+from spaceslew.sim.plants import MujocoPlant
+from spaceslew.sim.scenario import FIG4_SETTINGS, rest_to_rest
+from spaceslew.sim.simulate import run, slew
 
 SHORT_S = 0.5  # s, for interface checks
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from dm_control import mujoco as dm_mujoco
 
-from spaceslew.physics import SpacecraftPhysics
+from spaceslew.models.physics import SpacecraftPhysics
 
 MODEL = Path(__file__).resolve().parent.parent / "models" / "spacecraft.xml"
 

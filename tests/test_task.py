@@ -7,7 +7,8 @@ import pytest
 
 from spaceslew.control.base import Target
 from spaceslew.errors import ParameterError
-from spaceslew.task import SUITE, SlewTask, load, make_environment
+from spaceslew.sim.task import SlewTask, make_environment
+from spaceslew.suite import SUITE, load
 
 N_SEGMENTS = 5  # small model: these are interface tests
 SINGLE_BODY_TASKS = ("rest_to_rest", "motion_to_rest", "accelerating_target")
@@ -113,7 +114,7 @@ def test_unknown_task_lists_the_available_ones():
 def test_scalar_tolerance_is_dm_controls_gaussian_tolerance(x):
     from dm_control.utils import rewards
 
-    from spaceslew.task import tolerance
+    from spaceslew.sim.task import tolerance
 
     expected = rewards.tolerance(x, bounds=(-0.05, 0.05), margin=5.0, sigmoid="gaussian")
     assert tolerance(x, 0.05, 5.0) == pytest.approx(float(expected), rel=1e-12, abs=1e-300)

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from spaceslew.cli import main
-from spaceslew.scenario import FIG3_SETTINGS, rest_to_rest
-from spaceslew.settings_file import load_settings
-from spaceslew.simulate import run
-from spaceslew.tune import (
+from spaceslew.io.settings_file import load_settings
+from spaceslew.sim.scenario import FIG3_SETTINGS, rest_to_rest
+from spaceslew.sim.simulate import run
+from spaceslew.studies.tune import (
     WIDTH_RANGE,
     SearchSpace,
     equivalent_settings,

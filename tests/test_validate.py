@@ -8,8 +8,8 @@ fast variant uses the default thresholds scaled by that factor, and the same che
 
 import math
 
-from spaceslew.mjcf import DEFAULT_N_SEGMENTS
-from spaceslew.validate import Thresholds, validate, validation_cases
+from spaceslew.models.mjcf import DEFAULT_N_SEGMENTS
+from spaceslew.studies.validate import Thresholds, validate, validation_cases
 
 N_FAST = 10
 SCALE = (DEFAULT_N_SEGMENTS / N_FAST) ** 2

@@ -99,7 +99,7 @@ def add_spacecraft_option(parser: argparse.ArgumentParser) -> None:
 
 def add_discretisation_options(parser: argparse.ArgumentParser) -> None:
     """``--n-segments`` (MuJoCo segments per appendage) and ``--control-dt`` (s)."""
-    from spaceslew.scenario import DEFAULT_CONTROL_DT
+    from spaceslew.control.base import DEFAULT_CONTROL_DT
 
     parser.add_argument(
         "--n-segments",

@@ -2,7 +2,7 @@
 
 Rows: bang-bang, the smooth law with the paper's Fig 3 and Fig 4 settings and with tuned
 settings (``--tuned FILE``, written by ``spaceslew tune``; default: the built-in tuned
-settings of spaceslew.compare), the terminal LQR (privileged modal state), and the ZV and
+settings of spaceslew.studies.compare), the terminal LQR (privileged modal state), and the ZV and
 ZVD shaped bang-bang (two flexible modes). Columns: settle time and its ratio to
 t_rigid, residual elastic energy and its ratio to bang-bang's, peak torque, sign changes.
 The runs go in parallel over the machine's cores.
@@ -26,8 +26,8 @@ from spaceslew.cli.common import (
     spacecraft_from_args,
 )
 from spaceslew.errors import ParameterError
-from spaceslew.scenario import PLANTS, rest_to_rest
-from spaceslew.settings_file import load_settings
+from spaceslew.io.settings_file import load_settings
+from spaceslew.sim.scenario import PLANTS, rest_to_rest
 
 
 def register(subparsers: Any) -> None:
@@ -76,7 +76,7 @@ def register(subparsers: Any) -> None:
 
 
 def _entries(args: argparse.Namespace) -> list:
-    from spaceslew.compare import default_entries
+    from spaceslew.studies.compare import default_entries
 
     tuned = load_settings(args.tuned, "smooth") if args.tuned else None
     entries = default_entries(tuned)
@@ -90,7 +90,7 @@ def _entries(args: argparse.Namespace) -> list:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.compare import compare, format_table, save_comparison
+    from spaceslew.studies.compare import compare, format_table, save_comparison
 
     entries = _entries(args)
     base = rest_to_rest(

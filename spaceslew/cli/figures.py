@@ -16,7 +16,7 @@ from spaceslew.cli.common import (
     positive_int,
     spacecraft_from_args,
 )
-from spaceslew.scenario import PLANTS
+from spaceslew.sim.scenario import PLANTS
 
 
 def register(subparsers: Any) -> None:
@@ -49,7 +49,7 @@ def register(subparsers: Any) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.figures import FigureOptions, figure_spec, make_figures
+    from spaceslew.viz.figures import FigureOptions, figure_spec, make_figures
 
     names = args.only
     for name in names or []:

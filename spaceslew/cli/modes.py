@@ -40,14 +40,14 @@ def register(subparsers: Any) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.modal import DEFAULT_N_MODES, build_modal_model
+    from spaceslew.reference.modal import DEFAULT_N_MODES, build_modal_model
 
     params = spacecraft_from_args(args)
     n_modes = args.n_modes or DEFAULT_N_MODES
     modal_hz = [float(f) for f in build_modal_model(params, n_modes=n_modes).frequencies_hz]
     document: dict[str, Any] = {"total_inertia": params.total_inertia, "modal_hz": modal_hz}
     if args.n_segments is not None:
-        from spaceslew.linearize import mujoco_frequencies_hz
+        from spaceslew.models.mjcf import mujoco_frequencies_hz
 
         mujoco_hz = mujoco_frequencies_hz(params, args.n_segments, n_modes)
         document["n_segments"] = args.n_segments

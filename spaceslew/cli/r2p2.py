@@ -16,10 +16,10 @@ from typing import Any
 
 from spaceslew.cli.common import finite_float, output_dir, positive_int
 from spaceslew.cli.slew import SMOOTH_FLAGS, add_smooth_options, check_output_flags, finish
+from spaceslew.control.base import DEFAULT_CONTROL_DT
 from spaceslew.control.multibody import SCENARIOS
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
-from spaceslew.r2p2_simulate import DEFAULT_ANGLE_DEG, PLANTS, R2P2Scenario, default_settings
-from spaceslew.scenario import DEFAULT_CONTROL_DT
+from spaceslew.r2p2.simulate import DEFAULT_ANGLE_DEG, PLANTS, R2P2Scenario, default_settings
 
 
 def register(subparsers: Any) -> None:
@@ -91,7 +91,7 @@ def _params(path: str | None) -> R2P2Params:
 
 
 def scenario_from_args(args: argparse.Namespace) -> R2P2Scenario:
-    """The :class:`spaceslew.r2p2_simulate.R2P2Scenario` of the flags."""
+    """The :class:`spaceslew.r2p2.simulate.R2P2Scenario` of the flags."""
     flags = {key: getattr(args, key) for key in SMOOTH_FLAGS if getattr(args, key) is not None}
     return R2P2Scenario(
         params=_params(args.params),
@@ -108,7 +108,7 @@ def scenario_from_args(args: argparse.Namespace) -> R2P2Scenario:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.r2p2_simulate import run
+    from spaceslew.r2p2.simulate import run
 
     check_output_flags(args)
     result = run(scenario_from_args(args))

@@ -38,8 +38,8 @@ def register(subparsers: Any) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.replay import default_replay_path, write_replay
-    from spaceslew.results import load_result
+    from spaceslew.sim.results import load_result
+    from spaceslew.viz.replay import default_replay_path, write_replay
 
     result = load_result(args.result)
     out = Path(args.out) if args.out else default_replay_path(args.result)

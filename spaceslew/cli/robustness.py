@@ -25,14 +25,14 @@ from spaceslew.cli.common import (
     slew_angle,
     spacecraft_from_args,
 )
-from spaceslew.scenario import PLANTS, rest_to_rest
-from spaceslew.settings_file import load_settings
+from spaceslew.io.settings_file import load_settings
+from spaceslew.sim.scenario import PLANTS, rest_to_rest
 
 RESULT_FILE = "robustness.json"
 
 
 def register(subparsers: Any) -> None:
-    from spaceslew.robustness import DEFAULT_LAWS, DEFAULT_SAMPLES
+    from spaceslew.studies.robustness import DEFAULT_LAWS, DEFAULT_SAMPLES
 
     parser = subparsers.add_parser(
         "robustness",
@@ -61,8 +61,8 @@ def register(subparsers: Any) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.compare import write_json
-    from spaceslew.robustness import (
+    from spaceslew.studies.compare import write_json
+    from spaceslew.studies.robustness import (
         format_summary,
         grid_plants,
         monte_carlo_plants,

@@ -17,11 +17,11 @@ from spaceslew.cli.common import (
     print_json,
     spacecraft_from_args,
 )
+from spaceslew.control.registry import law_names
 from spaceslew.errors import ParameterError
-from spaceslew.laws import law_names
-from spaceslew.results import SlewResult, save_result
-from spaceslew.scenario import FIG3_SETTINGS, PLANTS, Scenario
-from spaceslew.settings_file import load_settings
+from spaceslew.io.settings_file import load_settings
+from spaceslew.sim.results import SlewResult, save_result
+from spaceslew.sim.scenario import FIG3_SETTINGS, PLANTS, Scenario
 
 #: Smooth-law flags, named as the settings (units: T1 s, phi in the tanh unit's rate unit).
 SMOOTH_FLAGS = ("T1", "alpha", "beta", "phi", "tanh_unit")
@@ -129,7 +129,7 @@ def settings_from_args(args: argparse.Namespace) -> dict[str, Any]:
     """Law settings: the smooth law (and its shaped variants) start from the paper's
     Fig 3 settings, then the --settings file, then explicit flags; other laws take no
     smooth-law flags."""
-    from spaceslew.laws import takes_smooth_settings
+    from spaceslew.control.registry import takes_smooth_settings
 
     flags = {key: getattr(args, key) for key in SMOOTH_FLAGS if getattr(args, key) is not None}
     from_file = load_settings(args.settings, args.law) if args.settings else {}
@@ -159,7 +159,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.simulate import run
+    from spaceslew.sim.simulate import run
 
     check_output_flags(args)
     result = run(scenario_from_args(args))
@@ -176,7 +176,7 @@ def check_output_flags(args: argparse.Namespace) -> None:
 def finish(result: SlewResult, args: argparse.Namespace) -> None:
     """Save the completed run to --out (with its replay if --rerun), then report it."""
     if args.out:
-        from spaceslew.replay import REPLAY_FILE, write_replay
+        from spaceslew.viz.replay import REPLAY_FILE, write_replay
 
         out = Path(args.out)
         save_result(result, out)

@@ -13,7 +13,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from spaceslew.atomic import staged_file
 from spaceslew.cli.common import (
     DEFAULT_ANGLE_DEG,
     add_discretisation_options,
@@ -28,13 +27,14 @@ from spaceslew.cli.common import (
     spacecraft_from_args,
 )
 from spaceslew.errors import ParameterError
-from spaceslew.scenario import PLANTS, rest_to_rest
+from spaceslew.io.atomic import staged_file
+from spaceslew.sim.scenario import PLANTS, rest_to_rest
 
 DEFAULT_OUT = "tuned_smooth.toml"
 
 
 def register(subparsers: Any) -> None:
-    from spaceslew import tune
+    from spaceslew.studies import tune
 
     parser = subparsers.add_parser(
         "tune",
@@ -71,8 +71,8 @@ def register(subparsers: Any) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.settings_file import settings_toml
-    from spaceslew.tune import tune
+    from spaceslew.io.settings_file import settings_toml
+    from spaceslew.studies.tune import tune
 
     if args.starts < 0:
         raise ParameterError(f"--starts must be >= 0, got {args.starts}")

@@ -30,7 +30,7 @@ def register(subparsers: Any) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.validate import format_report, validate
+    from spaceslew.studies.validate import format_report, validate
 
     def progress(case: str) -> None:
         sys.stderr.write(f"validate: running {case} on MuJoCo and the modal references\n")

@@ -12,10 +12,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 from spaceslew.control.tracking import target_torque
 from spaceslew.errors import ParameterError, SimulationError, require_finite, require_positive
+
+#: s, default control period (1 kHz: the rate of the paper-style continuous control).
+DEFAULT_CONTROL_DT = 1e-3
 
 
 @dataclass(frozen=True)
@@ -28,6 +31,30 @@ class Measurement:
 
     angle: float
     rate: float
+
+
+@dataclass(frozen=True)
+class ModalMeasurement(Measurement):
+    """A hub measurement that also carries modal coordinates (privileged information).
+
+    Attributes:
+        eta: kg^0.5*m, mass-normalised modal displacements of the modes of the design
+            model, rigid mode first (as :mod:`spaceslew.reference.modal`).
+        eta_dot: kg^0.5*m/s, their rates.
+    """
+
+    eta: tuple[float, ...]
+    eta_dot: tuple[float, ...]
+
+    @classmethod
+    def of(cls, measurement: Measurement, eta: Any, eta_dot: Any) -> ModalMeasurement:
+        """``measurement`` with the modal coordinates ``eta``, ``eta_dot`` attached."""
+        return cls(
+            measurement.angle,
+            measurement.rate,
+            tuple(float(v) for v in eta),
+            tuple(float(v) for v in eta_dot),
+        )
 
 
 @dataclass(frozen=True)
@@ -79,9 +106,17 @@ class Target:
 
 @runtime_checkable
 class Controller(Protocol):
-    """What the closed loop calls: ``plan`` once, then ``__call__`` every control step."""
+    """What the closed loop calls: ``plan`` once, then ``__call__`` every control step.
+
+    Capabilities a law declares (class attributes):
+
+    * ``needs_modal_state``: the law reads privileged modal coordinates, so the loop hands
+      it a :class:`ModalMeasurement` (the LQR baseline only); ``False`` for every
+      hub-only law.
+    """
 
     name: str
+    needs_modal_state: bool
 
     def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
         """Prepare a manoeuvre that starts at ``t0`` s from ``measurement`` to ``target``."""
@@ -110,6 +145,7 @@ class ErrorFeedback:
     """
 
     name: str = "error-feedback"
+    needs_modal_state: bool = False  # hub-only sensing (Controller protocol)
 
     def __init__(self, inertia: float, max_torque: float) -> None:
         self.inertia = require_positive("inertia", inertia)

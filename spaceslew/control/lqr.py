@@ -105,7 +105,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from spaceslew.control.base import Measurement, Target
+from spaceslew.control.base import Measurement, ModalMeasurement, Target
 from spaceslew.control.rigid import minimum_time
 from spaceslew.control.tracking import target_torque
 from spaceslew.errors import (
@@ -116,8 +116,8 @@ from spaceslew.errors import (
 )
 
 if TYPE_CHECKING:
-    from spaceslew.modal import ModalModel
     from spaceslew.params import SpacecraftParams
+    from spaceslew.reference.modal import ModalModel
 
 FloatArray = NDArray[np.float64]
 
@@ -135,20 +135,6 @@ DEFAULT_BISECT_TOL = 1e-3
 _MAX_BRACKET_STEPS = 40
 _TAYLOR_DEGREE = 18
 _MAX_BISECTIONS = 100
-
-
-@dataclass(frozen=True)
-class ModalMeasurement(Measurement):
-    """A hub measurement that also carries modal coordinates (privileged information).
-
-    Attributes:
-        eta: kg^0.5*m, mass-normalised modal displacements of the modes of the design
-            model, rigid mode first (as :mod:`spaceslew.modal`).
-        eta_dot: kg^0.5*m/s, their rates.
-    """
-
-    eta: tuple[float, ...]
-    eta_dot: tuple[float, ...]
 
 
 @dataclass(frozen=True)
@@ -204,7 +190,7 @@ class LQRDesign:
 
     @classmethod
     def from_model(cls, model: ModalModel, max_torque: float | None = None) -> LQRDesign:
-        """From a :class:`spaceslew.modal.ModalModel` with at least two modes."""
+        """From a :class:`spaceslew.reference.modal.ModalModel` with at least two modes."""
         if model.n_modes < 2:
             raise ParameterError(f"the LQR design needs >= 2 modes, the model has {model.n_modes}")
         u0 = model.params.max_torque if max_torque is None else max_torque
@@ -219,7 +205,7 @@ class LQRDesign:
     @classmethod
     def from_params(cls, params: SpacecraftParams, n_elements: int | None = None) -> LQRDesign:
         """From a :class:`~spaceslew.params.SpacecraftParams` (builds its modal model)."""
-        from spaceslew.modal import DEFAULT_N_ELEMENTS, build_modal_model
+        from spaceslew.reference.modal import DEFAULT_N_ELEMENTS, build_modal_model
 
         elements = DEFAULT_N_ELEMENTS if n_elements is None else n_elements
         return cls.from_model(build_modal_model(params, n_elements=elements, n_modes=2))

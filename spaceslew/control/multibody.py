@@ -6,7 +6,7 @@ on B's rigid-body measurement with an equivalent inertia and the saturating actu
 limit, and the three actuators follow its output in the constant ratios that keep the
 scenario's premises (the paper: "the control histories of the three actuators differ only
 in magnitude"). All accelerations come from the rigid map of eq (49)
-(:mod:`spaceslew.r2p2_dynamics`), so the limits hold exactly with or without a carriage.
+(:mod:`spaceslew.reference.two_body`), so the limits hold exactly with or without a carriage.
 
 Scenarios
 ---------
@@ -33,7 +33,7 @@ from spaceslew.control.base import Measurement, Target
 from spaceslew.control.smooth import SmoothSlew
 from spaceslew.errors import ParameterError, require_finite, require_positive
 from spaceslew.params import R2P2Params
-from spaceslew.r2p2_dynamics import LATERAL, PHI, THETA_A, full_acceleration_map
+from spaceslew.reference.two_body import LATERAL, PHI, THETA_A, full_acceleration_map
 
 SCENARIOS = ("synchronized", "flexible-only")
 #: First root of cos(x) cosh(x) = -1: beta_1 L of a clamped-free Euler-Bernoulli beam.
@@ -242,7 +242,7 @@ class TwoBodyMeasurement:
 
     @classmethod
     def from_state(cls, q: ArrayLike, q_dot: ArrayLike) -> TwoBodyMeasurement:
-        """From the coordinates of :mod:`spaceslew.r2p2_dynamics` and their rates."""
+        """From the coordinates of :mod:`spaceslew.reference.two_body` and their rates."""
         q, q_dot = np.asarray(q, dtype=float), np.asarray(q_dot, dtype=float)
         return cls(
             theta_a=float(q[THETA_A]),

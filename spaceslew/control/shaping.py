@@ -86,7 +86,7 @@ from spaceslew.errors import (
 )
 
 if TYPE_CHECKING:
-    from spaceslew.modal import ModalModel
+    from spaceslew.reference.modal import ModalModel
 
 FloatArray = NDArray[np.float64]
 
@@ -343,7 +343,7 @@ def first_mode_shaper(
     """A shaper for the first ``n_modes`` flexible modes of a modal model.
 
     Args:
-        model: a :class:`spaceslew.modal.ModalModel` (``omega[0] = 0`` is the rigid mode;
+        model: a :class:`spaceslew.reference.modal.ModalModel` (``omega[0] = 0`` is the rigid mode;
             its modes are undamped, hence ``zeta = 0`` by default).
         kind: ``"zv"``, ``"zvd"`` or ``"ei"``.
         n_modes: flexible modes to cancel (1: the first only; more: convolved).
@@ -522,7 +522,7 @@ class ShapedCommand:
         self.inner = controller
         self.shaper = shaper
         self.name = f"{getattr(controller, 'name', 'controller')}+{shaper.kind}"
-        self.needs_modal_state = bool(getattr(controller, "needs_modal_state", False))
+        self.needs_modal_state = controller.needs_modal_state
         self._history = _PiecewiseConstant()
         self._hold = _HoldEstimate()
 

@@ -1,0 +1,166 @@
+"""Every control law by name, in one explicit table: ``build_controller(law, design, ...)``.
+
+Each law is designed on the design spacecraft (its total inertia I and torque limit u0,
+and for the baselines its modal model), plus its own settings:
+
+=================  ==========================================================  =========
+name               what it is                                                  sensing
+=================  ==========================================================  =========
+``bang-bang``      rigid-body minimum-time law (7)-(10), sampled-data form     hub only
+``smooth``         the paper's tanh law (11)-(22), (28)-(47)                   hub only
+``lqr-modal``      terminally constrained LQR on the first flexible mode       modal
+``zv`` ``zvd``     rigid bang-bang convolved with an input shaper, open loop   none
+``ei``
+``smooth-zv`` ...  the smooth law's command passed through that shaper         hub only
+=================  ==========================================================  =========
+
+The shapers are designed on the design spacecraft's modal model (undamped): settings
+``n_modes`` (flexible modes cancelled, convolved; default 1, the first), ``zeta`` (design
+damping ratio, default 0) and, for EI, ``tolerance`` (vibration tolerance V). The LQR
+(:class:`~spaceslew.control.lqr.TerminalLQRModal`) is the one law that reads privileged
+modal coordinates; it says so with ``needs_modal_state``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from spaceslew.control.base import DEFAULT_CONTROL_DT, Controller
+from spaceslew.control.lqr import LQR_SETTINGS, TerminalLQRModal
+from spaceslew.control.rigid import BangBang
+from spaceslew.control.shaping import (
+    KINDS,
+    ShapedBangBang,
+    ShapedCommand,
+    Shaper,
+    first_mode_shaper,
+)
+from spaceslew.control.smooth import SmoothSlew
+from spaceslew.errors import ParameterError, require_int
+from spaceslew.params import SpacecraftParams
+from spaceslew.reference.modal import build_modal_model
+
+__all__ = [
+    "LAWS",
+    "SMOOTH_SETTINGS",
+    "Builder",
+    "Law",
+    "build_controller",
+    "design_shaper_for",
+    "law_names",
+    "shaper_keys",
+    "takes_smooth_settings",
+]
+
+#: (design spacecraft, law settings, control period s) -> controller.
+Builder = Callable[[SpacecraftParams, Mapping[str, Any], float], Controller]
+
+#: The smooth law's setting keys (:class:`~spaceslew.control.smooth.SmoothSlew`).
+SMOOTH_SETTINGS = frozenset({"T1", "alpha", "beta", "phi", "tanh_unit", "feedforward"})
+_SHAPER_KEYS = frozenset({"n_modes", "zeta"})
+
+
+@dataclass(frozen=True)
+class Law:
+    """A registered law: how to build it and which settings it takes."""
+
+    builder: Builder
+    settings: frozenset[str]
+
+
+def shaper_keys(kind: str) -> frozenset[str]:
+    """The settings of a ``kind`` shaper (``tolerance`` only for EI)."""
+    return _SHAPER_KEYS | ({"tolerance"} if kind == "ei" else frozenset())
+
+
+def design_shaper_for(kind: str, design: SpacecraftParams, settings: Mapping[str, Any]) -> Shaper:
+    """The ``kind`` shaper of the design spacecraft's first flexible mode(s)."""
+    keys = shaper_keys(kind)
+    options = {key: value for key, value in settings.items() if key in keys}
+    n_modes = require_int("n_modes", options.pop("n_modes", 1), minimum=1)
+    model = build_modal_model(design, n_modes=max(2, 1 + n_modes))
+    return first_mode_shaper(model, kind, n_modes=n_modes, **options)
+
+
+def _bang_bang(design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float) -> Controller:
+    # The sampled-data form: the torque held over each step is the step-average of the
+    # continuous law (7)-(8), so the sampled loop switches once.
+    return BangBang(design.total_inertia, design.max_torque, control_step=control_dt)
+
+
+def _smooth(design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float) -> Controller:
+    return SmoothSlew(design.total_inertia, design.max_torque, **settings)
+
+
+def _lqr(design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float) -> Controller:
+    return TerminalLQRModal.from_params(design, **settings)  # type: ignore[return-value]
+
+
+def _shaped_bang_bang(kind: str) -> Builder:
+    def build(
+        design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+    ) -> Controller:
+        shaper = design_shaper_for(kind, design, settings)
+        return ShapedBangBang(design.total_inertia, design.max_torque, shaper)
+
+    return build
+
+
+def _shaped_smooth(kind: str) -> Builder:
+    def build(
+        design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+    ) -> Controller:
+        smooth = {key: value for key, value in settings.items() if key in SMOOTH_SETTINGS}
+        law = SmoothSlew(design.total_inertia, design.max_torque, **smooth)
+        return ShapedCommand(law, design_shaper_for(kind, design, settings))  # type: ignore[return-value]
+
+    return build
+
+
+#: Every law by name.
+LAWS: Mapping[str, Law] = {
+    "bang-bang": Law(_bang_bang, frozenset()),
+    "smooth": Law(_smooth, SMOOTH_SETTINGS),
+    "lqr-modal": Law(_lqr, frozenset(LQR_SETTINGS)),
+    **{kind: Law(_shaped_bang_bang(kind), shaper_keys(kind)) for kind in KINDS},
+    **{
+        f"smooth-{kind}": Law(_shaped_smooth(kind), SMOOTH_SETTINGS | shaper_keys(kind))
+        for kind in KINDS
+    },
+}
+
+
+def law_names() -> list[str]:
+    """Every registered law, sorted."""
+    return sorted(LAWS)
+
+
+def takes_smooth_settings(law: str) -> bool:
+    """Whether ``law`` is the smooth law or a variant of it (it takes its settings)."""
+    return law in LAWS and SMOOTH_SETTINGS <= LAWS[law].settings
+
+
+def build_controller(
+    law: str,
+    design: SpacecraftParams,
+    settings: Mapping[str, Any] | None = None,
+    control_dt: float = DEFAULT_CONTROL_DT,
+) -> Controller:
+    """The controller ``law`` designed on ``design`` with ``settings``, for a loop
+    sampled every ``control_dt`` s (zero-order hold).
+
+    Raises:
+        ParameterError: unknown law, or a setting the law does not take.
+    """
+    if law not in LAWS:
+        raise ParameterError(f"unknown law {law!r}; available laws: {law_names()}")
+    entry = LAWS[law]
+    settings = dict(settings or {})
+    unknown = sorted(set(settings) - entry.settings)
+    if unknown:
+        raise ParameterError(
+            f"law {law!r} takes no setting(s) {unknown}; its settings: {sorted(entry.settings)}"
+        )
+    return entry.builder(design, settings, control_dt)

@@ -1,0 +1,248 @@
+"""The two plants behind one small protocol: MuJoCo (through dm_control) and modal.
+
+A plant is built for one scenario's initial condition and target, then driven one
+control period at a time with a torque held constant over the period (zero-order hold):
+
+- :class:`MujocoPlant` drives a dm_control ``Environment`` of :class:`~spaceslew.sim.task.SlewTask`:
+  the closed loop really goes through ``env.step``; the measurement handed to the
+  controller is read from the environment's observation (hub sensors only).
+- :class:`ModalReferencePlant` integrates the paper's truncated modal model
+  (:class:`~spaceslew.reference.modal_plant.ModalPlant`, exact ZOH or RK4).
+
+Both also expose what a result records but a controller must not see (elastic energy,
+tip deflection, generalised coordinates).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+from dm_control.rl.control import PhysicsError
+
+from spaceslew.control.base import Measurement, Target
+from spaceslew.errors import ParameterError, SimulationError
+from spaceslew.models.projection import MujocoModalProjection
+from spaceslew.params import SpacecraftParams
+from spaceslew.reference.modal import DEFAULT_N_MODES, ModalModel, build_modal_model
+from spaceslew.reference.modal_plant import ModalPlant
+from spaceslew.reference.projection import modal_to_basis
+from spaceslew.reference.rk4 import rk4_substeps
+from spaceslew.reference.rotating import RotatingModalPlant, build_rotating_model
+from spaceslew.sim.task import SlewTask, make_environment
+
+
+@dataclass(frozen=True)
+class PlantSample:
+    """What a result records at a sample besides the measurement (not for controllers)."""
+
+    elastic_energy: float  # J
+    tip_deflection: float  # m, appendage 0, elastic part in the hub frame
+    coordinates: np.ndarray  # qpos (MuJoCo) or eta (modal)
+
+
+class Plant(Protocol):
+    """A simulated spacecraft driven by a hub torque, one control period at a time."""
+
+    name: str
+    coordinate_name: str
+    control_dt: float  # s
+    timestep: float  # s, the integrator's own step
+    n_segments: int | None
+
+    def reset(self) -> Measurement: ...
+    def step(self, torque: float) -> Measurement: ...
+    def time(self) -> float: ...
+    def sample(self) -> PlantSample: ...
+    def modal_state(self, basis: ModalModel | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(eta, eta_dot) in ``basis``'s modes (default: the plant's own spacecraft's
+        modal model); privileged information, for the LQR baseline only."""
+        ...
+
+
+def _initial_hub_state(target: Target, e0: float, e_dot0: float) -> tuple[float, float]:
+    angle, rate, _ = target.state(0.0)
+    return angle + e0, rate + e_dot0
+
+
+def _checked(measurement: Measurement, time_s: float) -> Measurement:
+    if not (math.isfinite(measurement.angle) and math.isfinite(measurement.rate)):
+        raise SimulationError(
+            f"non-finite hub state at t = {time_s:.6g} s: angle {measurement.angle}, "
+            f"rate {measurement.rate} (the simulation diverged)"
+        )
+    return measurement
+
+
+class MujocoPlant:
+    """The MuJoCo spacecraft, stepped through a dm_control Environment."""
+
+    name = "mujoco"
+    coordinate_name = "qpos"
+
+    def __init__(
+        self,
+        params: SpacecraftParams,
+        target: Target,
+        initial_error: float,
+        initial_error_rate: float,
+        control_dt: float,
+        n_segments: int | None = None,
+    ) -> None:
+        task = SlewTask(target, initial_error, initial_error_rate)
+        # The episode length is the simulate loop's business: an infinite time limit
+        # keeps dm_control from silently resetting the episode mid-run.
+        self.env = make_environment(
+            task, params, n_segments, time_limit=math.inf, control_timestep=control_dt
+        )
+        self.physics = self.env.physics
+        self.control_dt = control_dt
+        self.timestep = float(self.physics.timestep())
+        self.n_segments = self.physics.n_segments
+        self._params = params
+        self._projection: MujocoModalProjection | None = None
+
+    def _measure(self, observation: dict) -> Measurement:
+        m = Measurement(float(observation["hub_angle"][0]), float(observation["hub_rate"][0]))
+        return _checked(m, self.time())
+
+    def reset(self) -> Measurement:
+        return self._measure(self.env.reset().observation)
+
+    def step(self, torque: float) -> Measurement:
+        try:
+            timestep = self.env.step(np.array([torque]))
+        except PhysicsError as exc:
+            raise SimulationError(
+                f"MuJoCo reported an invalid state at t = {self.time():.6g} s: {exc}"
+            ) from None
+        return self._measure(timestep.observation)
+
+    def time(self) -> float:
+        return float(self.physics.time())
+
+    def sample(self) -> PlantSample:
+        return PlantSample(
+            self.physics.elastic_energy(),
+            float(self.physics.tip_deflections()[0]),
+            self.physics.generalised_coordinates(),
+        )
+
+    def modal_state(self, basis: ModalModel | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(eta, eta_dot): qpos and qvel projected on ``basis``'s modes
+        (:mod:`spaceslew.reference.projection`; default basis: this spacecraft's modal model)."""
+        projection = self._projection
+        if projection is None or (basis is not None and basis is not projection.basis):
+            basis = build_modal_model(self._params) if basis is None else basis
+            projection = self._projection = MujocoModalProjection(self.physics.model.ptr, basis)
+        return projection(self.physics.data.qpos, self.physics.data.qvel)
+
+
+class ModalAdapter:
+    """The closed-loop face of an integrator of modal coordinates (linear or rotating).
+
+    ``integrator`` offers reset(angle, rate), step(torque), and the properties time,
+    hub_angle, hub_rate, elastic_energy, tip_deflection, eta, eta_dot; ``modes`` is the
+    modal model its eta refer to. Each control period runs ``substeps`` integrator steps.
+    """
+
+    coordinate_name = "eta"
+    n_segments: int | None = None  # no segments: a modal model
+
+    def __init__(
+        self,
+        integrator: Any,
+        modes: ModalModel,
+        control_dt: float,
+        substeps: int,
+        initial: tuple[float, float],
+    ) -> None:
+        self._plant = integrator
+        self._modes = modes
+        self.control_dt = control_dt
+        self._substeps = substeps
+        self.timestep = control_dt / substeps
+        self._initial = initial
+
+    @property
+    def plant(self) -> Any:
+        """The underlying integrator (for studies that read more than the protocol)."""
+        return self._plant
+
+    def _measure(self) -> Measurement:
+        return _checked(Measurement(self._plant.hub_angle, self._plant.hub_rate), self.time())
+
+    def reset(self) -> Measurement:
+        self._plant.reset(*self._initial)
+        return self._measure()
+
+    def step(self, torque: float) -> Measurement:
+        for _ in range(self._substeps):
+            self._plant.step(torque)
+        return self._measure()
+
+    def time(self) -> float:
+        return float(self._plant.time)
+
+    def sample(self) -> PlantSample:
+        p = self._plant
+        return PlantSample(float(p.elastic_energy), float(p.tip_deflection), p.eta)
+
+    def modal_state(self, basis: ModalModel | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(eta, eta_dot) of the integrated modes, or in ``basis``'s modes if given."""
+        basis = self._modes if basis is None else basis
+        return modal_to_basis(self._modes, basis, self._plant.eta, self._plant.eta_dot)
+
+
+class ModalReferencePlant(ModalAdapter):
+    """The paper's truncated modal model (eqs 1-5), the reference for cross-validation."""
+
+    name = "modal"
+
+    def __init__(
+        self,
+        params: SpacecraftParams,
+        target: Target,
+        initial_error: float,
+        initial_error_rate: float,
+        control_dt: float,
+        method: str = "zoh",
+        n_modes: int = DEFAULT_N_MODES,
+    ) -> None:
+        self.model = build_modal_model(params, n_modes=n_modes)
+        if method == "zoh":
+            substeps = 1  # exact under a zero-order hold over the whole control period
+        elif method == "rk4":
+            substeps = rk4_substeps(float(self.model.omega[-1]), control_dt)
+        else:
+            raise ParameterError(f"modal method must be 'zoh' or 'rk4', got {method!r}")
+        integrator = ModalPlant(self.model, control_dt / substeps, method=method)
+        initial = _initial_hub_state(target, initial_error, initial_error_rate)
+        super().__init__(integrator, self.model, control_dt, substeps, initial)
+
+
+class RotatingReferencePlant(ModalAdapter):
+    """The rotating modal model as a closed-loop plant (:class:`spaceslew.sim.plants.Plant`).
+
+    RK4 substeps per control period: at least
+    :data:`spaceslew.reference.rk4.RK4_STEPS_PER_MIN_PERIOD` per period of the highest retained (non-rotating) mode.
+    """
+
+    name = "modal-rotating"
+
+    def __init__(
+        self,
+        params: SpacecraftParams,
+        target: Target,
+        initial_error: float,
+        initial_error_rate: float,
+        control_dt: float,
+        n_modes: int = DEFAULT_N_MODES,
+    ) -> None:
+        self.model = build_rotating_model(params, n_modes=n_modes)
+        substeps = rk4_substeps(float(self.model.base.omega[-1]), control_dt)
+        integrator = RotatingModalPlant(self.model, control_dt / substeps)
+        initial = _initial_hub_state(target, initial_error, initial_error_rate)
+        super().__init__(integrator, self.model.base, control_dt, substeps, initial)

@@ -1,0 +1,227 @@
+"""One result type for every run: :class:`SlewResult`, its metrics, and its files.
+
+A result holds the sampled time series of a closed-loop slew (one sample per control
+step, the first at t = 0 before any torque), the generalised coordinates needed to redraw
+the structure later (MuJoCo ``qpos`` or modal ``eta``), and the metadata of the run.
+It is saved as ``result.npz`` (the array names below are its keys) plus
+``summary.json`` (metadata and metrics) in one directory; :func:`load_result` gives the
+same object back. Plots, replays and the cross-validation read results; they never
+re-run a simulation.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from spaceslew.errors import ParameterError
+from spaceslew.io.atomic import staged_file
+
+#: Time series every result carries, all of shape (n_samples,), SI units.
+SERIES = (
+    "t",  # s
+    "hub_angle",  # rad
+    "hub_rate",  # rad/s
+    "error",  # rad, e = theta - theta_target
+    "error_rate",  # rad/s
+    "target_angle",  # rad
+    "torque",  # N*m, applied during [t_k, t_k+1) (zero-order hold); the last sample's is
+    # the command the controller would apply next (computed, not simulated)
+    "elastic_energy",  # J
+    "tip_deflection",  # m, appendage 0's tip, elastic part in the hub frame
+)
+#: Names of the generalised-coordinate array, by plant: shape (n_samples, n_coords).
+COORDINATE_NAMES = ("qpos", "eta")
+
+#: Settling tolerances of the ``settle_time`` metric (issue 5), in degrees and deg/s.
+SETTLE_ANGLE_TOL_DEG = 0.05
+SETTLE_RATE_TOL_DEG_S = 0.05
+#: A torque sign change counts only between samples with |u| >= this fraction of u0,
+#: so the fine-pointing phase's tiny corrections are not counted as control switches.
+SIGN_CHANGE_FRACTION = 0.01
+
+RESULT_FILE = "result.npz"
+SUMMARY_FILE = "summary.json"
+
+
+@dataclass
+class SlewResult:
+    """The sampled history of one closed-loop slew, with its metadata.
+
+    Attributes:
+        series: the arrays named in :data:`SERIES`.
+        coordinate_name: ``"qpos"`` (MuJoCo) or ``"eta"`` (modal plant).
+        coordinates: (n_samples, n_coords) generalised coordinates.
+        metadata: JSON-serialisable facts of the run: ``plant``, ``law``,
+            ``controller_settings``, ``spacecraft`` (parameter table), ``n_segments``,
+            ``timestep``, ``control_dt``, ``duration``, ``target``, ``initial``,
+            ``versions``, ``max_torque``, ``total_inertia``.
+    """
+
+    series: dict[str, np.ndarray]
+    coordinate_name: str
+    coordinates: np.ndarray
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        missing = [name for name in SERIES if name not in self.series]
+        if missing:
+            raise ParameterError(f"SlewResult is missing series {missing}")
+        if self.coordinate_name not in COORDINATE_NAMES:
+            raise ParameterError(
+                f"coordinate_name must be one of {COORDINATE_NAMES}, got {self.coordinate_name!r}"
+            )
+        n = len(self.series["t"])
+        bad = {k: len(v) for k, v in self.series.items() if len(v) != n}
+        if bad or len(self.coordinates) != n:
+            raise ParameterError(f"series lengths differ from len(t) = {n}: {bad}")
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        series = self.__dict__.get("series", {})
+        if name in series:
+            return series[name]  # type: ignore[no-any-return]
+        raise AttributeError(name)
+
+    def metrics(
+        self,
+        angle_tol_deg: float = SETTLE_ANGLE_TOL_DEG,
+        rate_tol_deg_s: float = SETTLE_RATE_TOL_DEG_S,
+    ) -> dict[str, float | int | None]:
+        """The run's metrics (issue 5), SI units unless the name says ``_deg``."""
+        return compute_metrics(self, angle_tol_deg, rate_tol_deg_s)
+
+    def summary(self) -> dict[str, Any]:
+        """Metrics plus the identifying metadata: what ``summary.json`` holds."""
+        meta = self.metadata
+        head = {key: meta.get(key) for key in ("plant", "law", "n_segments", "duration")}
+        return {**head, **self.metrics(), "metadata": meta}
+
+
+#: The settling rule in words, for reports and tables.
+SETTLE_RULE = (
+    f"|e| <= {SETTLE_ANGLE_TOL_DEG:g} deg and |e_dot| <= {SETTLE_RATE_TOL_DEG_S:g} deg/s "
+    "from then on to the end of the run"
+)
+
+
+def format_metric(value: Any, fmt: str) -> str:
+    """A metric for a table: ``never`` for an unsettled run (None or inf), yes/no for a
+    flag, else ``fmt.format(value)``."""
+    if value is None or (isinstance(value, float) and math.isinf(value)):
+        return "never"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    return fmt.format(value)
+
+
+def settle_index(result: SlewResult, angle_tol_deg: float, rate_tol_deg_s: float) -> int | None:
+    """Index of the first sample after which |e| and |e_dot| stay within tolerance to the
+    end of the run, or None if the last sample is outside it."""
+    inside = (np.abs(np.degrees(result.series["error"])) <= angle_tol_deg) & (
+        np.abs(np.degrees(result.series["error_rate"])) <= rate_tol_deg_s
+    )
+    if not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return 0 if outside.size == 0 else int(outside[-1]) + 1
+
+
+def torque_sign_changes(torque: np.ndarray, max_torque: float) -> int:
+    """Sign changes of the torque history among samples with |u| >= 1 % of u0."""
+    significant = torque[np.abs(torque) >= SIGN_CHANGE_FRACTION * max_torque]
+    return int(np.count_nonzero(np.diff(np.sign(significant)) != 0))
+
+
+def rigid_time(result: SlewResult) -> float:
+    """s, the rigid-body minimum time of eq (9)/(10) with the total inertia, from the
+    run's initial error state (for an accelerating target, with the asymmetric bounds
+    the plain formula does not cover: the symmetric formula is reported)."""
+    from spaceslew.control.rigid import minimum_time
+
+    meta = result.metadata
+    return minimum_time(
+        float(result.series["error"][0]),
+        float(result.series["error_rate"][0]),
+        float(meta["total_inertia"]),
+        float(meta["max_torque"]),
+    )
+
+
+def compute_metrics(
+    result: SlewResult, angle_tol_deg: float, rate_tol_deg_s: float
+) -> dict[str, float | int | None]:
+    s = result.series
+    settle = settle_index(result, angle_tol_deg, rate_tol_deg_s)
+    energy = s["elastic_energy"]
+    return {
+        "t_rigid": rigid_time(result),
+        "settle_time": None if settle is None else float(s["t"][settle]),
+        "residual_elastic_energy": None if settle is None else float(energy[settle]),
+        "final_elastic_energy": float(energy[-1]),
+        "max_elastic_energy": float(np.max(energy)),
+        "peak_torque": float(np.max(np.abs(s["torque"]))),
+        "final_error_deg": float(np.degrees(s["error"][-1])),
+        "torque_sign_changes": torque_sign_changes(
+            s["torque"], float(result.metadata["max_torque"])
+        ),
+    }
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON-serialisable: {value!r}")
+
+
+def _dumps(document: Any) -> str:
+    return json.dumps(document, indent=2, default=_json_default, allow_nan=False)
+
+
+def save_result(result: SlewResult, directory: str | Path) -> Path:
+    """Write ``result.npz`` and ``summary.json`` into ``directory`` (created if needed).
+
+    Both files are first written completely to temporary names in the same directory,
+    then renamed (:mod:`spaceslew.io.atomic`): a failed save leaves no result behind.
+    """
+    directory = Path(directory)
+    arrays = {**result.series, result.coordinate_name: result.coordinates}
+    arrays["metadata_json"] = np.array(_dumps(result.metadata))
+    summary_text = _dumps(result.summary())
+    with staged_file(directory / RESULT_FILE) as npz, staged_file(directory / SUMMARY_FILE) as js:
+        np.savez_compressed(npz, allow_pickle=False, **arrays)
+        js.write_text(summary_text, encoding="utf-8")
+    return directory
+
+
+def load_result(path: str | Path) -> SlewResult:
+    """Read a result from its directory or its ``.npz`` file."""
+    path = Path(path)
+    npz = path / RESULT_FILE if path.is_dir() else path
+    if not npz.is_file():
+        raise ParameterError(
+            f"no saved result at {str(path)!r} (expected a directory with "
+            f"{RESULT_FILE} or an .npz file)"
+        )
+    try:
+        with np.load(npz, allow_pickle=False) as data:
+            arrays = {key: data[key] for key in data.files}
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"cannot read result {str(npz)!r}: {exc}") from None
+    try:
+        metadata = json.loads(str(arrays.pop("metadata_json")))
+    except KeyError:
+        raise ParameterError(f"{str(npz)!r} is not a spaceslew result (no metadata)") from None
+    except json.JSONDecodeError as exc:
+        raise ParameterError(f"{str(npz)!r} has unreadable metadata: {exc}") from None
+    coordinate_name = next((n for n in COORDINATE_NAMES if n in arrays), None)
+    if coordinate_name is None:
+        raise ParameterError(f"{str(npz)!r} holds no generalised coordinates {COORDINATE_NAMES}")
+    coordinates = arrays.pop(coordinate_name)
+    return SlewResult(arrays, coordinate_name, coordinates, metadata)

@@ -1,0 +1,171 @@
+"""dm_control task: slew the flexible spacecraft to a (possibly moving) target.
+
+The task holds no simulator state; every hook receives ``physics``. Its observations
+are the hub-only sensors (hub angle, hub rate, wheel speed), the target's state and the
+time: nothing from the appendages, so a policy (here: the paper's feedback laws) sees
+exactly what the spacecraft's attitude sensors would.
+
+Reward (documented, dense, in [0, 1]): the product of two
+``dm_control.utils.rewards.tolerance`` terms, one on the attitude error |e| (1 within
+0.05 deg, Gaussian fall-off to 0.1 at 5 deg outside) and one on the error rate |e_dot|
+(1 within 0.05 deg/s, fall-off to 0.1 at 5 deg/s outside), i.e. 1 exactly when the
+settling criterion of :mod:`spaceslew.sim.results` holds.
+
+Tasks, in this module's :data:`SUITE` (built by name with :func:`spaceslew.suite.load`):
+``rest_to_rest`` (15 deg, fixed target), ``motion_to_rest`` (e0 = -15 deg, e_dot0 = 2
+deg/s, fixed target), ``accelerating_target`` (the paper's Fig 6 case).
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+from typing import Any
+
+import numpy as np
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_control.utils import containers
+
+from spaceslew.control.base import Target
+from spaceslew.errors import ParameterError, require_finite, require_positive
+from spaceslew.models.physics import SpacecraftPhysics
+from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
+from spaceslew.sim.results import SETTLE_ANGLE_TOL_DEG, SETTLE_RATE_TOL_DEG_S
+
+#: This domain's tasks (tag "paper"); :mod:`spaceslew.suite` aggregates every domain.
+SUITE = containers.TaggedTasks()
+
+#: s, default episode length of the registered tasks.
+_DEFAULT_TIME_LIMIT_S = 20.0
+#: s, default control period (1 kHz).
+_DEFAULT_CONTROL_TIMESTEP_S = 1e-3
+#: reward fall-off: the tolerance term is 0.1 at this distance outside the bounds.
+REWARD_MARGIN_DEG = 5.0
+
+
+class SlewTask(base.Task):
+    """Drive the hub's attitude error ``e = theta - theta_target`` and its rate to zero.
+
+    Args:
+        target: the target's motion (fixed, constant rate, constant acceleration).
+        initial_error: rad, e0 at t = 0.
+        initial_error_rate: rad/s, e_dot0 at t = 0. The appendages start quiescent
+            (undeformed, moving rigidly with the hub), the wheel at rest relative to it.
+        initial_error_jitter: rad, half-width of a uniform random perturbation of e0
+            drawn from the task's ``random`` at every episode (0: deterministic).
+        random: seed or ``np.random.RandomState`` (dm_control convention).
+    """
+
+    def __init__(
+        self,
+        target: Target,
+        initial_error: float,
+        initial_error_rate: float = 0.0,
+        initial_error_jitter: float = 0.0,
+        random: Any = None,
+    ) -> None:
+        self._target = target
+        self._initial_error = require_finite("initial_error", initial_error)
+        self._initial_error_rate = require_finite("initial_error_rate", initial_error_rate)
+        self._jitter = require_positive(
+            "initial_error_jitter", initial_error_jitter, allow_zero=True
+        )
+        super().__init__(random=random)
+
+    @property
+    def target(self) -> Target:
+        return self._target
+
+    def initialize_episode(self, physics: SpacecraftPhysics) -> None:
+        jitter = self.random.uniform(-self._jitter, self._jitter) if self._jitter else 0.0
+        angle, rate, _ = self._target.state(0.0)
+        physics.set_rigid_state(
+            angle + self._initial_error + jitter, rate + self._initial_error_rate
+        )
+        super().initialize_episode(physics)
+
+    def before_step(self, action: np.ndarray, physics: SpacecraftPhysics) -> None:
+        physics.set_control(action)
+
+    def get_observation(self, physics: SpacecraftPhysics) -> collections.OrderedDict:
+        target_angle, target_rate, target_accel = self._target.state(physics.time())
+        obs = collections.OrderedDict()
+        obs["hub_angle"] = np.array([physics.hub_angle()])
+        obs["hub_rate"] = np.array([physics.hub_rate()])
+        obs["wheel_speed"] = np.array([physics.wheel_speed()])
+        obs["target_angle"] = np.array([target_angle])
+        obs["target_rate"] = np.array([target_rate])
+        obs["target_acceleration"] = np.array([target_accel])
+        obs["time"] = np.array([physics.time()])
+        return obs
+
+    def get_reward(self, physics: SpacecraftPhysics) -> float:
+        target_angle, target_rate, _ = self._target.state(physics.time())
+        error_deg = math.degrees(physics.hub_angle() - target_angle)
+        rate_deg = math.degrees(physics.hub_rate() - target_rate)
+        on_target = tolerance(error_deg, SETTLE_ANGLE_TOL_DEG, REWARD_MARGIN_DEG)
+        still = tolerance(rate_deg, SETTLE_RATE_TOL_DEG_S, REWARD_MARGIN_DEG)
+        return on_target * still
+
+
+#: Gaussian fall-off of :func:`tolerance`: exp(-(d/margin)^2 * ln 10) is 0.1 at d = margin.
+_LN_VALUE_AT_MARGIN = math.log(0.1)
+
+
+def tolerance(x: float, bound: float, margin: float) -> float:
+    """1 for |x| <= bound, else a Gaussian of the distance d = |x| - bound that is 0.1 at
+    d = margin: the value of ``dm_control.utils.rewards.tolerance(x, (-bound, bound),
+    margin, sigmoid="gaussian")``, in scalar float arithmetic (it runs every step)."""
+    distance = abs(x) - bound
+    if distance <= 0.0:
+        return 1.0
+    return math.exp(_LN_VALUE_AT_MARGIN * (distance / margin) ** 2)
+
+
+def make_environment(
+    task: SlewTask,
+    params: SpacecraftParams = DEFAULT_SPACECRAFT,
+    n_segments: int | None = None,
+    time_limit: float = _DEFAULT_TIME_LIMIT_S,
+    control_timestep: float = _DEFAULT_CONTROL_TIMESTEP_S,
+) -> control.Environment:
+    """A dm_control Environment of ``task`` on the spacecraft's MuJoCo model.
+
+    The physics timestep is the largest stable one that divides ``control_timestep``
+    into an integer number of physics steps (see :mod:`spaceslew.models.timestep`).
+    """
+    require_positive("control_timestep", control_timestep)
+    if not time_limit > 0:  # math.inf allowed: the caller ends the run
+        raise ParameterError(f"time_limit must be > 0 s, got {time_limit!r}")
+    physics = SpacecraftPhysics.for_control_period(params, control_timestep, n_segments)
+    return control.Environment(
+        physics, task, time_limit=time_limit, control_timestep=control_timestep
+    )
+
+
+def _load_with(target: Target, e0: float, e_dot0: float, **kwargs: Any) -> control.Environment:
+    random = kwargs.pop("random", None)
+    jitter = kwargs.pop("initial_error_jitter", 0.0)
+    task = SlewTask(target, e0, e_dot0, initial_error_jitter=jitter, random=random)
+    return make_environment(task, **kwargs)
+
+
+@SUITE.add("paper")
+def rest_to_rest(**kwargs: Any) -> control.Environment:
+    """15 deg rest-to-rest slew to a fixed target (paper, Figs 3 and 4)."""
+    return _load_with(Target(), -math.radians(15.0), 0.0, **kwargs)
+
+
+@SUITE.add("paper")
+def motion_to_rest(**kwargs: Any) -> control.Environment:
+    """e0 = -15 deg with e_dot0 = 2 deg/s, fixed target (paper, eqs 23-33)."""
+    return _load_with(Target(), -math.radians(15.0), math.radians(2.0), **kwargs)
+
+
+@SUITE.add("paper")
+def accelerating_target(**kwargs: Any) -> control.Environment:
+    """The paper's Fig 6: e0 = -57.3 deg, e_dot0 = 2 deg/s, target accel 5 deg/s^2."""
+    target = Target(acceleration=math.radians(5.0))
+    return _load_with(target, -math.radians(57.3), math.radians(2.0), **kwargs)
+

@@ -1,0 +1,321 @@
+"""The laws side by side: the same spacecraft, slew and plant for every law.
+
+:func:`compare` runs the entries of :data:`DEFAULT_ENTRIES` (bang-bang, the smooth law
+with the paper's Fig 3 and Fig 4 settings and with tuned settings, the terminal LQR, and
+the ZV and ZVD shaped bang-bang) from one base :class:`~spaceslew.sim.scenario.Scenario`
+and tabulates, for each, the settle time and its ratio to the rigid-body minimum time
+``t_rigid`` (eq 10), the residual elastic energy (at the settle time) and its ratio to
+bang-bang's, the peak torque and the torque sign changes (metrics of
+:mod:`spaceslew.sim.results`). The project's goal, :data:`GOAL_SETTLE_RATIO` and
+:data:`GOAL_ENERGY_RATIO`, is printed with the table.
+
+:func:`run_parallel` runs many scenarios (or other jobs) over the machine's cores
+(``concurrent.futures.ProcessPoolExecutor``; a :class:`~spaceslew.sim.scenario.Scenario` is
+picklable) with a progress bar; the tuner and the robustness study use it too.
+
+Measured (15 deg, default spacecraft, ``spaceslew compare --plant modal`` and
+``--plant mujoco``, the two agree to 1 ms in settle time): bang-bang 4.74 s (1.87
+t_rigid, it chatters), smooth Fig 3 7.25 s, Fig 4 7.81 s, tuned smooth 4.55 s (1.80
+t_rigid, energy ratio 7.8e-4), LQR 3.45 s (1.36), ZV 3.15 s (1.24, the one row that meets
+the goal), ZVD 3.75 s (1.48).
+
+Importing this module also adds the LQR run to Fig 4 of :mod:`spaceslew.viz.figures` (the
+paper compares its Fig 4 law with the terminally constrained LQR).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+from spaceslew.errors import ParameterError
+from spaceslew.io.atomic import staged_file
+from spaceslew.io.progress import ProgressBar
+from spaceslew.sim.results import SETTLE_RULE, SlewResult, format_metric, save_result
+from spaceslew.sim.scenario import FIG3_SETTINGS, FIG4_SETTINGS, Scenario
+
+#: The project's goal (issue 7): settle within 1.3 t_rigid ...
+GOAL_SETTLE_RATIO = 1.3
+#: ... with a residual elastic energy at most 1e-3 of bang-bang's.
+GOAL_ENERGY_RATIO = 1e-3
+#: Flexible modes the compared ZV / ZVD shapers cancel. A first-mode-only shaper
+#: leaves the second mode (4.2 Hz on the default spacecraft) ringing with about
+#: 9e-4 J (measured, modal plant, 15 deg): the hub rate then never stays within the
+#: settling tolerance, so the shapers are designed on the first two flexible modes.
+SHAPER_MODES = 2
+#: The tuned smooth law used when no settings file is given: the winner of
+#: ``spaceslew tune`` with its defaults (15 deg, default spacecraft, modal plant, 1 kHz,
+#: residual energy <= 1e-3 x bang-bang's; 128 Sobol points + 2 x 60 Nelder-Mead
+#: evaluations, seed 0, 2.7 min on 2 cores). Measured: settle 4.553 s = 1.80 t_rigid,
+#: residual 1.06e-5 J (bound 1.36e-5 J) on the modal plant; confirmed on MuJoCo
+#: (N = 20): 4.552 s, 1.06e-5 J (bound 1.34e-5 J). A 4x larger search (256 points,
+#: 4 x 80 evaluations) found 4.528 s: the plateau, not a better region. Rad units.
+TUNED_SMOOTH_SETTINGS: Mapping[str, float | str] = {
+    "T1": 0.3264,
+    "alpha": 0.96569,
+    "beta": 0.94327,
+    "phi": 0.0642,
+    "tanh_unit": "rad",
+}
+#: Compare's result file in ``--out DIR`` (beside one directory per law).
+COMPARE_FILE = "compare.json"
+#: Label of the Fig 4 overlay run.
+FIG4_LQR_LABEL = "terminal LQR (modal state)"
+
+T = TypeVar("T")
+X = TypeVar("X")
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One compared law: a ``label`` (table row, output directory), the registered
+    ``law`` and its ``settings``."""
+
+    label: str
+    law: str
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+
+def default_entries(tuned: Mapping[str, Any] | None = None) -> list[Entry]:
+    """Bang-bang first (the energy reference), then the smooth laws and the baselines."""
+    shaped = {"n_modes": SHAPER_MODES}
+    return [
+        Entry("bang-bang", "bang-bang"),
+        Entry("smooth-fig3", "smooth", dict(FIG3_SETTINGS)),
+        Entry("smooth-fig4", "smooth", dict(FIG4_SETTINGS)),
+        Entry("smooth-tuned", "smooth", dict(TUNED_SMOOTH_SETTINGS if tuned is None else tuned)),
+        Entry("lqr-modal", "lqr-modal"),
+        Entry("zv", "zv", shaped),
+        Entry("zvd", "zvd", shaped),
+    ]
+
+
+DEFAULT_ENTRIES = tuple(default_entries())
+
+
+@dataclass(frozen=True)
+class CompareRow:
+    """One law's metrics, with the ratios to ``t_rigid`` and to bang-bang's energy."""
+
+    entry: Entry
+    metrics: Mapping[str, float | int | None]
+    reference_energy: float | None  # J, bang-bang's residual elastic energy
+
+    @property
+    def settle_time_ratio(self) -> float | None:
+        settle = self.metrics["settle_time"]
+        return None if settle is None else float(settle) / float(self.metrics["t_rigid"])
+
+    @property
+    def residual_energy_ratio(self) -> float | None:
+        energy, reference = self.metrics["residual_elastic_energy"], self.reference_energy
+        if energy is None or not reference:
+            return None
+        return float(energy) / reference
+
+    @property
+    def meets_goal(self) -> bool:
+        ratio, energy = self.settle_time_ratio, self.residual_energy_ratio
+        return (
+            ratio is not None
+            and energy is not None
+            and ratio <= GOAL_SETTLE_RATIO
+            and energy <= GOAL_ENERGY_RATIO
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        """The JSON row: ``law`` (the entry's label), the registered law, its settings and
+        the metrics."""
+        m = self.metrics
+        return {
+            "law": self.entry.label,
+            "registered_law": self.entry.law,
+            "settings": dict(self.entry.settings),
+            "t_rigid": m["t_rigid"],
+            "settle_time": m["settle_time"],
+            "settle_time_ratio": self.settle_time_ratio,
+            "residual_elastic_energy": m["residual_elastic_energy"],
+            "residual_energy_ratio": self.residual_energy_ratio,
+            "peak_torque": m["peak_torque"],
+            "torque_sign_changes": m["torque_sign_changes"],
+            "final_elastic_energy": m["final_elastic_energy"],
+            "final_error_deg": m["final_error_deg"],
+            "meets_goal": self.meets_goal,
+        }
+
+
+# --- running many scenarios --------------------------------------------------------------
+
+
+def default_workers(n_jobs: int) -> int:
+    """Processes for ``n_jobs`` runs: one per core, at most one per job."""
+    return max(1, min(os.cpu_count() or 1, n_jobs))
+
+
+def run_parallel(
+    items: Sequence[X],
+    job: Callable[[X], T],
+    workers: int | None = None,
+    label: str = "runs",
+    progress: bool = True,
+    note: Callable[[X], str] | None = None,
+) -> list[T]:
+    """``[job(x) for x in items]``, in order, over ``workers`` processes.
+
+    ``job`` must be a module-level function and the items picklable (a Scenario is).
+    ``workers=1`` runs in this process (no pool). A progress bar on stderr counts the
+    finished jobs; ``note(item)`` (default: a scenario's law) is shown with each.
+    """
+    if not items:
+        return []
+    workers = default_workers(len(items)) if workers is None else workers
+    if workers < 1:
+        raise ParameterError(f"workers must be >= 1, got {workers}")
+    describe = note or (lambda item: str(getattr(item, "law", "")))
+    results: list[Any] = [None] * len(items)
+    with ProgressBar(len(items), label, enabled=progress) as bar:
+        if workers == 1:
+            for index, item in enumerate(items):
+                results[index] = job(item)
+                bar.advance(describe(item))
+            return results
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            futures = {pool.submit(job, item): i for i, item in enumerate(items)}
+            for future in as_completed(futures):
+                index = futures[future]
+                results[index] = future.result()
+                bar.advance(describe(items[index]))
+    return results
+
+
+def simulate(scenario: Scenario) -> SlewResult:
+    """One run (a picklable job for :func:`run_parallel`)."""
+    from spaceslew.sim.simulate import run
+
+    return run(scenario)
+
+
+def simulate_metrics(scenario: Scenario) -> dict[str, float | int | None]:
+    """One run's metrics only (small to send back from a worker)."""
+    return simulate(scenario).metrics()
+
+
+# --- the comparison ------------------------------------------------------------------------
+
+
+def scenarios_for(base: Scenario, entries: Iterable[Entry]) -> list[Scenario]:
+    """``base`` with each entry's law and settings."""
+    return [base.with_(law=e.law, settings=dict(e.settings)) for e in entries]
+
+
+def check_entries(entries: Sequence[Entry]) -> None:
+    labels = [e.label for e in entries]
+    if not entries or entries[0].law != "bang-bang":
+        raise ParameterError(
+            f"the first entry must be bang-bang (the energy reference), got {labels[:1]}"
+        )
+    if len(set(labels)) != len(labels):
+        raise ParameterError(f"entry labels must be unique, got {labels}")
+
+
+def compare(
+    base: Scenario,
+    entries: Sequence[Entry] = DEFAULT_ENTRIES,
+    workers: int | None = None,
+    progress: bool = True,
+) -> tuple[list[CompareRow], list[SlewResult]]:
+    """Run every entry on ``base``'s spacecraft, slew and plant.
+
+    Returns:
+        The rows (in ``entries`` order) and the results of the runs.
+    """
+    check_entries(entries)
+    results = run_parallel(
+        scenarios_for(base, entries), simulate, workers, f"compare ({base.plant})", progress
+    )
+    reference = results[0].metrics()["residual_elastic_energy"]
+    rows = [
+        CompareRow(entry, result.metrics(), None if reference is None else float(reference))
+        for entry, result in zip(entries, results, strict=True)
+    ]
+    return rows, results
+
+
+def save_comparison(
+    rows: Sequence[CompareRow], results: Sequence[SlewResult], out_dir: str | Path
+) -> Path:
+    """``DIR/<label>/`` (result.npz, summary.json) per run and ``DIR/compare.json``."""
+    out = Path(out_dir)
+    for row, result in zip(rows, results, strict=True):
+        save_result(result, out / row.entry.label)
+    return write_json([row.as_dict() for row in rows], out / COMPARE_FILE)
+
+
+def write_json(document: Any, path: Path) -> Path:
+    """Write ``document`` as JSON to ``path`` atomically (a temporary file, then rename)."""
+    text = json.dumps(document, indent=2, allow_nan=False) + "\n"
+    with staged_file(path) as temporary:
+        temporary.write_text(text, encoding="utf-8")
+    return path
+
+
+# --- the table -------------------------------------------------------------------------------
+
+_COLUMNS = (
+    ("law", "law", "{}"),
+    ("settle_time", "settle (s)", "{:.3f}"),
+    ("settle_time_ratio", "/t_rigid", "{:.2f}"),
+    ("residual_elastic_energy", "residual E (J)", "{:.2e}"),
+    ("residual_energy_ratio", "/bang-bang", "{:.1e}"),
+    ("peak_torque", "peak |u| (N*m)", "{:.3f}"),
+    ("torque_sign_changes", "sign changes", "{:d}"),
+    ("meets_goal", "goal", "{}"),
+)
+
+
+def _aligned(cells: Sequence[str], widths: Sequence[int]) -> str:
+    """The first cell left-aligned, the others right-aligned."""
+    padded = [cells[0].ljust(widths[0])]
+    padded += [c.rjust(w) for c, w in zip(cells[1:], widths[1:], strict=True)]
+    return "  ".join(padded)
+
+
+def format_table(rows: Sequence[CompareRow]) -> str:
+    """An aligned text table of the rows, with t_rigid and the goal underneath."""
+    head = [title for _, title, _ in _COLUMNS]
+    body = [[format_metric(row.as_dict()[key], fmt) for key, _, fmt in _COLUMNS] for row in rows]
+    widths = [max(len(r[i]) for r in [head, *body]) for i in range(len(head))]
+    lines = [_aligned(cells, widths) for cells in [head, *body]]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    t_rigid = rows[0].metrics["t_rigid"] if rows else math.nan
+    lines.append(
+        f"t_rigid = {t_rigid:.3f} s (eq 10); goal: settle <= {GOAL_SETTLE_RATIO} t_rigid with "
+        f"residual energy <= {GOAL_ENERGY_RATIO:g} x bang-bang's. Settled: {SETTLE_RULE}; "
+        "residual energy: elastic energy at that time."
+    )
+    return "\n".join(lines)
+
+
+# --- Fig 4's LQR overlay ------------------------------------------------------------------------
+
+
+def _fig4_lqr(options: Any) -> Scenario:
+    from spaceslew.sim.scenario import rest_to_rest
+    from spaceslew.viz.figures import FIG34_ANGLE_DEG
+
+    return options.scenario(rest_to_rest(FIG34_ANGLE_DEG, law="lqr-modal", settings={}))
+
+
+def _register_fig4_overlay() -> None:
+    from spaceslew.viz.figures import add_overlay
+
+    add_overlay("fig4", FIG4_LQR_LABEL, _fig4_lqr)
+
+
+_register_fig4_overlay()

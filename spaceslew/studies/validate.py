@@ -1,0 +1,225 @@
+"""Cross-validation: the same controller on the MuJoCo and the modal plant.
+
+For each case (the paper's Fig 3 and Fig 4 15-deg rest-to-rest slews and the Fig 6
+accelerating target) MuJoCo and the modal reference run the same scenario; the report
+compares
+
+- the antisymmetric natural frequencies (linearised MuJoCo vs finite elements),
+- the largest hub-angle difference over the run,
+- the settle times,
+- the elastic energy, sample by sample, where the modal reference holds more than
+  :data:`ENERGY_FLOOR_J` (below it the relative difference of two nearly-quiescent
+  structures says nothing about the model).
+
+Each comparison has a threshold; the report passes only if every counted one does.
+
+Two references. The paper's model (plant ``"modal"``) is linear: it omits the effect of
+the slew rate Omega on the rotating appendages (centrifugal stiffening and in-plane
+softening, of relative size (Omega/omega_1)^2), which MuJoCo's multibody dynamics
+contains. For the 15-deg slews (Omega <= 0.2 rad/s, omega_1 = 6.28 rad/s) that is 1e-3
+and both references agree with MuJoCo; the Fig 6 target drives the hub to 1.4 rad/s,
+where the linear model is 0.09 deg and 100 % in energy away from MuJoCo whatever the
+segment count, while the rotating reference (``"modal-rotating"``,
+:mod:`spaceslew.reference.rotating`: the same modes plus the first-order rate terms) agrees
+to 0.0013 deg and 2 %. The counted checks use ``reference`` (default: the rotating
+model); the other reference's rows are reported for information.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
+from spaceslew.sim.results import SlewResult
+from spaceslew.sim.scenario import (
+    FIG3_SETTINGS,
+    FIG4_SETTINGS,
+    FIG6_DURATION_S,
+    Scenario,
+    fig6_tracking,
+    rest_to_rest,
+)
+
+#: J, energies below this are not compared (issue 5).
+ENERGY_FLOOR_J = 1e-9
+#: The flexible modes whose frequencies are compared.
+N_FREQUENCIES_COMPARED = 3
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Pass limits of the cross-validation (issue 5, at the default segment count).
+
+    Attributes:
+        frequency_rel: relative error of the first three flexible frequencies.
+        hub_angle_deg: deg, largest |theta_mujoco - theta_modal| over the run.
+        energy_rel: relative elastic-energy difference where above ENERGY_FLOOR_J.
+        settle_time_s: s, |settle_mujoco - settle_modal|.
+    """
+
+    frequency_rel: float = 5e-3
+    hub_angle_deg: float = 0.01
+    energy_rel: float = 0.05
+    settle_time_s: float = 0.1
+
+
+#: The reference whose checks count, and the one reported alongside for information.
+REFERENCES = ("modal-rotating", "modal")
+
+
+@dataclass(frozen=True)
+class Check:
+    case: str
+    quantity: str
+    value: float
+    threshold: float
+    unit: str
+    reference: str = "-"
+    counted: bool = True
+
+    @property
+    def passed(self) -> bool:
+        return bool(self.value <= self.threshold)
+
+
+@dataclass
+class ValidationReport:
+    checks: list[Check] = field(default_factory=list)
+    frequencies: dict[str, list[float]] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(check.passed for check in self.checks if check.counted)
+
+    def to_dict(self) -> dict:
+        return {
+            "passed": self.passed,
+            "frequencies": self.frequencies,
+            "checks": [
+                {
+                    "case": c.case,
+                    "quantity": c.quantity,
+                    "reference": c.reference,
+                    "value": c.value if math.isfinite(c.value) else None,
+                    "threshold": c.threshold,
+                    "unit": c.unit,
+                    "passed": c.passed,
+                    "counted": c.counted,
+                }
+                for c in self.checks
+            ],
+        }
+
+
+def validation_cases(duration_s: float | None = None) -> dict[str, Scenario]:
+    """The paper's three closed-loop cases, as scenarios on the default spacecraft."""
+    return {
+        "fig3": rest_to_rest(15.0, settings=dict(FIG3_SETTINGS), duration=duration_s),
+        "fig4": rest_to_rest(15.0, settings=dict(FIG4_SETTINGS), duration=duration_s),
+        "fig6": fig6_tracking(
+            settings=dict(FIG3_SETTINGS), duration=duration_s or FIG6_DURATION_S
+        ),
+    }
+
+
+def compare_runs(
+    case: str,
+    mujoco: SlewResult,
+    reference: SlewResult,
+    limits: Thresholds,
+    counted: bool = True,
+) -> list[Check]:
+    """The hub-angle, energy and settle-time checks of one case against one reference."""
+    angle_gap_deg = math.degrees(float(np.max(np.abs(mujoco.hub_angle - reference.hub_angle))))
+    energy = reference.elastic_energy
+    compared = energy > ENERGY_FLOOR_J
+    energy_gap = (
+        float(np.max(np.abs(mujoco.elastic_energy[compared] / energy[compared] - 1.0)))
+        if compared.any()
+        else 0.0
+    )
+    settle_gap = settle_time_gap(mujoco, reference)
+    name = reference.metadata.get("plant", "-")
+    rows = (
+        ("max hub-angle difference", angle_gap_deg, limits.hub_angle_deg, "deg"),
+        ("elastic-energy relative difference", energy_gap, limits.energy_rel, "-"),
+        ("settle-time difference", settle_gap, limits.settle_time_s, "s"),
+    )
+    return [Check(case, q, v, limit, unit, name, counted) for q, v, limit, unit in rows]
+
+
+def settle_time_gap(first: SlewResult, second: SlewResult) -> float:
+    """s, |settle_1 - settle_2|; inf when either run never settles (nothing to compare:
+    a case must be long enough to settle on both plants)."""
+    settle = [r.metrics()["settle_time"] for r in (first, second)]
+    if settle[0] is None or settle[1] is None:
+        return math.inf
+    return abs(float(settle[0]) - float(settle[1]))
+
+
+def frequency_checks(
+    params: SpacecraftParams, n_segments: int, limits: Thresholds
+) -> tuple[list[Check], dict[str, list[float]]]:
+    from spaceslew.models.mjcf import mujoco_frequencies_hz
+    from spaceslew.reference.modal import build_modal_model
+
+    n_modes = N_FREQUENCIES_COMPARED + 1
+    modal_hz = build_modal_model(params, n_modes=n_modes).frequencies_hz
+    mujoco_hz = mujoco_frequencies_hz(params, n_segments, n_modes)
+    checks = [
+        Check(
+            "modes",
+            f"flexible mode {i} frequency rel. error",
+            abs(mujoco_hz[i] / modal_hz[i] - 1.0),
+            limits.frequency_rel,
+            "-",
+        )
+        for i in range(1, n_modes)
+    ]
+    table = {"modal_hz": [float(f) for f in modal_hz], "mujoco_hz": [float(f) for f in mujoco_hz]}
+    return checks, table
+
+
+def validate(
+    params: SpacecraftParams = DEFAULT_SPACECRAFT,
+    n_segments: int | None = None,
+    cases: dict[str, Scenario] | None = None,
+    limits: Thresholds = Thresholds(),
+    progress: Callable[[str], None] | None = None,
+    references: tuple[str, ...] = REFERENCES,
+) -> ValidationReport:
+    """Run every case on MuJoCo and on each reference; the first reference counts."""
+    from spaceslew.models.mjcf import DEFAULT_N_SEGMENTS
+    from spaceslew.sim.simulate import run
+
+    n_segments = n_segments or DEFAULT_N_SEGMENTS
+    checks, table = frequency_checks(params, n_segments, limits)
+    report = ValidationReport(checks=checks, frequencies=table)
+    for name, scenario in (cases or validation_cases()).items():
+        if progress:
+            progress(name)
+        base = scenario.with_(spacecraft=params, n_segments=n_segments)
+        mujoco = run(base.with_(plant="mujoco"))
+        for index, reference in enumerate(references):
+            result = run(base.with_(plant=reference))
+            report.checks += compare_runs(name, mujoco, result, limits, counted=index == 0)
+    return report
+
+
+def format_report(report: ValidationReport) -> str:
+    lines = [
+        "case   reference       check                                    value      limit"
+        "          result"
+    ]
+    for c in report.checks:
+        verdict = ("PASS" if c.passed else "FAIL") if c.counted else "(info)"
+        lines.append(
+            f"{c.case:<6} {c.reference:<15} {c.quantity:<36} {c.value:11.4g} {c.threshold:9.3g}"
+            f" {c.unit:<4} {verdict}"
+        )
+    lines.append("PASSED" if report.passed else "FAILED")
+    return "\n".join(lines)

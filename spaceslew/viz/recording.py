@@ -1,0 +1,281 @@
+"""The rerun recording writer shared by every scene (spacecraft, two-body).
+
+A scene logs its bodies, markers and series through the helpers here, on one timeline
+``time`` (s): :class:`Poses` from stored generalised coordinates (``mj_kinematics``),
+``log_bodies`` (geoms static, poses in bulk with ``send_columns``), ``log_phase`` (the
+phase plane with the run's switching curve), and :func:`write_recording`, which writes
+the file to a temporary name beside its path and renames it when complete.
+
+No network. Writing a file with the rerun SDK opens no socket (checked with
+``strace -f -e trace=connect``). The only telemetry the SDK itself can start is its
+OpenTelemetry tracing (``TELEMETRY_ENABLED``, off unless set to true); it is forced off
+here before rerun is imported. The rerun *viewer/CLI* (``rerun rrd verify``...) sends
+usage analytics unless ``CI`` is set or ``rerun analytics disable`` was run:
+:func:`rerun_cli_env` gives an environment for calling it without that.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from spaceslew.errors import ParameterError, require_positive
+from spaceslew.io.atomic import staged_file
+from spaceslew.sim.results import SlewResult
+from spaceslew.viz import plots
+
+os.environ["TELEMETRY_ENABLED"] = "false"  # rerun's OpenTelemetry tracing: never on
+
+#: Rate of the 3D frames, Hz (the time series keep every control sample). 100 Hz shows
+#: the appendage modes of the default spacecraft (first ~1 Hz) without aliasing and
+#: keeps the write of a 20 s run well under a second.
+FRAME_RATE_HZ = 100.0
+
+
+#: J, floor of the log10 energy series (log10 of 0 J is -inf).
+ENERGY_FLOOR_J = 1e-16
+
+
+APPLICATION_ID = "spaceslew"
+
+
+#: File name of a run's replay, beside its result.npz.
+REPLAY_FILE = "replay.rrd"
+
+
+TIMELINE = "time"
+
+
+#: Environment variable that turns the rerun CLI's usage analytics off (rerun 0.41,
+#: re_analytics: the pipeline is not started when ``CI`` is set).
+ANALYTICS_OFF_ENV = {"CI": "1"}
+
+
+COLOURS = {
+    "hub": (140, 153, 178),
+    "wheel": (77, 77, 90),
+    "marker": (230, 60, 50),
+    "appendage": (217, 191, 51),
+    "target": (40, 170, 80),
+    "pointer": (60, 110, 220),
+    "trajectory": (31, 119, 180),
+    "state": (230, 60, 50),
+    "switching": (214, 39, 40),
+    "axes": (150, 150, 150),
+    "limit": (120, 120, 120),
+}
+
+
+def rerun_module() -> Any:
+    import rerun
+
+    return rerun
+
+
+@dataclass(frozen=True)
+class Poses:
+    """World poses of the model's bodies at the 3D frames.
+
+    Attributes:
+        model: the MuJoCo model the bodies belong to.
+        bodies: body ids (those with geoms), in logging order.
+        times: s, (n_frames,).
+        xpos: m, (n_frames, n_bodies, 3).
+        xquat: (n_frames, n_bodies, 4), MuJoCo order (w, x, y, z).
+    """
+
+    model: Any
+    bodies: list[int]
+    times: np.ndarray
+    xpos: np.ndarray
+    xquat: np.ndarray
+
+
+def frame_indices(t: np.ndarray, rate_hz: float = FRAME_RATE_HZ) -> np.ndarray:
+    """Indices of the samples shown in 3D: about ``rate_hz`` per second, last included."""
+    require_positive("rate_hz", rate_hz)
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    stride = max(1, round(1.0 / (rate_hz * dt)))
+    return np.union1d(np.arange(0, len(t), stride), [len(t) - 1])
+
+
+def joint_address(model: Any, name: str) -> int:
+    import mujoco
+
+    joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+    if joint < 0:
+        raise ParameterError(f"model has no joint {name!r}")
+    return int(model.jnt_qposadr[joint])
+
+
+def kinematics(model: Any, qpos: np.ndarray, times: np.ndarray) -> Poses:
+    import mujoco
+
+    data = mujoco.MjData(model)
+    bodies = sorted({int(b) for b in model.geom_bodyid if b > 0})
+    xpos = np.empty((len(qpos), len(bodies), 3))
+    xquat = np.empty((len(qpos), len(bodies), 4))
+    for frame, row in enumerate(qpos):
+        data.qpos[:] = row
+        mujoco.mj_kinematics(model, data)
+        xpos[frame] = data.xpos[bodies]
+        xquat[frame] = data.xquat[bodies]
+    return Poses(model, bodies, np.asarray(times, dtype=float), xpos, xquat)
+
+
+def xyzw(wxyz: np.ndarray) -> np.ndarray:
+    """MuJoCo (w, x, y, z) quaternions -> rerun (x, y, z, w)."""
+    return np.roll(np.asarray(wxyz, dtype=float), -1, axis=-1)
+
+
+def yaw_xyzw(angle: np.ndarray) -> np.ndarray:
+    """(x, y, z, w) quaternions of rotations by ``angle`` rad about z."""
+    half = 0.5 * np.asarray(angle, dtype=float)
+    zeros = np.zeros_like(half)
+    return np.stack([zeros, zeros, np.sin(half), np.cos(half)], axis=-1)
+
+
+def _body_name(model: Any, body: int) -> str:
+    import mujoco
+
+    return str(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body))
+
+
+def _geom_shapes(rec: Any, rr: Any, model: Any, body: int, path: str) -> None:
+    """Log the geoms of ``body`` as static shapes in the body frame of entity ``path``."""
+    import mujoco
+
+    name = _body_name(model, body)
+    colour = COLOURS.get(name, COLOURS["appendage"])
+    for geom in np.flatnonzero(model.geom_bodyid == body):
+        size, pos = model.geom_size[geom], model.geom_pos[geom]
+        quat = xyzw(model.geom_quat[geom])
+        kind = model.geom_type[geom]
+        if kind == mujoco.mjtGeom.mjGEOM_BOX:
+            shape = rr.Boxes3D(
+                half_sizes=[size],
+                centers=[pos],
+                quaternions=[quat],
+                colors=colour,
+                fill_mode="solid",
+            )
+        elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            shape = rr.Cylinders3D(
+                lengths=[2.0 * size[1]],
+                radii=[size[0]],
+                centers=[pos],
+                quaternions=[quat],
+                colors=colour,
+                fill_mode="solid",
+            )
+        else:
+            continue  # the spacecraft model has boxes and cylinders only
+        rec.log(f"{path}/geom{geom}", shape, static=True)
+
+
+def log_bodies(rec: Any, rr: Any, poses: Poses) -> Any:
+    """Every posed body under ``/world/<body name>``: its geoms (static) and its pose at
+    each 3D frame (one bulk ``send_columns``); returns the frames' time column."""
+    model = poses.model
+    rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    time = rr.TimeColumn(TIMELINE, duration=poses.times)
+    for index, body in enumerate(poses.bodies):
+        path = f"/world/{_body_name(model, body)}"
+        _geom_shapes(rec, rr, model, body, path)
+        rec.send_columns(
+            path,
+            indexes=[time],
+            columns=rr.Transform3D.columns(
+                translation=poses.xpos[:, index], quaternion=xyzw(poses.xquat[:, index])
+            ),
+        )
+    return time
+
+
+def log_phase(rec: Any, rr: Any, result: SlewResult, poses: Poses) -> None:
+    e, rate = np.degrees(result.error), np.degrees(result.error_rate)
+    plane = np.stack([e, rate, np.zeros_like(e)], axis=1)
+    rec.log("/phase", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    rec.log(
+        "/phase/trajectory",
+        rr.LineStrips3D([plane], colors=COLOURS["trajectory"], labels="e (deg), ė (deg/s)"),
+        static=True,
+    )
+    e_lim, rate_lim = plots.phase_limits([result])
+    axes = [
+        [[e_lim[0], 0.0, 0.0], [e_lim[1], 0.0, 0.0]],
+        [[0.0, rate_lim[0], 0.0], [0.0, rate_lim[1], 0.0]],
+    ]
+    rec.log(
+        "/phase/axes",
+        rr.LineStrips3D(axes, colors=COLOURS["axes"], labels=["e (deg)", "ė (deg/s)"]),
+        static=True,
+    )
+    switching = plots.result_switching_function(result)
+    if switching is not None:
+        lines = [
+            np.column_stack([line, np.zeros(len(line))])
+            for line in plots.switching_curve(switching, e_lim, rate_lim)
+        ]
+        if lines:
+            rec.log(
+                "/phase/switching_curve",
+                rr.LineStrips3D(lines, colors=COLOURS["switching"], labels="s = 0"),
+                static=True,
+            )
+    frames = np.searchsorted(result.t, poses.times)
+    rec.log(
+        "/phase/state",
+        rr.Points3D.from_fields(radii=0.01 * (e_lim[1] - e_lim[0]), colors=COLOURS["state"]),
+        static=True,
+    )
+    rec.send_columns(
+        "/phase/state",
+        indexes=[rr.TimeColumn(TIMELINE, duration=poses.times)],
+        columns=rr.Points3D.columns(positions=plane[frames]),
+    )
+
+
+def write_recording(
+    path: str | Path, name: str, default_blueprint: Any, log: Callable[[Any, Any], None]
+) -> Path:
+    """Write one rerun recording to ``path`` atomically: ``log(rec, rr)`` logs its content."""
+    path = Path(path)
+    rr = rerun_module()
+    with staged_file(path) as temporary:
+        rec = rr.RecordingStream(APPLICATION_ID, make_default=False, make_thread_default=False)
+        try:
+            rec.save(temporary, default_blueprint=default_blueprint)
+            rec.send_recording_name(name)
+            log(rec, rr)
+            rec.flush()
+        finally:
+            rec.disconnect()
+    return path
+
+
+def default_replay_path(result_path: str | Path) -> Path:
+    """``replay.rrd`` in a result directory, or beside a result ``.npz`` file."""
+    path = Path(result_path)
+    return (path if path.is_dir() else path.parent) / REPLAY_FILE
+
+
+def rerun_cli() -> Path | None:
+    """The ``rerun`` executable installed with rerun-sdk beside this Python, if any."""
+    beside = Path(sys.executable).parent / "rerun"
+    if beside.is_file() and os.access(beside, os.X_OK):
+        return beside
+    found = shutil.which("rerun")
+    return Path(found) if found else None
+
+
+def rerun_cli_env() -> dict[str, str]:
+    """The environment for running the rerun CLI with its usage analytics off."""
+    return {**os.environ, **ANALYTICS_OFF_ENV}

@@ -1,0 +1,176 @@
+"""Fig 8 of the paper and its flexible-only companion, registered with :mod:`spaceslew.viz.figures`.
+
+``fig8``: the 10 deg synchronised rest-to-rest slew of the R2P2 two-body system;
+``fig8_flexible_only``: the same slew of body B alone with A's attitude held. Each is
+drawn in two rows. The first is the paper's Fig 8, for body B: (a) the control of B,
+``U_B`` (N*m), with its derived limit dotted and the rigid bang-bang of the same
+equivalent inertia dashed; (b) B's elastic energy; (c) B's phase plane with the
+switching line of the smooth law. The second shows what the two-body design keeps in
+check: (d) the three commands divided by their derived limits (one profile in constant
+ratios, plus the lateral damping of eq 57); (e) the angle the scenario holds still
+(``phi`` synchronised, A's attitude flexible-only), deg; (f) the joint offset ``Y``, mm.
+
+Importing this module registers both figures (:func:`spaceslew.viz.figures.register_figure`);
+:data:`R2P2_FIGURES` holds them. The figures' ``plant`` option maps ``"mujoco"`` to the
+MuJoCo model and ``"modal"`` (the single-body reference plant) to R2P2's own reference,
+the rigid two-body model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from spaceslew.control.multibody import SCENARIOS
+from spaceslew.r2p2.simulate import R2P2Scenario, body_b_run, rigid_time, run
+from spaceslew.sim.results import SlewResult
+from spaceslew.viz import plots
+from spaceslew.viz.figures import (
+    QUICK_CONTROL_DT,
+    QUICK_DURATION_FACTOR,
+    QUICK_DURATION_MARGIN_S,
+    FigureOptions,
+    FigureSpec,
+    RigidIntercept,
+    register_figure,
+)
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+#: figures' plant option -> R2P2 plant.
+PLANT_OF_OPTION = {"mujoco": "mujoco", "modal": "rigid"}
+_COMMANDS = ("U_A", "U_B", "F_y")
+
+
+def r2p2_scenario(options: FigureOptions, scenario: str) -> R2P2Scenario:
+    """The 10 deg rest-to-rest of ``scenario`` on the options' plant (shortened if quick)."""
+    base = R2P2Scenario(
+        scenario=scenario, plant=PLANT_OF_OPTION[options.plant], n_segments=options.n_segments
+    )
+    if not options.quick:
+        return base
+    t_f = rigid_time(base)
+    return base.with_(
+        control_dt=QUICK_CONTROL_DT,
+        duration=QUICK_DURATION_FACTOR * t_f + QUICK_DURATION_MARGIN_S,
+    )
+
+
+def _reference(result: SlewResult) -> Any:
+    """The exact rigid bang-bang of B's U_B channel (equivalent inertia, U_B's limit)."""
+    meta = result.metadata
+    return RigidIntercept(
+        float(result.error[0]),
+        float(result.error_rate[0]),
+        float(meta["total_inertia"]),
+        float(meta["max_torque"]),
+        label="rigid bang-bang (exact)",
+    ).trace(float(result.t[-1]))
+
+
+def _draw_commands(ax: Axes, result: SlewResult) -> None:
+    limits = result.metadata["limits"]
+    for name in _COMMANDS:
+        ax.plot(result.t, result.series[name] / abs(float(limits[name])), label=name)
+    for sign in (1.0, -1.0):
+        ax.axhline(sign, color="0.45", linestyle=":", linewidth=1.0)
+    ax.set_ylim(-1.25, 1.25)
+    _finish(ax, "command / derived limit (dimensionless)", "(d) the three actuators")
+
+
+def _draw_held_angle(ax: Axes, result: SlewResult) -> None:
+    if result.metadata["scenario"] == SCENARIOS[0]:
+        values, label = result.series["phi"], "φ, angle between the bodies"
+    else:
+        values, label = result.series["theta_a"] - result.series["theta_a"][0], "θ_A, A attitude"
+    ax.plot(result.t, np.degrees(values), label=label, color="tab:purple")
+    _finish(ax, "angle (deg)", f"(e) {label.split(',')[0]} held still")
+
+
+def _draw_offset(ax: Axes, result: SlewResult) -> None:
+    ax.plot(result.t, 1e3 * result.series["lateral_y"], label="Y", color="tab:brown")
+    _finish(ax, "joint offset Y (mm)", "(f) lateral offset at the joint")
+
+
+def _finish(ax: Axes, ylabel: str, title: str) -> None:
+    ax.set_xlabel(plots.TIME_LABEL)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+
+
+def plot_r2p2(result: SlewResult, title: str) -> Figure:
+    """The two rows of the module docstring for one two-body result."""
+    from matplotlib.figure import Figure
+
+    b = body_b_run(result)
+    label = f"body B ({result.metadata['plant']})"
+    reference = _reference(result)
+    fig = Figure(figsize=(15.0, 8.4), layout="constrained")
+    (ax_u, ax_energy, ax_phase), (ax_cmd, ax_held, ax_y) = fig.subplots(2, 3)
+    plots.draw_control(ax_u, b, [f"U_B, {label}"], reference)
+    plots.draw_elastic_energy(ax_energy, b, [label])
+    switching = plots.result_switching_function(b)
+    plots.draw_phase_plane(ax_phase, b, [label], reference, switching)
+    for ax, head in zip((ax_u, ax_energy, ax_phase), ("(a) B:", "(b) B:", "(c) B:"), strict=True):
+        ax.set_title(f"{head} {ax.get_title()}")
+    _draw_commands(ax_cmd, result)
+    _draw_held_angle(ax_held, result)
+    _draw_offset(ax_y, result)
+    fig.suptitle(title)
+    return fig
+
+
+def _title(result: SlewResult) -> str:
+    meta, s = result.metadata, result.series
+    settings = meta["controller_settings"]
+    angle = float(np.degrees(meta["target"]["angle"]))
+    return (
+        f"R2P2 {meta['scenario']}: {angle:g} deg rest-to-rest of body B on {meta['plant']}, "
+        f"T1 = {settings['smooth_T1']:g} s, α = {settings['smooth_alpha']:g}, "
+        f"β = {settings['smooth_beta']:g} ({settings['smooth_tanh_unit']}); "
+        f"max |φ| = {np.degrees(np.max(np.abs(s['phi']))):.3g} deg, "
+        f"max |Y| = {1e3 * np.max(np.abs(s['lateral_y'])):.3g} mm"
+    )
+
+
+def _draw(results: Mapping[str, SlewResult], options: FigureOptions) -> Figure:
+    main = next(iter(results.values()))
+    return plot_r2p2(main, _title(main))
+
+
+def _runs_of(scenario: str) -> Any:
+    def runs(options: FigureOptions) -> dict[str, Any]:
+        return {f"{scenario} ({options.plant})": r2p2_scenario(options, scenario)}
+
+    return runs
+
+
+#: The two figures, in the order they are made.
+R2P2_FIGURES = (
+    FigureSpec(
+        "fig8",
+        "R2P2 10 deg synchronised rest-to-rest (Fig 8): control of body B (rigid bang-bang "
+        "dashed), B's elastic energy, B's phase plane; the three actuators over their "
+        "derived limits, φ and Y",
+        _runs_of(SCENARIOS[0]),
+        _draw,
+        runner=run,  # type: ignore[arg-type]  # an R2P2Scenario, not a Scenario
+    ),
+    FigureSpec(
+        "fig8_flexible_only",
+        "R2P2 10 deg rest-to-rest of body B alone, A's attitude held (eqs 55-56): control "
+        "of B, elastic energy, phase plane; the three actuators, θ_A and Y",
+        _runs_of(SCENARIOS[1]),
+        _draw,
+        runner=run,  # type: ignore[arg-type]
+    ),
+)
+
+for _spec in R2P2_FIGURES:
+    register_figure(_spec)
