@@ -10,15 +10,14 @@ from spaceslew.errors import ParameterError
 from spaceslew.sim.scenario import rest_to_rest
 from spaceslew.studies.compare import (
     COMPARE_FILE,
-    FIG4_LQR_LABEL,
     TUNED_SMOOTH_SETTINGS,
     Entry,
     compare,
     default_entries,
     format_table,
-    run_parallel,
-    simulate_metrics,
 )
+from spaceslew.studies.parallel import run_parallel, simulate_metrics
+from spaceslew.viz.paper_figures import FIG4_LQR_LABEL
 
 #: Coarser control period and shorter runs than the defaults: fast, still settled.
 DT = 2e-3

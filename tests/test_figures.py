@@ -1,4 +1,4 @@
-"""Figures: the exact rigid-body references, the registry, `spaceslew figures`, and the
+"""Figures: the exact rigid-body references, the catalogue, `spaceslew figures`, and the
 progress bar it draws."""
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import pytest  # noqa: E402
 from scipy.integrate import solve_ivp  # noqa: E402
 
 from spaceslew.cli import figures as cli_figures  # noqa: E402
+from spaceslew.control.intercept import RigidIntercept  # noqa: E402
 from spaceslew.control.rigid import rest_to_rest_time  # noqa: E402
 from spaceslew.control.tracking import parabolic_switching_function  # noqa: E402
 from spaceslew.errors import ParameterError  # noqa: E402
@@ -24,15 +25,14 @@ from spaceslew.io.progress import ProgressBar  # noqa: E402
 from spaceslew.params import DEFAULT_SPACECRAFT  # noqa: E402
 from spaceslew.sim.results import load_result  # noqa: E402
 from spaceslew.sim.scenario import rest_to_rest  # noqa: E402
-from spaceslew.viz import figures  # noqa: E402
+from spaceslew.viz import figures, plots  # noqa: E402
 from spaceslew.viz.figures import (  # noqa: E402
+    CATALOGUE,
+    FigureCatalogue,
     FigureOptions,
     FigureSpec,
-    RigidIntercept,
-    add_overlay,
     figure_spec,
     make_figures,
-    register_figure,
 )
 
 I_TOTAL = DEFAULT_SPACECRAFT.total_inertia
@@ -45,14 +45,6 @@ FIG6 = {"e0": -math.radians(57.3), "e_dot0": math.radians(2.0), "accel": math.ra
 def no_pyplot_figures():
     yield
     assert plt.get_fignums() == []
-
-
-@pytest.fixture
-def registry(monkeypatch):
-    """A private copy of the figure registry (tests may add figures and overlays)."""
-    copy = figures._Registry(dict(figures._REGISTRY.figures), {})
-    monkeypatch.setattr(figures, "_REGISTRY", copy)
-    return copy
 
 
 # --- exact rigid-body references -------------------------------------------------------
@@ -156,19 +148,20 @@ def test_quick_runs_reach_the_target(quick_figures):
         assert abs(load_result(out / name).metrics()["final_error_deg"]) < 2.0, name
 
 
-def test_registered_figure_and_overlay_are_run_saved_and_drawn(registry, tmp_path):
+def test_catalogued_figure_and_overlay_are_run_saved_and_drawn(tmp_path):
     main = rest_to_rest(10.0, plant="modal", duration=0.2, control_dt=5e-3)
     seen = {}
 
     def draw(results, options):
         seen["labels"] = list(results)
-        return figures.plots.plot_control(list(results.values()), list(results))
+        return plots.plot_control(list(results.values()), list(results))
 
-    register_figure(FigureSpec("figx", "a test figure", lambda o: {"main": main}, draw))
-    add_overlay("figx", "Extra Run!", lambda o: main.with_(law="bang-bang", settings={}))
-    report = make_figures(
-        tmp_path, FigureOptions(plant="modal", replays=False), ["figx"], progress=False
+    catalogue = FigureCatalogue.of(
+        [FigureSpec("figx", "a test figure", lambda o: {"main": main}, draw)],
+        {"figx": [("Extra Run!", lambda o: main.with_(law="bang-bang", settings={}))]},
     )
+    options = FigureOptions(plant="modal", replays=False)
+    report = make_figures(tmp_path, options, ["figx"], progress=False, catalogue=catalogue)
     assert seen["labels"] == ["main", "Extra Run!"]
     assert load_result(tmp_path / "figx").metadata["law"] == "smooth"
     assert load_result(tmp_path / "figx" / "extra-run").metadata["law"] == "bang-bang"
@@ -177,10 +170,11 @@ def test_registered_figure_and_overlay_are_run_saved_and_drawn(registry, tmp_pat
     assert not (tmp_path / "figx" / "replay.rrd").exists()
 
 
-def test_overlay_label_clash_and_unknown_figure_are_refused(registry):
-    add_overlay("fig3", "smooth (Fig 3 settings)", lambda o: rest_to_rest(1.0))
+def test_overlay_label_clash_and_unknown_figure_are_refused():
+    clash = {"fig3": [("smooth (Fig 3 settings)", lambda o: rest_to_rest(1.0))]}
+    catalogue = FigureCatalogue(CATALOGUE.figures, clash)
     with pytest.raises(ParameterError, match="already has a run"):
-        figures.planned_runs(figure_spec("fig3"), FigureOptions())
+        catalogue.planned_runs(figure_spec("fig3"), FigureOptions())
     with pytest.raises(ParameterError, match="available"):
         figure_spec("fig99")
 

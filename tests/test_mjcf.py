@@ -16,9 +16,9 @@ from spaceslew.models.linearize import (
     antisymmetric_modes,
     highest_frequency,
     mass_matrix,
-    mujoco_frequencies_hz,
     stiffness_matrix,
 )
+from spaceslew.models.mjcf import mujoco_frequencies_hz
 from spaceslew.models.physics import rigid_inertia_z
 from spaceslew.models.timestep import (
     ACCEPT_FRACTION,

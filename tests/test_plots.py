@@ -15,13 +15,13 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from spaceslew.control.base import Measurement, Target  # noqa: E402
+from spaceslew.control.intercept import RigidIntercept  # noqa: E402
 from spaceslew.control.smooth import SmoothSlew  # noqa: E402
 from spaceslew.params import DEFAULT_SPACECRAFT  # noqa: E402
 from spaceslew.sim.results import SlewResult  # noqa: E402
 from spaceslew.sim.scenario import FIG3_SETTINGS, rest_to_rest  # noqa: E402
 from spaceslew.sim.simulate import run  # noqa: E402
 from spaceslew.viz import plots  # noqa: E402
-from spaceslew.viz.figures import RigidIntercept  # noqa: E402
 
 I_TOTAL = DEFAULT_SPACECRAFT.total_inertia
 U0 = DEFAULT_SPACECRAFT.max_torque

@@ -3,7 +3,6 @@ CLI, replay and Fig 8 (small models and short runs; the long runs are in the iss
 
 from __future__ import annotations
 
-import importlib
 import json
 import math
 from collections import defaultdict
@@ -255,27 +254,17 @@ def test_replay_refuses_a_single_body_result(tmp_path):
         write_r2p2_replay(plain, tmp_path / "x.rrd")
 
 
-@pytest.fixture
-def r2p2_registry(monkeypatch):
-    """A private figure registry holding only the R2P2 figures."""
-    from spaceslew.viz import figures
+def test_fig8_and_its_companion_are_drawn_with_labelled_axes(tmp_path):
+    from spaceslew.viz import two_body_figures
+    from spaceslew.viz.figures import FigureCatalogue, FigureOptions, make_figures
 
-    monkeypatch.setattr(figures, "_REGISTRY", figures._Registry({}, {}))
-    module = importlib.import_module("spaceslew.viz.two_body_figures")
-    for spec in module.R2P2_FIGURES:
-        figures.register_figure(spec)
-    return module
-
-
-def test_fig8_and_its_companion_are_drawn_with_labelled_axes(r2p2_registry, tmp_path):
-    from spaceslew.viz.figures import FigureOptions, make_figures
-
+    catalogue = FigureCatalogue.of(two_body_figures.FIGURES)
     options = FigureOptions(plant="modal", quick=True, replays=False)
-    report = make_figures(tmp_path, options, progress=False)
+    report = make_figures(tmp_path, options, progress=False, catalogue=catalogue)
     assert [p.name for p in report.pngs] == ["fig8.png", "fig8_flexible_only.png"]
     assert [r.result.metadata["plant"] for r in report.runs] == ["rigid", "rigid"]
     for record in report.runs:
-        fig = r2p2_registry.plot_r2p2(load_r2p2_result(record.directory), "t")
+        fig = two_body_figures.plot_r2p2(load_r2p2_result(record.directory), "t")
         assert len(fig.axes) == 6
         for ax in fig.axes:
             for label in (ax.get_xlabel(), ax.get_ylabel()):

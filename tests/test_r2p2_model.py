@@ -18,7 +18,7 @@ from spaceslew.models.linearize import (
 )
 from spaceslew.models.physics import R2P2Physics, rigid_inertia_z, subtree_ids
 from spaceslew.models.timestep import max_accepted_timestep
-from spaceslew.params import DEFAULT_R2P2, R2P2Params
+from spaceslew.params import DEFAULT_R2P2, DEFAULT_SPACECRAFT, R2P2Params
 from spaceslew.reference import two_body as r2p2_dynamics
 
 N = 4  # segments per appendage in the fast tests

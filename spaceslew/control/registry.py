@@ -84,13 +84,17 @@ def design_shaper_for(kind: str, design: SpacecraftParams, settings: Mapping[str
     return first_mode_shaper(model, kind, n_modes=n_modes, **options)
 
 
-def _bang_bang(design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float) -> Controller:
+def _bang_bang(
+    design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+) -> Controller:
     # The sampled-data form: the torque held over each step is the step-average of the
     # continuous law (7)-(8), so the sampled loop switches once.
     return BangBang(design.total_inertia, design.max_torque, control_step=control_dt)
 
 
-def _smooth(design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float) -> Controller:
+def _smooth(
+    design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+) -> Controller:
     return SmoothSlew(design.total_inertia, design.max_torque, **settings)
 
 

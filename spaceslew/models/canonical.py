@@ -5,9 +5,11 @@ precision (``scripts/generate_models.py``; tests/test_models_checked_in.py check
 from __future__ import annotations
 
 import xml.etree.ElementTree as ElementTree
+from collections.abc import Callable
 from typing import Any
 
 import mujoco
+import numpy as np
 
 from spaceslew.models.mjcf import DEFAULT_N_SEGMENTS, spacecraft_spec
 from spaceslew.models.two_body import R2P2_DEFAULT_N_SEGMENTS, r2p2_spec

@@ -9,36 +9,29 @@ bang-bang's, the peak torque and the torque sign changes (metrics of
 :mod:`spaceslew.sim.results`). The project's goal, :data:`GOAL_SETTLE_RATIO` and
 :data:`GOAL_ENERGY_RATIO`, is printed with the table.
 
-:func:`run_parallel` runs many scenarios (or other jobs) over the machine's cores
-(``concurrent.futures.ProcessPoolExecutor``; a :class:`~spaceslew.sim.scenario.Scenario` is
-picklable) with a progress bar; the tuner and the robustness study use it too.
+The runs go over the machine's cores through :func:`spaceslew.studies.parallel.run_parallel`.
 
 Measured (15 deg, default spacecraft, ``spaceslew compare --plant modal`` and
 ``--plant mujoco``, the two agree to 1 ms in settle time): bang-bang 4.74 s (1.87
 t_rigid, it chatters), smooth Fig 3 7.25 s, Fig 4 7.81 s, tuned smooth 4.55 s (1.80
 t_rigid, energy ratio 7.8e-4), LQR 3.45 s (1.36), ZV 3.15 s (1.24, the one row that meets
 the goal), ZVD 3.75 s (1.48).
-
-Importing this module also adds the LQR run to Fig 4 of :mod:`spaceslew.viz.figures` (the
-paper compares its Fig 4 law with the terminally constrained LQR).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 from spaceslew.errors import ParameterError
 from spaceslew.io.atomic import staged_file
-from spaceslew.io.progress import ProgressBar
 from spaceslew.sim.results import SETTLE_RULE, SlewResult, format_metric, save_result
 from spaceslew.sim.scenario import FIG3_SETTINGS, FIG4_SETTINGS, Scenario
+from spaceslew.studies.parallel import run_parallel, simulate
 
 #: The project's goal (issue 7): settle within 1.3 t_rigid ...
 GOAL_SETTLE_RATIO = 1.3
@@ -65,11 +58,6 @@ TUNED_SMOOTH_SETTINGS: Mapping[str, float | str] = {
 }
 #: Compare's result file in ``--out DIR`` (beside one directory per law).
 COMPARE_FILE = "compare.json"
-#: Label of the Fig 4 overlay run.
-FIG4_LQR_LABEL = "terminal LQR (modal state)"
-
-T = TypeVar("T")
-X = TypeVar("X")
 
 
 @dataclass(frozen=True)
@@ -148,62 +136,6 @@ class CompareRow:
             "final_error_deg": m["final_error_deg"],
             "meets_goal": self.meets_goal,
         }
-
-
-# --- running many scenarios --------------------------------------------------------------
-
-
-def default_workers(n_jobs: int) -> int:
-    """Processes for ``n_jobs`` runs: one per core, at most one per job."""
-    return max(1, min(os.cpu_count() or 1, n_jobs))
-
-
-def run_parallel(
-    items: Sequence[X],
-    job: Callable[[X], T],
-    workers: int | None = None,
-    label: str = "runs",
-    progress: bool = True,
-    note: Callable[[X], str] | None = None,
-) -> list[T]:
-    """``[job(x) for x in items]``, in order, over ``workers`` processes.
-
-    ``job`` must be a module-level function and the items picklable (a Scenario is).
-    ``workers=1`` runs in this process (no pool). A progress bar on stderr counts the
-    finished jobs; ``note(item)`` (default: a scenario's law) is shown with each.
-    """
-    if not items:
-        return []
-    workers = default_workers(len(items)) if workers is None else workers
-    if workers < 1:
-        raise ParameterError(f"workers must be >= 1, got {workers}")
-    describe = note or (lambda item: str(getattr(item, "law", "")))
-    results: list[Any] = [None] * len(items)
-    with ProgressBar(len(items), label, enabled=progress) as bar:
-        if workers == 1:
-            for index, item in enumerate(items):
-                results[index] = job(item)
-                bar.advance(describe(item))
-            return results
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(job, item): i for i, item in enumerate(items)}
-            for future in as_completed(futures):
-                index = futures[future]
-                results[index] = future.result()
-                bar.advance(describe(items[index]))
-    return results
-
-
-def simulate(scenario: Scenario) -> SlewResult:
-    """One run (a picklable job for :func:`run_parallel`)."""
-    from spaceslew.sim.simulate import run
-
-    return run(scenario)
-
-
-def simulate_metrics(scenario: Scenario) -> dict[str, float | int | None]:
-    """One run's metrics only (small to send back from a worker)."""
-    return simulate(scenario).metrics()
 
 
 # --- the comparison ------------------------------------------------------------------------
@@ -300,22 +232,3 @@ def format_table(rows: Sequence[CompareRow]) -> str:
         "residual energy: elastic energy at that time."
     )
     return "\n".join(lines)
-
-
-# --- Fig 4's LQR overlay ------------------------------------------------------------------------
-
-
-def _fig4_lqr(options: Any) -> Scenario:
-    from spaceslew.sim.scenario import rest_to_rest
-    from spaceslew.viz.figures import FIG34_ANGLE_DEG
-
-    return options.scenario(rest_to_rest(FIG34_ANGLE_DEG, law="lqr-modal", settings={}))
-
-
-def _register_fig4_overlay() -> None:
-    from spaceslew.viz.figures import add_overlay
-
-    add_overlay("fig4", FIG4_LQR_LABEL, _fig4_lqr)
-
-
-_register_fig4_overlay()

@@ -42,7 +42,8 @@ from spaceslew.errors import ParameterError, require_int
 from spaceslew.params import SpacecraftParams
 from spaceslew.sim.results import format_metric
 from spaceslew.sim.scenario import Scenario
-from spaceslew.studies.compare import Entry, default_entries, run_parallel, simulate_metrics
+from spaceslew.studies.compare import Entry, default_entries
+from spaceslew.studies.parallel import run_parallel, simulate_metrics
 
 #: Relative half-widths of the dispersion (issue 7).
 DISPERSION: Mapping[str, float] = {

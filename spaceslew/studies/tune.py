@@ -53,7 +53,7 @@ from spaceslew.control.smooth import TANH_UNITS, SmoothSlew
 from spaceslew.errors import ParameterError, require_int, require_positive
 from spaceslew.sim.scenario import Scenario
 from spaceslew.sim.simulate import default_duration
-from spaceslew.studies.compare import run_parallel, simulate_metrics
+from spaceslew.studies.parallel import run_parallel, simulate_metrics
 
 #: Default energy bound as a fraction of bang-bang's residual elastic energy (issue 7).
 DEFAULT_BOUND_FACTOR = 1e-3

@@ -305,7 +305,7 @@ def plot_intercept(accelerating: Any, symmetric: Any | None = None) -> Figure:
     """Fig 5: the exact rigid-body intercept of an accelerating target.
 
     ``accelerating`` (and the optional ``symmetric`` comparison, same start with a fixed
-    target) are :class:`spaceslew.viz.figures.RigidIntercept`. (a) the phase plane: both
+    target) are :class:`spaceslew.control.intercept.RigidIntercept`. (a) the phase plane: both
     saturated parabolas, the first one extended back to its equivalent rest angle
     ``e_hat0`` (eq 28), the switching curve ``s_p = 0`` (eq 36), the switch point
     (eq 43) against the symmetric switch ``e_hat0 / 2`` (eq 29); (b) the torque.

@@ -1,4 +1,4 @@
-"""Fig 8 of the paper and its flexible-only companion, registered with :mod:`spaceslew.viz.figures`.
+"""Fig 8 of the paper and its flexible-only companion (the R2P2 two-body system).
 
 ``fig8``: the 10 deg synchronised rest-to-rest slew of the R2P2 two-body system;
 ``fig8_flexible_only``: the same slew of body B alone with A's attitude held. Each is
@@ -10,8 +10,7 @@ check: (d) the three commands divided by their derived limits (one profile in co
 ratios, plus the lateral damping of eq 57); (e) the angle the scenario holds still
 (``phi`` synchronised, A's attitude flexible-only), deg; (f) the joint offset ``Y``, mm.
 
-Importing this module registers both figures (:func:`spaceslew.viz.figures.register_figure`);
-:data:`R2P2_FIGURES` holds them. The figures' ``plant`` option maps ``"mujoco"`` to the
+:data:`FIGURES` holds both (catalogued by :mod:`spaceslew.viz.figures`). The figures' ``plant`` option maps ``"mujoco"`` to the
 MuJoCo model and ``"modal"`` (the single-body reference plant) to R2P2's own reference,
 the rigid two-body model.
 """
@@ -27,14 +26,13 @@ from spaceslew.control.multibody import SCENARIOS
 from spaceslew.r2p2.simulate import R2P2Scenario, body_b_run, rigid_time, run
 from spaceslew.sim.results import SlewResult
 from spaceslew.viz import plots
-from spaceslew.viz.figures import (
+from spaceslew.viz.figure_spec import (
     QUICK_CONTROL_DT,
     QUICK_DURATION_FACTOR,
     QUICK_DURATION_MARGIN_S,
     FigureOptions,
     FigureSpec,
-    RigidIntercept,
-    register_figure,
+    rigid_reference_of,
 )
 
 if TYPE_CHECKING:
@@ -62,14 +60,7 @@ def r2p2_scenario(options: FigureOptions, scenario: str) -> R2P2Scenario:
 
 def _reference(result: SlewResult) -> Any:
     """The exact rigid bang-bang of B's U_B channel (equivalent inertia, U_B's limit)."""
-    meta = result.metadata
-    return RigidIntercept(
-        float(result.error[0]),
-        float(result.error_rate[0]),
-        float(meta["total_inertia"]),
-        float(meta["max_torque"]),
-        label="rigid bang-bang (exact)",
-    ).trace(float(result.t[-1]))
+    return rigid_reference_of(result).trace(float(result.t[-1]))
 
 
 def _draw_commands(ax: Axes, result: SlewResult) -> None:
@@ -152,7 +143,7 @@ def _runs_of(scenario: str) -> Any:
 
 
 #: The two figures, in the order they are made.
-R2P2_FIGURES = (
+FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec(
         "fig8",
         "R2P2 10 deg synchronised rest-to-rest (Fig 8): control of body B (rigid bang-bang "
@@ -171,6 +162,3 @@ R2P2_FIGURES = (
         runner=run,  # type: ignore[arg-type]
     ),
 )
-
-for _spec in R2P2_FIGURES:
-    register_figure(_spec)
