@@ -12,7 +12,8 @@ from spaceslew.errors import ParameterError
 from spaceslew.models.physics import SpacecraftPhysics
 from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.reference.modal import build_modal_model
-from spaceslew.reference.projection import MujocoModalProjection, modal_to_basis
+from spaceslew.models.projection import MujocoModalProjection
+from spaceslew.reference.projection import modal_to_basis
 from spaceslew.sim.plants import ModalReferencePlant, MujocoPlant
 from spaceslew.sim.simulate import slew
 

@@ -226,7 +226,7 @@ def test_negative_exaggeration_is_refused(mujoco_result, tmp_path):
 
 
 def test_interrupted_write_leaves_nothing(mujoco_result, tmp_path, monkeypatch):
-    import spaceslew.viz.replay as replay_module
+    import spaceslew.viz.spacecraft_replay as replay_module
 
     def fail(*args, **kwargs):
         raise RuntimeError("interrupted")

@@ -22,13 +22,12 @@ from spaceslew.reference.modal_plant import ModalPlant
 from spaceslew.reference.rotating import (
     RotatingModalModel,
     RotatingModalPlant,
-    RotatingReferencePlant,
     build_rotating_model,
     centrifugal_matrix,
     geometric_stiffness,
     tension_per_rate_squared,
 )
-from spaceslew.sim.plants import ModalReferencePlant
+from spaceslew.sim.plants import ModalReferencePlant, RotatingReferencePlant
 
 #: Southwell coefficient of the first out-of-plane mode of a uniform cantilever clamped
 #: on the axis (as quoted by Wright, Smith, Thresher & Wang, J. Appl. Mech. 49, 1982;

@@ -56,6 +56,7 @@ def test_a_diverging_mujoco_run_raises():
 def test_non_finite_torque_raises():
     class Broken:
         name = "broken"
+        needs_modal_state = False
 
         def plan(self, t0, measurement, target):
             pass
