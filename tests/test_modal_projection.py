@@ -10,9 +10,9 @@ import pytest
 from spaceslew.control.base import Measurement, ModalMeasurement, Target
 from spaceslew.errors import ParameterError
 from spaceslew.models.physics import SpacecraftPhysics
+from spaceslew.models.projection import MujocoModalProjection
 from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.reference.modal import build_modal_model
-from spaceslew.models.projection import MujocoModalProjection
 from spaceslew.reference.projection import modal_to_basis
 from spaceslew.sim.plants import ModalReferencePlant, MujocoPlant
 from spaceslew.sim.simulate import slew

@@ -16,14 +16,9 @@ from spaceslew.control.multibody import synchronized_limits
 from spaceslew.control.smooth import SmoothSlew
 from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
-from spaceslew.r2p2.simulate import (
-    EXTRA_SERIES,
-    R2P2Scenario,
-    body_b_run,
-    load_r2p2_result,
-    rigid_time,
-    run,
-)
+from spaceslew.r2p2.results import EXTRA_SERIES, body_b_run, load_r2p2_result
+from spaceslew.r2p2.scenario import R2P2Scenario
+from spaceslew.r2p2.simulate import rigid_time, run
 from spaceslew.r2p2.task import ACTUATORS, OBSERVATIONS
 from spaceslew.sim.results import SERIES, save_result
 from spaceslew.suite import SUITE, load

@@ -19,7 +19,7 @@ from spaceslew.cli.slew import SMOOTH_FLAGS, add_smooth_options, check_output_fl
 from spaceslew.control.base import DEFAULT_CONTROL_DT
 from spaceslew.control.multibody import SCENARIOS
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
-from spaceslew.r2p2.simulate import DEFAULT_ANGLE_DEG, PLANTS, R2P2Scenario, default_settings
+from spaceslew.r2p2.scenario import DEFAULT_ANGLE_DEG, PLANTS, R2P2Scenario, default_settings
 
 
 def register(subparsers: Any) -> None:
@@ -91,7 +91,7 @@ def _params(path: str | None) -> R2P2Params:
 
 
 def scenario_from_args(args: argparse.Namespace) -> R2P2Scenario:
-    """The :class:`spaceslew.r2p2.simulate.R2P2Scenario` of the flags."""
+    """The :class:`spaceslew.r2p2.scenario.R2P2Scenario` of the flags."""
     flags = {key: getattr(args, key) for key in SMOOTH_FLAGS if getattr(args, key) is not None}
     return R2P2Scenario(
         params=_params(args.params),

@@ -15,9 +15,10 @@ tip deflection, generalised coordinates).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 from dm_control.rl.control import PhysicsError
@@ -67,13 +68,29 @@ def _initial_hub_state(target: Target, e0: float, e_dot0: float) -> tuple[float,
     return angle + e0, rate + e_dot0
 
 
-def _checked(measurement: Measurement, time_s: float) -> Measurement:
-    if not (math.isfinite(measurement.angle) and math.isfinite(measurement.rate)):
+M = TypeVar("M")
+
+
+def checked_measurement(measurement: M, time_s: float) -> M:
+    """``measurement`` (a dataclass of floats) if every field is finite, else
+    :class:`~spaceslew.errors.SimulationError` naming the state and the time (s)."""
+    values = dataclasses.asdict(measurement)  # type: ignore[call-overload]
+    if not all(math.isfinite(value) for value in values.values()):
+        state = ", ".join(f"{name} {value}" for name, value in values.items())
         raise SimulationError(
-            f"non-finite hub state at t = {time_s:.6g} s: angle {measurement.angle}, "
-            f"rate {measurement.rate} (the simulation diverged)"
+            f"non-finite state at t = {time_s:.6g} s: {state} (the simulation diverged)"
         )
     return measurement
+
+
+def step_environment(env: Any, action: np.ndarray, time_s: float) -> Any:
+    """``env.step(action)``, with MuJoCo's invalid-state report as a SimulationError."""
+    try:
+        return env.step(action)
+    except PhysicsError as exc:
+        raise SimulationError(
+            f"MuJoCo reported an invalid state at t = {time_s:.6g} s: {exc}"
+        ) from None
 
 
 class MujocoPlant:
@@ -106,18 +123,13 @@ class MujocoPlant:
 
     def _measure(self, observation: dict) -> Measurement:
         m = Measurement(float(observation["hub_angle"][0]), float(observation["hub_rate"][0]))
-        return _checked(m, self.time())
+        return checked_measurement(m, self.time())
 
     def reset(self) -> Measurement:
         return self._measure(self.env.reset().observation)
 
     def step(self, torque: float) -> Measurement:
-        try:
-            timestep = self.env.step(np.array([torque]))
-        except PhysicsError as exc:
-            raise SimulationError(
-                f"MuJoCo reported an invalid state at t = {self.time():.6g} s: {exc}"
-            ) from None
+        timestep = step_environment(self.env, np.array([torque]), self.time())
         return self._measure(timestep.observation)
 
     def time(self) -> float:
@@ -172,7 +184,9 @@ class ModalAdapter:
         return self._plant
 
     def _measure(self) -> Measurement:
-        return _checked(Measurement(self._plant.hub_angle, self._plant.hub_rate), self.time())
+        return checked_measurement(
+            Measurement(self._plant.hub_angle, self._plant.hub_rate), self.time()
+        )
 
     def reset(self) -> Measurement:
         self._plant.reset(*self._initial)

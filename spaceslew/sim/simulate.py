@@ -1,9 +1,6 @@
-"""The closed loop: ``slew(plant, controller, target, duration)`` -> SlewResult.
+"""One single-body slew: ``run(scenario)`` -> SlewResult, on the loop of :mod:`spaceslew.sim.loop`.
 
-At every control step k (t_k = k * control_dt) the controller is called with the
-plant's hub measurement, its torque is recorded and then held over [t_k, t_k+1)
-(zero-order hold). Sample 0 is the initial state; the last sample's torque is the
-command the controller would apply next (it is not simulated).
+The controller is called with the plant's hub measurement at every control step.
 
 A controller with ``needs_modal_state = True`` (the LQR baseline, the one law allowed
 privileged information) receives a :class:`~spaceslew.control.lqr.ModalMeasurement`
@@ -14,18 +11,16 @@ controller's design model (:mod:`spaceslew.reference.projection`).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from importlib import metadata as importlib_metadata
 from typing import Any
 
 import numpy as np
 
-import spaceslew
 from spaceslew.control.base import Controller, Measurement, ModalMeasurement, Target
 from spaceslew.control.registry import build_controller
 from spaceslew.control.rigid import minimum_time
-from spaceslew.errors import ParameterError, SimulationError
+from spaceslew.errors import SimulationError
 from spaceslew.reference.modal import ModalModel, build_modal_model
+from spaceslew.sim.loop import closed_loop, control_steps, run_metadata
 from spaceslew.sim.plants import (
     ModalReferencePlant,
     MujocoPlant,
@@ -35,56 +30,6 @@ from spaceslew.sim.plants import (
 )
 from spaceslew.sim.results import SERIES, SlewResult
 from spaceslew.sim.scenario import DURATION_FACTOR, DURATION_MARGIN_S, Scenario
-
-#: Most control steps one run may take (a result holds every sample in memory:
-#: 2e6 steps at 1 kHz is 2000 s of simulated time, ~1.4 GB of qpos at 20 segments).
-MAX_CONTROL_STEPS = 2_000_000
-
-
-def control_steps(duration: float, control_dt: float) -> int:
-    """Control steps of a run of ``duration`` s at period ``control_dt`` s (validated)."""
-    n_steps = round(duration / control_dt)
-    if n_steps < 1:
-        raise ParameterError(
-            f"duration {duration} s is shorter than one control period {control_dt} s"
-        )
-    if n_steps > MAX_CONTROL_STEPS:
-        raise ParameterError(
-            f"duration {duration} s at control period {control_dt} s is {n_steps} steps; "
-            f"at most {MAX_CONTROL_STEPS} are allowed (shorten the run or coarsen the period)"
-        )
-    return n_steps
-
-
-def closed_loop(
-    plant: Any,
-    n_steps: int,
-    begin: Callable[[float, Any], None],
-    decide: Callable[[float, Any], Any],
-    record: Callable[[int, float, Any, Any, PlantSample], None],
-    observe: Callable[[Any], Any] = lambda measurement: measurement,
-) -> np.ndarray:
-    """The sampled loop shared by every slew (one body or two).
-
-    After ``plant.reset()``, ``begin(t0, measurement)`` plans; then at each of the
-    ``n_steps + 1`` samples ``decide(t, measurement)`` gives the command held over the
-    next control period, ``record(k, t, measurement, command, sample)`` stores the
-    sample, and the plant steps (not after the last sample). ``observe`` turns what the
-    plant reports into what the controller sees. Returns the generalised coordinates,
-    one row per sample.
-    """
-    measurement = observe(plant.reset())
-    begin(plant.time(), measurement)
-    rows = []
-    for k in range(n_steps + 1):
-        t = plant.time()
-        command = decide(t, measurement)
-        sample = plant.sample()
-        record(k, t, measurement, command, sample)
-        rows.append(sample.coordinates)
-        if k < n_steps:
-            measurement = observe(plant.step(command))
-    return np.asarray(rows)
 
 
 def slew(
@@ -163,16 +108,6 @@ def build_plant(scenario: Scenario, target: Target) -> Plant:
     return ModalReferencePlant(*args, method=scenario.modal_method)
 
 
-def package_versions() -> dict[str, str]:
-    versions = {"spaceslew": spaceslew.__version__}
-    for dist in ("mujoco", "dm-control", "numpy", "scipy"):
-        try:
-            versions[dist] = importlib_metadata.version(dist)
-        except importlib_metadata.PackageNotFoundError:
-            versions[dist] = "not installed"
-    return versions
-
-
 def run(scenario: Scenario) -> SlewResult:
     """Run one scenario end to end and return its result."""
     target = Target(acceleration=scenario.target_acceleration)
@@ -196,20 +131,16 @@ def run(scenario: Scenario) -> SlewResult:
 def _metadata(
     scenario: Scenario, plant: Plant, controller: Controller, duration: float
 ) -> dict[str, Any]:
-    return {
-        "plant": plant.name,
-        "law": scenario.law,
-        "controller_settings": controller.settings(),
-        "spacecraft": scenario.spacecraft.to_dict(),
-        "design_spacecraft": scenario.design_params.to_dict(),
-        "n_segments": plant.n_segments,
-        "timestep": plant.timestep,
-        "control_dt": plant.control_dt,
-        "duration": duration,
-        "modal_method": scenario.modal_method if plant.name == "modal" else None,
-        "target": {"angle": 0.0, "rate": 0.0, "acceleration": scenario.target_acceleration},
-        "initial": {"error": scenario.initial_error, "error_rate": scenario.initial_error_rate},
-        "max_torque": scenario.design_params.max_torque,
-        "total_inertia": scenario.spacecraft.total_inertia,
-        "versions": package_versions(),
-    }
+    return run_metadata(
+        plant,
+        scenario.law,
+        controller.settings(),
+        duration,
+        spacecraft=scenario.spacecraft.to_dict(),
+        design_spacecraft=scenario.design_params.to_dict(),
+        modal_method=scenario.modal_method if plant.name == "modal" else None,
+        target={"angle": 0.0, "rate": 0.0, "acceleration": scenario.target_acceleration},
+        initial={"error": scenario.initial_error, "error_rate": scenario.initial_error_rate},
+        max_torque=scenario.design_params.max_torque,
+        total_inertia=scenario.spacecraft.total_inertia,
+    )

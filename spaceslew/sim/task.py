@@ -168,4 +168,3 @@ def accelerating_target(**kwargs: Any) -> control.Environment:
     """The paper's Fig 6: e0 = -57.3 deg, e_dot0 = 2 deg/s, target accel 5 deg/s^2."""
     target = Target(acceleration=math.radians(5.0))
     return _load_with(target, -math.radians(57.3), math.radians(2.0), **kwargs)
-

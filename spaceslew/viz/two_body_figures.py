@@ -23,7 +23,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from spaceslew.control.multibody import SCENARIOS
-from spaceslew.r2p2.simulate import R2P2Scenario, body_b_run, rigid_time, run
+from spaceslew.r2p2.results import body_b_run
+from spaceslew.r2p2.scenario import R2P2Scenario
+from spaceslew.r2p2.simulate import rigid_time, run
 from spaceslew.sim.results import SlewResult
 from spaceslew.viz import plots
 from spaceslew.viz.figure_spec import (

@@ -30,7 +30,8 @@ import numpy as np
 
 from spaceslew.errors import ParameterError, require_positive
 from spaceslew.params import R2P2Params
-from spaceslew.r2p2.simulate import RIGID_JOINTS, as_r2p2_result, body_b_run
+from spaceslew.r2p2.plants import RIGID_JOINTS
+from spaceslew.r2p2.results import as_r2p2_result, body_b_run
 from spaceslew.sim.results import SlewResult
 from spaceslew.viz.recording import (
     COLOURS,

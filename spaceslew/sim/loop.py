@@ -1,0 +1,99 @@
+"""The sampled closed loop shared by every system, and what every run records.
+
+At every control step k (t_k = k * control_dt) the controller is called with the
+plant's measurement, its command is recorded and then held over [t_k, t_k+1)
+(zero-order hold). Sample 0 is the initial state; the last sample's command is the one
+the controller would apply next (it is not simulated).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from importlib import metadata as importlib_metadata
+from typing import Any
+
+import numpy as np
+
+import spaceslew
+from spaceslew.errors import ParameterError
+from spaceslew.sim.plants import PlantSample
+
+__all__ = ["MAX_CONTROL_STEPS", "closed_loop", "control_steps", "package_versions", "run_metadata"]
+
+#: Most control steps one run may take (a result holds every sample in memory:
+#: 2e6 steps at 1 kHz is 2000 s of simulated time, ~1.4 GB of qpos at 20 segments).
+MAX_CONTROL_STEPS = 2_000_000
+
+
+def control_steps(duration: float, control_dt: float) -> int:
+    """Control steps of a run of ``duration`` s at period ``control_dt`` s (validated)."""
+    n_steps = round(duration / control_dt)
+    if n_steps < 1:
+        raise ParameterError(
+            f"duration {duration} s is shorter than one control period {control_dt} s"
+        )
+    if n_steps > MAX_CONTROL_STEPS:
+        raise ParameterError(
+            f"duration {duration} s at control period {control_dt} s is {n_steps} steps; "
+            f"at most {MAX_CONTROL_STEPS} are allowed (shorten the run or coarsen the period)"
+        )
+    return n_steps
+
+
+def closed_loop(
+    plant: Any,
+    n_steps: int,
+    begin: Callable[[float, Any], None],
+    decide: Callable[[float, Any], Any],
+    record: Callable[[int, float, Any, Any, PlantSample], None],
+    observe: Callable[[Any], Any] = lambda measurement: measurement,
+) -> np.ndarray:
+    """The sampled loop shared by every slew (one body or two).
+
+    After ``plant.reset()``, ``begin(t0, measurement)`` plans; then at each of the
+    ``n_steps + 1`` samples ``decide(t, measurement)`` gives the command held over the
+    next control period, ``record(k, t, measurement, command, sample)`` stores the
+    sample, and the plant steps (not after the last sample). ``observe`` turns what the
+    plant reports into what the controller sees. Returns the generalised coordinates,
+    one row per sample.
+    """
+    measurement = observe(plant.reset())
+    begin(plant.time(), measurement)
+    rows = []
+    for k in range(n_steps + 1):
+        t = plant.time()
+        command = decide(t, measurement)
+        sample = plant.sample()
+        record(k, t, measurement, command, sample)
+        rows.append(sample.coordinates)
+        if k < n_steps:
+            measurement = observe(plant.step(command))
+    return np.asarray(rows)
+
+
+def package_versions() -> dict[str, str]:
+    versions = {"spaceslew": spaceslew.__version__}
+    for dist in ("mujoco", "dm-control", "numpy", "scipy"):
+        try:
+            versions[dist] = importlib_metadata.version(dist)
+        except importlib_metadata.PackageNotFoundError:
+            versions[dist] = "not installed"
+    return versions
+
+
+def run_metadata(
+    plant: Any, law: str, controller_settings: dict[str, Any], duration: float, **system: Any
+) -> dict[str, Any]:
+    """The metadata every run records: plant, law, discretisation, duration, versions;
+    ``system`` adds what the system knows (parameters, target, limits...)."""
+    return {
+        "plant": plant.name,
+        "law": law,
+        "controller_settings": controller_settings,
+        "n_segments": plant.n_segments,
+        "timestep": plant.timestep,
+        "control_dt": plant.control_dt,
+        "duration": duration,
+        **system,
+        "versions": package_versions(),
+    }
