@@ -261,7 +261,8 @@ def test_a_20_s_run_at_1_khz_writes_in_under_a_second(mujoco_result, tmp_path):
 def test_writing_a_replay_opens_no_network_connection(mujoco_result, tmp_path):
     save_result(mujoco_result, tmp_path / "run")
     script = (
-        "from spaceslew.sim.results import load_result; from spaceslew.viz.replay import write_replay;"
+        "from spaceslew.sim.results import load_result; "
+        "from spaceslew.viz.replay import write_replay;"
         f"write_replay(load_result({str(tmp_path / 'run')!r}), {str(tmp_path / 'x.rrd')!r})"
     )
     log = tmp_path / "strace.log"

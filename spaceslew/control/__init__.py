@@ -1,19 +1,33 @@
-"""Control laws that see only the hub's rigid-body measurement (paper eqs 6-48).
+"""Control laws, numpy/scipy only (no MuJoCo, no dm_control): the flight software.
 
-``base`` (interface: Measurement, Target, Controller), ``rigid`` (minimum time, bang-bang),
-``smooth`` (the tanh-smoothed law), ``tracking`` (moving and accelerating targets).
+A law sees the hub's rigid-body measurement and the target's motion, nothing else
+(``base``: Measurement, Target, the Controller protocol with its declared capabilities).
+``rigid`` (minimum time, bang-bang, eqs 6-10), ``smooth`` (the tanh-smoothed law, eqs
+11-22), ``tracking`` (moving and accelerating targets, eqs 23-48), ``intercept`` (the
+exact rigid-body references), the baselines ``lqr`` and ``shaping``, ``multibody`` (the
+two-body actuator limits, eqs 49-57), and ``registry``: every law by name, one table.
 """
 
-from spaceslew.control.base import Controller, Measurement, Target
-from spaceslew.control.rigid import BangBang, minimum_time, rest_to_rest_time
-from spaceslew.control.smooth import SmoothSlew
+from spaceslew._exports import lazy_exports
 
-__all__ = [
-    "BangBang",
-    "Controller",
-    "Measurement",
-    "SmoothSlew",
-    "Target",
-    "minimum_time",
-    "rest_to_rest_time",
-]
+_EXPORTS = {
+    "Controller": "spaceslew.control.base",
+    "Measurement": "spaceslew.control.base",
+    "ModalMeasurement": "spaceslew.control.base",
+    "Target": "spaceslew.control.base",
+    "DEFAULT_CONTROL_DT": "spaceslew.control.base",
+    "BangBang": "spaceslew.control.rigid",
+    "minimum_time": "spaceslew.control.rigid",
+    "rest_to_rest_time": "spaceslew.control.rigid",
+    "SmoothSlew": "spaceslew.control.smooth",
+    "RigidIntercept": "spaceslew.control.intercept",
+    "TerminalLQRModal": "spaceslew.control.lqr",
+    "ShapedBangBang": "spaceslew.control.shaping",
+    "TwoBodySlew": "spaceslew.control.multibody",
+    "LAWS": "spaceslew.control.registry",
+    "build_controller": "spaceslew.control.registry",
+    "law_names": "spaceslew.control.registry",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__ = lazy_exports(__name__, _EXPORTS)

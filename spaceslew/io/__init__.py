@@ -1,0 +1,15 @@
+"""Input and output that every layer may use: atomic file writes, the settings TOML
+file, progress bars.
+"""
+
+from spaceslew._exports import lazy_exports
+
+_EXPORTS = {
+    "staged_file": "spaceslew.io.atomic",
+    "load_settings": "spaceslew.io.settings_file",
+    "settings_toml": "spaceslew.io.settings_file",
+    "ProgressBar": "spaceslew.io.progress",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__ = lazy_exports(__name__, _EXPORTS)

@@ -317,7 +317,8 @@ class R2P2Physics(_PlanarPhysics):
         timestep: float | None = None,
         integrator: str = DEFAULT_INTEGRATOR,
     ) -> R2P2Physics:
-        """Build from parameters (default :data:`spaceslew.models.two_body.R2P2_DEFAULT_N_SEGMENTS`)."""
+        """Build from parameters (default segments:
+        :data:`spaceslew.models.two_body.R2P2_DEFAULT_N_SEGMENTS`)."""
         n = two_body.R2P2_DEFAULT_N_SEGMENTS if n_segments is None else n_segments
         return cls.from_mj_model(two_body.r2p2_model(params, n, timestep, integrator))
 

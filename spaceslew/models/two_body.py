@@ -37,7 +37,14 @@ from spaceslew.models.mjcf import (
 from spaceslew.models.timestep import DEFAULT_INTEGRATOR
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
 
-__all__ = ["CARRIAGE_INERTIA", "CARRIAGE_MASS", "R2P2_DEFAULT_N_SEGMENTS", "r2p2_beam", "r2p2_model", "r2p2_spec"]
+__all__ = [
+    "CARRIAGE_INERTIA",
+    "CARRIAGE_MASS",
+    "R2P2_DEFAULT_N_SEGMENTS",
+    "r2p2_beam",
+    "r2p2_model",
+    "r2p2_spec",
+]
 
 #: Segments per appendage of the canonical R2P2 model (stiffer, shorter beams: flexible
 #: frequencies within 0.23-0.8 % of the N -> infinity extrapolation, models/README.md).
@@ -117,9 +124,7 @@ def r2p2_spec(
     body_b.add_joint(
         name="gimbal_phi", type=HINGE, axis=list(Z_AXIS), pos=[-params.arm_b, 0.0, 0.0]
     )
-    set_inertial(
-        body_b, params.core_mass_b, [0.0, 0.0, 0.0], disc_inertia(params.core_inertia_b)
-    )
+    set_inertial(body_b, params.core_mass_b, [0.0, 0.0, 0.0], disc_inertia(params.core_inertia_b))
     body_b.add_geom(
         name="body_b_geom",
         type=mujoco.mjtGeom.mjGEOM_CYLINDER,

@@ -24,7 +24,7 @@ from spaceslew.errors import SimulationError
 from spaceslew.r2p2.plants import TwoBodyPlant, build_plant
 from spaceslew.r2p2.results import COMMAND_SERIES, EXTRA_SERIES, R2P2Result
 from spaceslew.r2p2.scenario import R2P2Scenario
-from spaceslew.sim.loop import closed_loop, control_steps, run_metadata
+from spaceslew.sim.loop import closed_loop, control_steps, discretisation, package_versions
 from spaceslew.sim.plants import PlantSample
 from spaceslew.sim.results import SERIES
 from spaceslew.sim.scenario import DURATION_FACTOR, DURATION_MARGIN_S
@@ -116,20 +116,19 @@ def _metadata(
     u_b_share = abs(limits.U_B) / float(controller.settings()["max_torque"])
     return {
         "system": "r2p2",
-        **run_metadata(
-            plant,
-            controller.name,
-            controller.settings(),
-            duration,
-            scenario=scenario.scenario,
-            r2p2=scenario.params.to_dict(),
-            target={"angle": scenario.angle, "rate": 0.0, "acceleration": 0.0},
-            initial={"error": -scenario.angle, "error_rate": 0.0, "offset": scenario.offset},
-            limits=limits._asdict(),
-            physical_limits=physical_limits(scenario.params)._asdict(),
-            omega_n=controller.omega_n,
-            max_torque=abs(limits.U_B),
-            total_inertia=controller.inertia * u_b_share,
-            coordinate_joints=list(plant.coordinate_joints),
-        ),
+        "plant": plant.name,
+        "law": controller.name,
+        "scenario": scenario.scenario,
+        "controller_settings": controller.settings(),
+        "r2p2": scenario.params.to_dict(),
+        **discretisation(plant, duration),
+        "target": {"angle": scenario.angle, "rate": 0.0, "acceleration": 0.0},
+        "initial": {"error": -scenario.angle, "error_rate": 0.0, "offset": scenario.offset},
+        "limits": limits._asdict(),
+        "physical_limits": physical_limits(scenario.params)._asdict(),
+        "omega_n": controller.omega_n,
+        "max_torque": abs(limits.U_B),
+        "total_inertia": controller.inertia * u_b_share,
+        "coordinate_joints": list(plant.coordinate_joints),
+        "versions": package_versions(),
     }

@@ -1,0 +1,29 @@
+"""Simulation of the flexible spacecraft: scenarios, the plants (MuJoCo through dm_control,
+modal, rotating modal), the dm_control task, the closed loop, results and metrics.
+"""
+
+from spaceslew._exports import lazy_exports
+
+_EXPORTS = {
+    "Scenario": "spaceslew.sim.scenario",
+    "rest_to_rest": "spaceslew.sim.scenario",
+    "fig6_tracking": "spaceslew.sim.scenario",
+    "PLANTS": "spaceslew.sim.scenario",
+    "MujocoPlant": "spaceslew.sim.plants",
+    "ModalReferencePlant": "spaceslew.sim.plants",
+    "RotatingReferencePlant": "spaceslew.sim.plants",
+    "Plant": "spaceslew.sim.plants",
+    "PlantSample": "spaceslew.sim.plants",
+    "SlewTask": "spaceslew.sim.task",
+    "make_environment": "spaceslew.sim.task",
+    "closed_loop": "spaceslew.sim.loop",
+    "control_steps": "spaceslew.sim.loop",
+    "run": "spaceslew.sim.simulate",
+    "slew": "spaceslew.sim.simulate",
+    "SlewResult": "spaceslew.sim.results",
+    "load_result": "spaceslew.sim.results",
+    "save_result": "spaceslew.sim.results",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__ = lazy_exports(__name__, _EXPORTS)

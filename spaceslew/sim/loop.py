@@ -18,7 +18,13 @@ import spaceslew
 from spaceslew.errors import ParameterError
 from spaceslew.sim.plants import PlantSample
 
-__all__ = ["MAX_CONTROL_STEPS", "closed_loop", "control_steps", "package_versions", "run_metadata"]
+__all__ = [
+    "MAX_CONTROL_STEPS",
+    "closed_loop",
+    "control_steps",
+    "discretisation",
+    "package_versions",
+]
 
 #: Most control steps one run may take (a result holds every sample in memory:
 #: 2e6 steps at 1 kHz is 2000 s of simulated time, ~1.4 GB of qpos at 20 segments).
@@ -81,19 +87,12 @@ def package_versions() -> dict[str, str]:
     return versions
 
 
-def run_metadata(
-    plant: Any, law: str, controller_settings: dict[str, Any], duration: float, **system: Any
-) -> dict[str, Any]:
-    """The metadata every run records: plant, law, discretisation, duration, versions;
-    ``system`` adds what the system knows (parameters, target, limits...)."""
+def discretisation(plant: Any, duration: float) -> dict[str, Any]:
+    """What every run records of how it was discretised: ``n_segments``, the integrator's
+    ``timestep`` (s), the ``control_dt`` (s) and the ``duration`` (s)."""
     return {
-        "plant": plant.name,
-        "law": law,
-        "controller_settings": controller_settings,
         "n_segments": plant.n_segments,
         "timestep": plant.timestep,
         "control_dt": plant.control_dt,
         "duration": duration,
-        **system,
-        "versions": package_versions(),
     }

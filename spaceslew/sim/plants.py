@@ -3,7 +3,8 @@
 A plant is built for one scenario's initial condition and target, then driven one
 control period at a time with a torque held constant over the period (zero-order hold):
 
-- :class:`MujocoPlant` drives a dm_control ``Environment`` of :class:`~spaceslew.sim.task.SlewTask`:
+- :class:`MujocoPlant` drives a dm_control ``Environment`` of
+  :class:`~spaceslew.sim.task.SlewTask`:
   the closed loop really goes through ``env.step``; the measurement handed to the
   controller is read from the environment's observation (hub sensors only).
 - :class:`ModalReferencePlant` integrates the paper's truncated modal model
@@ -241,7 +242,8 @@ class RotatingReferencePlant(ModalAdapter):
     """The rotating modal model as a closed-loop plant (:class:`spaceslew.sim.plants.Plant`).
 
     RK4 substeps per control period: at least
-    :data:`spaceslew.reference.rk4.RK4_STEPS_PER_MIN_PERIOD` per period of the highest retained (non-rotating) mode.
+    :data:`spaceslew.reference.rk4.RK4_STEPS_PER_MIN_PERIOD` per period of the highest
+    retained (non-rotating) mode.
     """
 
     name = "modal-rotating"

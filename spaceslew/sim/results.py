@@ -81,11 +81,50 @@ class SlewResult:
         if bad or len(self.coordinates) != n:
             raise ParameterError(f"series lengths differ from len(t) = {n}: {bad}")
 
-    def __getattr__(self, name: str) -> np.ndarray:
-        series = self.__dict__.get("series", {})
-        if name in series:
-            return series[name]  # type: ignore[no-any-return]
-        raise AttributeError(name)
+    @property
+    def t(self) -> np.ndarray:
+        """s, sample times (one per control step, the first at 0 before any torque)."""
+        return self.series["t"]
+
+    @property
+    def hub_angle(self) -> np.ndarray:
+        """rad, the hub's (measured) attitude."""
+        return self.series["hub_angle"]
+
+    @property
+    def hub_rate(self) -> np.ndarray:
+        """rad/s, the hub's rate."""
+        return self.series["hub_rate"]
+
+    @property
+    def error(self) -> np.ndarray:
+        """rad, e = theta - theta_target."""
+        return self.series["error"]
+
+    @property
+    def error_rate(self) -> np.ndarray:
+        """rad/s, e_dot."""
+        return self.series["error_rate"]
+
+    @property
+    def target_angle(self) -> np.ndarray:
+        """rad, the target's attitude."""
+        return self.series["target_angle"]
+
+    @property
+    def torque(self) -> np.ndarray:
+        """N*m, held over [t_k, t_k+1); the last sample's is the next command (not simulated)."""
+        return self.series["torque"]
+
+    @property
+    def elastic_energy(self) -> np.ndarray:
+        """J, the structure's elastic energy."""
+        return self.series["elastic_energy"]
+
+    @property
+    def tip_deflection(self) -> np.ndarray:
+        """m, appendage 0's elastic tip deflection in the hub frame."""
+        return self.series["tip_deflection"]
 
     def metrics(
         self,

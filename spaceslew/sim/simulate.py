@@ -20,7 +20,7 @@ from spaceslew.control.registry import build_controller
 from spaceslew.control.rigid import minimum_time
 from spaceslew.errors import SimulationError
 from spaceslew.reference.modal import ModalModel, build_modal_model
-from spaceslew.sim.loop import closed_loop, control_steps, run_metadata
+from spaceslew.sim.loop import closed_loop, control_steps, discretisation, package_versions
 from spaceslew.sim.plants import (
     ModalReferencePlant,
     MujocoPlant,
@@ -131,16 +131,17 @@ def run(scenario: Scenario) -> SlewResult:
 def _metadata(
     scenario: Scenario, plant: Plant, controller: Controller, duration: float
 ) -> dict[str, Any]:
-    return run_metadata(
-        plant,
-        scenario.law,
-        controller.settings(),
-        duration,
-        spacecraft=scenario.spacecraft.to_dict(),
-        design_spacecraft=scenario.design_params.to_dict(),
-        modal_method=scenario.modal_method if plant.name == "modal" else None,
-        target={"angle": 0.0, "rate": 0.0, "acceleration": scenario.target_acceleration},
-        initial={"error": scenario.initial_error, "error_rate": scenario.initial_error_rate},
-        max_torque=scenario.design_params.max_torque,
-        total_inertia=scenario.spacecraft.total_inertia,
-    )
+    return {
+        "plant": plant.name,
+        "law": scenario.law,
+        "controller_settings": controller.settings(),
+        "spacecraft": scenario.spacecraft.to_dict(),
+        "design_spacecraft": scenario.design_params.to_dict(),
+        **discretisation(plant, duration),
+        "modal_method": scenario.modal_method if plant.name == "modal" else None,
+        "target": {"angle": 0.0, "rate": 0.0, "acceleration": scenario.target_acceleration},
+        "initial": {"error": scenario.initial_error, "error_rate": scenario.initial_error_rate},
+        "max_torque": scenario.design_params.max_torque,
+        "total_inertia": scenario.spacecraft.total_inertia,
+        "versions": package_versions(),
+    }

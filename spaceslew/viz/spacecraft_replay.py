@@ -1,7 +1,8 @@
 """The spacecraft scene of a replay: a saved single-body slew as a rerun recording.
 
-``write_spacecraft_replay(result, "replay.rrd")`` reads a :class:`~spaceslew.sim.results.SlewResult`
-(it never re-runs the simulation) and writes, on one timeline ``time`` (s):
+``write_spacecraft_replay(result, "replay.rrd")`` reads a
+:class:`~spaceslew.sim.results.SlewResult` (it never re-runs the simulation) and writes,
+on one timeline ``time`` (s):
 
 * ``/world``: the spacecraft seen along the slew axis. One entity per MuJoCo body
   (``/world/hub``, ``/world/wheel``, ``/world/app{k}_root``, ``/world/app{k}_seg{j}``)

@@ -10,7 +10,8 @@ check: (d) the three commands divided by their derived limits (one profile in co
 ratios, plus the lateral damping of eq 57); (e) the angle the scenario holds still
 (``phi`` synchronised, A's attitude flexible-only), deg; (f) the joint offset ``Y``, mm.
 
-:data:`FIGURES` holds both (catalogued by :mod:`spaceslew.viz.figures`). The figures' ``plant`` option maps ``"mujoco"`` to the
+:data:`FIGURES` holds both (catalogued by :mod:`spaceslew.viz.figures`). The figures'
+``plant`` option maps ``"mujoco"`` to the
 MuJoCo model and ``"modal"`` (the single-body reference plant) to R2P2's own reference,
 the rigid two-body model.
 """

@@ -2,8 +2,8 @@
 
 ``write_r2p2_replay(result, "replay.rrd")`` reads a result of
 :func:`spaceslew.r2p2.simulate.run` (it never re-runs the simulation) and writes, on the
-timeline ``time`` (s), through the shared writer of :mod:`spaceslew.viz.recording` (frame selection,
-kinematics, geom shapes, the staged file, no telemetry):
+timeline ``time`` (s), through the shared writer of :mod:`spaceslew.viz.recording`
+(frame selection, kinematics, geom shapes, the staged file, no telemetry):
 
 * ``/world``: both bodies seen along the slew axis, one entity per MuJoCo body of
   :func:`spaceslew.models.two_body.r2p2_model` (``body_a``, ``wheel_a``, ``gimbal``, ``body_b``,
