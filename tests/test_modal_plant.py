@@ -130,7 +130,7 @@ def test_zoh_conserves_energy_without_torque(model: ModalModel) -> None:
 def test_rk4_energy_drift_is_its_analytic_dissipation(model: ModalModel) -> None:
     """Each RK4 step multiplies mode i's energy by |R(i omega_i dt)|^2 exactly, so the
     drift over 100 first-mode periods at dt = T_min/50 is predicted, not just bounded.
-    It is ~8e-6 relative for this state: the issue's 1e-8 is not reachable at T_min/50
+    It is ~8e-6 relative for this state: the required 1e-8 is not reachable at T_min/50
     once the top modes hold energy (see the next test)."""
     dt = _t_min(model) / 50
     plant = _excited(model, "rk4", dt)
@@ -146,7 +146,7 @@ def test_rk4_energy_drift_is_its_analytic_dissipation(model: ModalModel) -> None
 def test_rk4_drift_of_a_first_mode_vibration_meets_1e_8_at_t_min_over_50(
     model: ModalModel,
 ) -> None:
-    """The issue's criterion as stated (dt = T_min/50, 100 first-mode periods), for a state
+    """The drift criterion as stated (dt = T_min/50, 100 first-mode periods), for a state
     excited at the first mode: a Hann-windowed torque at omega_1 puts energy in mode 1 and
     almost none in the top modes, whose RK4 dissipation (omega dt)^6/72 per step is what
     breaks 1e-8 for the bang-bang state above."""

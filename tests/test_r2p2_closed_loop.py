@@ -1,5 +1,5 @@
 """R2P2 two-body closed loop: tasks, MuJoCo against the rigid model, offset decay, results,
-CLI, replay and Fig 8 (small models and short runs; the long runs are in the issue-8 report)."""
+CLI, replay and Fig 8 (small models and short runs; the long runs are measured in the README)."""
 
 from __future__ import annotations
 

@@ -78,7 +78,7 @@ def load_r2p2_result(path: str | Path) -> R2P2Result:
 
 
 def r2p2_metrics(result: SlewResult) -> dict[str, float]:
-    """The two-body metrics (issue 8), SI units unless the name says ``_deg``.
+    """The two-body metrics, SI units unless the name says ``_deg``.
 
     ``max_abs_theta_A_deg`` is A's largest attitude change from its start; ``peak_*`` the
     largest |command| of each actuator; ``limit_*`` the scenario's derived limits

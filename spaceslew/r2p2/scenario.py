@@ -93,7 +93,7 @@ def default_settings() -> dict[str, Any]:
     """The smooth-law settings used for R2P2 unless given (:data:`R2P2_SMOOTH_SETTINGS`).
 
     Fig 3's T1 = 0.35 s, beta = 0.97 and phi = 0 with ``tanh_unit="rad"``, and
-    ``alpha = 0.97`` instead of 0.93. Measured on 10 deg slews (the issue-8 report):
+    ``alpha = 0.97`` instead of 0.93. Measured on 10 deg slews (MuJoCo, N = 10, 1 kHz):
 
     * ``alpha = 0.93``: ``1 - alpha = 0.07`` rad is not small against the 0.17 rad
       slew, so the torque leaves saturation long before the switch; the state reaches

@@ -38,7 +38,7 @@ SERIES = (
 #: Names of the generalised-coordinate array, by plant: shape (n_samples, n_coords).
 COORDINATE_NAMES = ("qpos", "eta")
 
-#: Settling tolerances of the ``settle_time`` metric (issue 5), in degrees and deg/s.
+#: Settling tolerances of the ``settle_time`` metric, in degrees and deg/s.
 SETTLE_ANGLE_TOL_DEG = 0.05
 SETTLE_RATE_TOL_DEG_S = 0.05
 #: A torque sign change counts only between samples with |u| >= this fraction of u0,
@@ -131,7 +131,7 @@ class SlewResult:
         angle_tol_deg: float = SETTLE_ANGLE_TOL_DEG,
         rate_tol_deg_s: float = SETTLE_RATE_TOL_DEG_S,
     ) -> dict[str, float | int | None]:
-        """The run's metrics (issue 5), SI units unless the name says ``_deg``."""
+        """The run's metrics, SI units unless the name says ``_deg``."""
         return compute_metrics(self, angle_tol_deg, rate_tol_deg_s)
 
     def summary(self) -> dict[str, Any]:

@@ -33,7 +33,7 @@ from spaceslew.sim.results import SETTLE_RULE, SlewResult, format_metric, save_r
 from spaceslew.sim.scenario import FIG3_SETTINGS, FIG4_SETTINGS, Scenario
 from spaceslew.studies.parallel import run_parallel, simulate
 
-#: The project's goal (issue 7): settle within 1.3 t_rigid ...
+#: The project's goal: settle within 1.3 t_rigid ...
 GOAL_SETTLE_RATIO = 1.3
 #: ... with a residual elastic energy at most 1e-3 of bang-bang's.
 GOAL_ENERGY_RATIO = 1e-3

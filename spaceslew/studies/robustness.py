@@ -45,7 +45,7 @@ from spaceslew.sim.scenario import Scenario
 from spaceslew.studies.compare import Entry, default_entries
 from spaceslew.studies.parallel import run_parallel, simulate_metrics
 
-#: Relative half-widths of the dispersion (issue 7).
+#: Relative half-widths of the dispersion (EI +-20 %, inertia and density +-10 %).
 DISPERSION: Mapping[str, float] = {
     "flexural_rigidity": 0.20,
     "hub_inertia": 0.10,

@@ -55,7 +55,8 @@ from spaceslew.sim.scenario import Scenario
 from spaceslew.sim.simulate import default_duration
 from spaceslew.studies.parallel import run_parallel, simulate_metrics
 
-#: Default energy bound as a fraction of bang-bang's residual elastic energy (issue 7).
+#: Default energy bound as a fraction of bang-bang's residual elastic energy (the
+#: project's goal, :data:`spaceslew.studies.compare.GOAL_ENERGY_RATIO`).
 DEFAULT_BOUND_FACTOR = 1e-3
 #: Search box: T1 in s; widths 1 - alpha and 1 - beta (dimensionless, rad reading);
 #: phi as a fraction of the rigid peak rate sqrt(u0 |e0| / I).

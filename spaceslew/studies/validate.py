@@ -44,7 +44,7 @@ from spaceslew.sim.scenario import (
     rest_to_rest,
 )
 
-#: J, energies below this are not compared (issue 5).
+#: J, energies below this are not compared (relative errors of nothing).
 ENERGY_FLOOR_J = 1e-9
 #: The flexible modes whose frequencies are compared.
 N_FREQUENCIES_COMPARED = 3
@@ -52,7 +52,7 @@ N_FREQUENCIES_COMPARED = 3
 
 @dataclass(frozen=True)
 class Thresholds:
-    """Pass limits of the cross-validation (issue 5, at the default segment count).
+    """Pass limits of the cross-validation (at the default segment count).
 
     Attributes:
         frequency_rel: relative error of the first three flexible frequencies.
