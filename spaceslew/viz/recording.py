@@ -279,3 +279,84 @@ def rerun_cli() -> Path | None:
 def rerun_cli_env() -> dict[str, str]:
     """The environment for running the rerun CLI with its usage analytics off."""
     return {**os.environ, **ANALYTICS_OFF_ENV}
+
+
+# --- scenes ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Scene:
+    """How one system's result is drawn: what it shows and how it lays it out.
+
+    Attributes:
+        prepare: the result as the scene reads it (checks it is of the scene's system).
+        poses: ``(result, exaggeration, frames per simulated second) -> Poses``.
+        log: ``(rec, rr, result, poses)``: everything the recording holds.
+        blueprint: ``result ->`` the viewer layout.
+        name: ``(result, exaggeration) ->`` the recording's name.
+    """
+
+    prepare: Callable[[SlewResult], SlewResult]
+    poses: Callable[[SlewResult, float, float], Poses]
+    log: Callable[[Any, Any, SlewResult, Poses], None]
+    blueprint: Callable[[SlewResult], Any]
+    name: Callable[[SlewResult, float], str]
+
+
+def write_scene(
+    scene: Scene,
+    result: SlewResult,
+    path: str | Path,
+    exaggeration: float = 1.0,
+    rate_hz: float = FRAME_RATE_HZ,
+) -> Path:
+    """Write ``result`` as a rerun recording of ``scene`` at ``path``.
+
+    Args:
+        scene: the system's scene.
+        result: a saved or fresh result of that system.
+        path: the ``.rrd`` file to write (its directory is created if needed).
+        exaggeration: factor on the elastic deflection in 3D (>= 0; 0 draws it rigid).
+        rate_hz: 3D frames per second of simulated time.
+
+    Returns:
+        The path written.
+    """
+    require_positive("exaggeration", exaggeration, allow_zero=True)
+    result = scene.prepare(result)
+    poses = scene.poses(result, exaggeration, rate_hz)
+
+    def log(rec: Any, rr: Any) -> None:
+        scene.log(rec, rr, result, poses)
+
+    return write_recording(path, scene.name(result, exaggeration), scene.blueprint(result), log)
+
+
+def two_column_blueprint(
+    result: SlewResult,
+    world: tuple[str, list[float], list[float]],
+    phase_name: str,
+    views: list[tuple[str, str]],
+) -> Any:
+    """The layout of every scene: 3D top view and phase plane left, time series right.
+
+    ``world``: (view name, eye position m, look target m) of the top view; ``views``:
+    (entity origin, view name) of each time series, top to bottom.
+    """
+    rrb = rerun_module().blueprint
+    name, eye, look = world
+    e_lim, rate_lim = plots.phase_limits([result])
+    centre = [0.5 * sum(e_lim), 0.5 * sum(rate_lim), 0.0]
+    span = 1.6 * max(e_lim[1] - e_lim[0], rate_lim[1] - rate_lim[0])
+    up = [0.0, 1.0, 0.0]
+    top_view = rrb.EyeControls3D(position=eye, look_target=look, eye_up=up)
+    phase_view = rrb.EyeControls3D(
+        position=[centre[0], centre[1], span], look_target=centre, eye_up=up
+    )
+    left = rrb.Vertical(
+        rrb.Spatial3DView(origin="/world", name=name, eye_controls=top_view),
+        rrb.Spatial3DView(origin="/phase", name=phase_name, eye_controls=phase_view),
+        row_shares=[3, 2],
+    )
+    right = rrb.Vertical(*(rrb.TimeSeriesView(origin=o, name=n) for o, n in views))
+    return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[3, 2]), collapse_panels=True)

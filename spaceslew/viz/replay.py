@@ -2,8 +2,8 @@
 
 An explicit table of scenes, one per system (``result.metadata["system"]``):
 
-* ``"spacecraft"`` (default): :func:`spaceslew.viz.spacecraft_replay.write_spacecraft_replay`;
-* ``"r2p2"``: :func:`spaceslew.viz.two_body_replay.write_r2p2_replay`.
+* ``"spacecraft"`` (default): :data:`spaceslew.viz.spacecraft_replay.SCENE`;
+* ``"r2p2"``: :data:`spaceslew.viz.two_body_replay.SCENE`.
 
 Both write through the one recording writer of :mod:`spaceslew.viz.recording` (atomic,
 no network) and never re-run the simulation.
@@ -11,24 +11,25 @@ no network) and never re-run the simulation.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 
 from spaceslew.errors import ParameterError
 from spaceslew.sim.results import SlewResult
-from spaceslew.viz.recording import FRAME_RATE_HZ, REPLAY_FILE, default_replay_path
-from spaceslew.viz.spacecraft_replay import write_spacecraft_replay
-from spaceslew.viz.two_body_replay import write_r2p2_replay
+from spaceslew.viz import spacecraft_replay, two_body_replay
+from spaceslew.viz.recording import (
+    FRAME_RATE_HZ,
+    REPLAY_FILE,
+    Scene,
+    default_replay_path,
+    write_scene,
+)
 
 __all__ = ["REPLAY_FILE", "SCENES", "default_replay_path", "write_replay"]
 
-#: (result, path, exaggeration, frames per simulated second) -> the path written.
-SceneWriter = Callable[[SlewResult, "str | Path", float, float], Path]
-
-#: System name -> the writer of its scene.
-SCENES: dict[str, SceneWriter] = {
-    "spacecraft": write_spacecraft_replay,
-    "r2p2": write_r2p2_replay,
+#: System name (``result.metadata["system"]``) -> its scene.
+SCENES: dict[str, Scene] = {
+    "spacecraft": spacecraft_replay.SCENE,
+    "r2p2": two_body_replay.SCENE,
 }
 
 
@@ -52,4 +53,4 @@ def write_replay(
     system = result.metadata.get("system", "spacecraft")
     if system not in SCENES:
         raise ParameterError(f"no replay scene for system {system!r}; scenes: {sorted(SCENES)}")
-    return SCENES[system](result, path, exaggeration, rate_hz)
+    return write_scene(SCENES[system], result, path, exaggeration, rate_hz)

@@ -43,24 +43,24 @@ import numpy as np
 from spaceslew.errors import ParameterError, require_positive
 from spaceslew.params import SpacecraftParams
 from spaceslew.sim.results import SlewResult
-from spaceslew.viz import plots
 from spaceslew.viz.recording import (
     COLOURS,
     ENERGY_FLOOR_J,
     FRAME_RATE_HZ,
     TIMELINE,
     Poses,
+    Scene,
     frame_indices,
     joint_address,
     kinematics,
     log_bodies,
     log_phase,
-    rerun_module,
-    write_recording,
+    two_column_blueprint,
+    write_scene,
     yaw_xyzw,
 )
 
-__all__ = ["body_poses", "blueprint", "modal_qpos", "write_spacecraft_replay"]
+__all__ = ["SCENE", "blueprint", "body_poses", "modal_qpos", "write_spacecraft_replay"]
 
 
 def _spacecraft_of(result: SlewResult) -> SpacecraftParams:
@@ -244,36 +244,39 @@ def _log_series(rec: Any, rr: Any, result: SlewResult) -> None:
 
 def blueprint(result: SlewResult) -> Any:
     """The layout: 3D (top view) and phase plane left, the time series right."""
-    rr = rerun_module()
-    rrb = rr.blueprint
     params = _spacecraft_of(result)
     height = 3.0 * (params.hub_radius + params.appendage_length)
-    e_lim, rate_lim = plots.phase_limits([result])
-    centre = [0.5 * sum(e_lim), 0.5 * sum(rate_lim), 0.0]
-    span = 1.6 * max(e_lim[1] - e_lim[0], rate_lim[1] - rate_lim[0])
-    top_view = rrb.EyeControls3D(
-        position=[0.0, 0.0, height], look_target=[0.0, 0.0, 0.0], eye_up=[0.0, 1.0, 0.0]
-    )
-    phase_view = rrb.EyeControls3D(
-        position=[centre[0], centre[1], span], look_target=centre, eye_up=[0.0, 1.0, 0.0]
-    )
-    left = rrb.Vertical(
-        rrb.Spatial3DView(
-            origin="/world", name="spacecraft (slew axis towards you)", eye_controls=top_view
-        ),
-        rrb.Spatial3DView(
-            origin="/phase", name="phase plane: e (deg) → , ė (deg/s) ↑", eye_controls=phase_view
-        ),
-        row_shares=[3, 2],
-    )
-    right = rrb.Vertical(
-        rrb.TimeSeriesView(origin="/plots/error", name="error e (deg)"),
-        rrb.TimeSeriesView(origin="/plots/rate", name="rates (deg/s)"),
-        rrb.TimeSeriesView(origin="/plots/torque", name="torque u (N·m), ±u0"),
-        rrb.TimeSeriesView(origin="/plots/energy", name="log10 elastic energy (log10 J)"),
-        rrb.TimeSeriesView(origin="/plots/tip", name="tip deflection (mm)"),
-    )
-    return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[3, 2]), collapse_panels=True)
+    world = ("spacecraft (slew axis towards you)", [0.0, 0.0, height], [0.0, 0.0, 0.0])
+    views = [
+        ("/plots/error", "error e (deg)"),
+        ("/plots/rate", "rates (deg/s)"),
+        ("/plots/torque", "torque u (N·m), ±u0"),
+        ("/plots/energy", "log10 elastic energy (log10 J)"),
+        ("/plots/tip", "tip deflection (mm)"),
+    ]
+    return two_column_blueprint(result, world, "phase plane: e (deg) → , ė (deg/s) ↑", views)
+
+
+def _log(rec: Any, rr: Any, result: SlewResult, poses: Poses) -> None:
+    _log_world(rec, rr, result, poses)
+    _log_series(rec, rr, result)
+    log_phase(rec, rr, result, poses)
+
+
+def _recording_name(result: SlewResult, exaggeration: float) -> str:
+    meta = result.metadata
+    name = f"{meta.get('law', 'slew')} on {meta.get('plant', '?')}"
+    return name if exaggeration == 1.0 else f"{name} (deflection x{exaggeration:g})"
+
+
+#: The single-body spacecraft's scene.
+SCENE = Scene(
+    prepare=lambda result: result,
+    poses=body_poses,
+    log=_log,
+    blueprint=blueprint,
+    name=_recording_name,
+)
 
 
 def write_spacecraft_replay(
@@ -282,29 +285,6 @@ def write_spacecraft_replay(
     exaggeration: float = 1.0,
     rate_hz: float = FRAME_RATE_HZ,
 ) -> Path:
-    """Write ``result`` as a rerun recording at ``path`` (see the module docstring).
-
-    Args:
-        result: a saved or fresh slew result.
-        path: the ``.rrd`` file to write (its directory is created if needed).
-        exaggeration: factor on the elastic deflection in 3D (>= 0; 0 draws it rigid).
-        rate_hz: 3D frames per second of simulated time.
-
-    Returns:
-        The path written.
-    """
-    require_positive("exaggeration", exaggeration, allow_zero=True)
-    poses = body_poses(result, exaggeration, rate_hz)
-
-    def log(rec: Any, rr: Any) -> None:
-        _log_world(rec, rr, result, poses)
-        _log_series(rec, rr, result)
-        log_phase(rec, rr, result, poses)
-
-    return write_recording(path, _recording_name(result, exaggeration), blueprint(result), log)
-
-
-def _recording_name(result: SlewResult, exaggeration: float) -> str:
-    meta = result.metadata
-    name = f"{meta.get('law', 'slew')} on {meta.get('plant', '?')}"
-    return name if exaggeration == 1.0 else f"{name} (deflection x{exaggeration:g})"
+    """Write a single-body ``result`` as a rerun recording at ``path`` (module docstring;
+    arguments as :func:`spaceslew.viz.recording.write_scene`)."""
+    return write_scene(SCENE, result, path, exaggeration, rate_hz)

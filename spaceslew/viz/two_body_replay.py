@@ -39,12 +39,14 @@ from spaceslew.viz.recording import (
     FRAME_RATE_HZ,
     TIMELINE,
     Poses,
+    Scene,
     frame_indices,
     joint_address,
     kinematics,
     log_bodies,
     log_phase,
-    write_recording,
+    two_column_blueprint,
+    write_scene,
     yaw_xyzw,
 )
 
@@ -183,31 +185,10 @@ def _log_series(rec: Any, rr: Any, result: SlewResult) -> None:
 
 def blueprint(result: SlewResult) -> Any:
     """The layout: 3D (top view) and B's phase plane left, the time series right."""
-    import rerun.blueprint as rrb
-
-    from spaceslew.viz.plots import phase_limits
-
     params = _params_of(result)
     span_xy = params.arm_a + params.arm_b + params.core_radius_b + params.appendage_length_b
     centre_x = 0.5 * (params.arm_a + params.arm_b)
-    e_lim, rate_lim = phase_limits([result])
-    centre = [0.5 * sum(e_lim), 0.5 * sum(rate_lim), 0.0]
-    span = 1.6 * max(e_lim[1] - e_lim[0], rate_lim[1] - rate_lim[0])
-    top_view = rrb.EyeControls3D(
-        position=[centre_x, 0.0, 2.5 * span_xy],
-        look_target=[centre_x, 0.0, 0.0],
-        eye_up=[0.0, 1.0, 0.0],
-    )
-    phase_view = rrb.EyeControls3D(
-        position=[centre[0], centre[1], span], look_target=centre, eye_up=[0.0, 1.0, 0.0]
-    )
-    left = rrb.Vertical(
-        rrb.Spatial3DView(origin="/world", name="bodies A and B, joint", eye_controls=top_view),
-        rrb.Spatial3DView(
-            origin="/phase", name="B phase plane: e (deg) → , ė (deg/s) ↑", eye_controls=phase_view
-        ),
-        row_shares=[3, 2],
-    )
+    world = ("bodies A and B, joint", [centre_x, 0.0, 2.5 * span_xy], [centre_x, 0.0, 0.0])
     views = [
         ("/plots/error", "B error e (deg)"),
         ("/plots/rate", "rates (deg/s)"),
@@ -219,8 +200,28 @@ def blueprint(result: SlewResult) -> Any:
         ("/plots/energy", "log10 elastic energy (log10 J)"),
         ("/plots/tip", "tip deflection (mm)"),
     ]
-    right = rrb.Vertical(*(rrb.TimeSeriesView(origin=o, name=n) for o, n in views))
-    return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[3, 2]), collapse_panels=True)
+    return two_column_blueprint(result, world, "B phase plane: e (deg) → , ė (deg/s) ↑", views)
+
+
+def _log(rec: Any, rr: Any, result: SlewResult, poses: Poses) -> None:
+    _log_world(rec, rr, result, poses)
+    _log_series(rec, rr, result)
+    log_phase(rec, rr, body_b_run(result), poses)
+
+
+def _recording_name(result: SlewResult, exaggeration: float) -> str:
+    meta = result.metadata
+    return f"R2P2 {meta.get('scenario')} on {meta.get('plant')}"
+
+
+#: The two-body system's scene.
+SCENE = Scene(
+    prepare=as_r2p2_result,
+    poses=body_poses,
+    log=_log,
+    blueprint=blueprint,
+    name=_recording_name,
+)
 
 
 def write_r2p2_replay(
@@ -229,25 +230,6 @@ def write_r2p2_replay(
     exaggeration: float = 1.0,
     rate_hz: float = FRAME_RATE_HZ,
 ) -> Path:
-    """Write a two-body ``result`` as a rerun recording at ``path`` (module docstring).
-
-    Args:
-        result: a saved or fresh two-body result.
-        path: the ``.rrd`` file to write (its directory is created if needed).
-        exaggeration: factor on the appendage deflection in 3D (>= 0; 0 draws it rigid).
-        rate_hz: 3D frames per second of simulated time.
-
-    Returns:
-        The path written.
-    """
-    result = as_r2p2_result(result)
-    poses = body_poses(result, exaggeration, rate_hz)
-    meta = result.metadata
-
-    def log(rec: Any, rr: Any) -> None:
-        _log_world(rec, rr, result, poses)
-        _log_series(rec, rr, result)
-        log_phase(rec, rr, body_b_run(result), poses)
-
-    name = f"R2P2 {meta.get('scenario')} on {meta.get('plant')}"
-    return write_recording(path, name, blueprint(result), log)
+    """Write a two-body ``result`` as a rerun recording at ``path`` (module docstring;
+    arguments as :func:`spaceslew.viz.recording.write_scene`)."""
+    return write_scene(SCENE, result, path, exaggeration, rate_hz)
