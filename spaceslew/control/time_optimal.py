@@ -1,0 +1,560 @@
+"""Time-optimal and robust time-optimal rest-to-rest bang-bang torque for flexible modes.
+
+Rigid body ``I theta'' = u`` and undamped modes ``eta_k'' + omega_k^2 eta_k = b_k u``,
+``|u| <= u0`` (Singh, Kabamba & McClamroch 1989; Singh & Vadali 1994). The profile
+``u = u0 sum_j a_j H(t - t_j)``, steps ``0 = t_0 < ... < t_{m+1} = T``,
+``a = +-[1, -2, 2, ..., -2, 1]``, is a time-delay filter on a step. Rest to rest needs
+``Z(omega) = sum a_j exp(-i omega t_j) = 0`` at each mode (robust: ``dZ/domega = 0`` too),
+``sum a_j t_j = 0`` and ``u0 sum a_j t_j^2 / (2 I) = angle``. After ``T`` (``sum a_j = 0``)
+``eta = -(b u0/omega^2) Re(e^{i omega t} Z)``, ``eta' = (b u0/omega) Im(e^{i omega t} Z)``,
+so a mode keeps ``E = (eta'^2 + omega^2 eta^2)/2 = |b u0 Z / omega|^2 / 2`` (J).
+
+Symmetry. ``u(t) -> -u(T - t)`` maps rest-to-rest controls onto themselves and the optimum
+is unique (below), so it is antisymmetric about ``T/2``: steps ``a_j`` at ``T/2 -+ d_j``
+and one at ``T/2``. The rate condition and ``Im(e^{i omega T/2} Z)`` then vanish and the
+half's ``d_j`` solve ``2 sum a_j d_j^2 = 2 I |angle| / u0``, ``a_mid + 2 sum a_j
+cos(omega_k d_j) = 0`` and, robust, ``sum a_j d_j sin(omega_k d_j) = 0``.
+
+Solution. The switch count is NOT always ``2n + 1`` (robust ``4n + 1``): at 15 deg on the
+default spacecraft the two-mode optimum has 7, the robust one-mode one 7, and continuation
+with the usual counts lands on non-optimal roots. The structure therefore comes from a
+linear programme: ``v(d) = u(T/2 + d) / u0`` piecewise constant on the half maximises the
+rigid rotation ``-int d v dd`` subject to ``int v sin(omega_k d) dd = 0`` (robust also
+``int v d cos(omega_k d) dd = 0``); ``brentq`` finds the half that reaches the slew. Its
+dual prices ``y`` give the switching function ``sigma(d) = d - sum y_k phi_k(d)``, whose
+sign changes seed Newton on the continuous extremal (the conditions, ``sigma(d_j) = 0``,
+``|c| = 1``). Internal times are in units of ``t_r = 2 sqrt(I |angle| / u0)``.
+
+Certificate. The system (robust: augmented with ``d eta / d omega``) is linear and
+controllable, ``0`` is inside ``[-u0, u0]`` and the target an equilibrium, so Pontryagin's
+principle is also sufficient: a control reaching the target with the sign of a switching
+function ``sigma(t) = B^T lambda(t)`` (span ``1, t, cos omega_k t, sin omega_k t``, robust
+also ``t cos, t sin``) is THE time-optimal one. :func:`pontryagin_margin` checks that one
+vanishes at every switch, with the sign of ``u`` between them (no symmetry assumed). Every
+returned profile passes it and meets the conditions to ``RESIDUAL_TOL``, or design raises.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize
+from numpy.typing import ArrayLike, NDArray
+
+from spaceslew.control.base import ErrorFeedback, Measurement, Target
+from spaceslew.errors import ParameterError, require_finite, require_int, require_positive
+from spaceslew.reference.modal import ModalModel
+
+FloatArray = NDArray[np.float64]
+
+#: Accepted residual of :func:`rest_to_rest_conditions` (dimensionless).
+RESIDUAL_TOL = 1e-10
+#: Smallest gap between steps, relative to the duration (else switches coalesced).
+_MIN_GAP = 1e-7
+#: Intervals of the half manoeuvre in the linear programme, tried in turn.
+_LP_INTERVALS = (2000, 8000)
+_TIGHT = {"xtol": 1e-15, "ftol": 1e-15, "gtol": 1e-15}
+#: Default of :func:`robustness_width`: 5 % of the rigid bang-bang's residual energy.
+DEFAULT_THRESHOLD = 0.05
+
+
+class TimeOptimalDesignError(ParameterError):
+    """No certified time-optimal profile found (solver or optimality check failed)."""
+
+
+@dataclass(frozen=True)
+class BangBangProfile:
+    """``u(t) = max_torque * sum_j amplitudes[j] * H(t - switch_times[j])``.
+
+    Attributes:
+        switch_times: s, every step time: ``0``, the interior switches, the duration ``T``.
+        amplitudes: in units of u0, ``+-[1, -2, 2, ..., -2, 1]`` (sign of the first push).
+        max_torque: N*m, u0.
+        inertia: kg*m^2, total rigid inertia I.
+        angle: rad, the slew (signed).
+        design_omega: rad/s, the flexible modes cancelled (empty: rigid bang-bang).
+        robust: True if ``dZ/domega`` is also zero at every design mode.
+    """
+
+    switch_times: tuple[float, ...]
+    amplitudes: tuple[float, ...]
+    max_torque: float
+    inertia: float
+    angle: float
+    design_omega: tuple[float, ...] = ()
+    robust: bool = False
+
+    @property
+    def duration(self) -> float:
+        """s, the manoeuvre time T."""
+        return self.switch_times[-1]
+
+    @property
+    def n_modes(self) -> int:
+        return len(self.design_omega)
+
+    @property
+    def sign_changes(self) -> FloatArray:
+        """s, the interior switch times."""
+        return np.array(self.switch_times[1:-1])
+
+    @property
+    def rigid_time(self) -> float:
+        """s, ``t_r = 2 sqrt(I |angle| / u0)``, eq (10): the rigid minimum time."""
+        return 2.0 * math.sqrt(self.inertia * abs(self.angle) / self.max_torque)
+
+    def torque(self, t: ArrayLike) -> FloatArray:
+        """N*m at times ``t`` (s, any shape): zero before 0 and from ``T`` on."""
+        levels = np.concatenate([[0.0], np.cumsum(self.amplitudes)])
+        index = np.searchsorted(self.switch_times, np.asarray(t, dtype=float), side="right")
+        return self.max_torque * levels[index]  # type: ignore[no-any-return]
+
+    def impulse(self, t: ArrayLike) -> FloatArray:
+        """N*m*s, ``int_0^t u``, at times ``t`` (s, any shape)."""
+        ramps = np.maximum(np.asarray(t, dtype=float)[..., None] - self.switch_times, 0.0)
+        return self.max_torque * (ramps @ np.asarray(self.amplitudes))  # type: ignore[no-any-return]
+
+    def mean_torque(self, start: ArrayLike, length: float) -> FloatArray:
+        """N*m, the mean over ``[start, start + length]`` (s); the value if ``length`` is 0."""
+        if length <= 0.0:
+            return self.torque(start)
+        start = np.asarray(start, dtype=float)
+        return (self.impulse(start + length) - self.impulse(start)) / length  # type: ignore[no-any-return]
+
+    def phasor(self, omega: ArrayLike) -> NDArray[np.complex128]:
+        """``Z(omega) = sum_j a_j exp(-i omega t_j)`` (dimensionless), ``omega`` in rad/s."""
+        phases = np.exp(-1j * np.asarray(omega, dtype=float)[..., None] * self.switch_times)
+        return phases @ np.asarray(self.amplitudes, dtype=complex)  # type: ignore[no-any-return]
+
+    def residual_energy(self, omega: ArrayLike, gain: ArrayLike) -> FloatArray:
+        """J, ``0.5 |b u0 Z(omega) / omega|^2`` left in undamped modes after ``T``.
+
+        Args:
+            omega: rad/s (> 0), natural frequencies (broadcast with ``gain``).
+            gain: 1/(kg^0.5*m), modal input gains ``b`` of mass-normalised modes.
+        """
+        omega = np.asarray(omega, dtype=float)
+        if not np.all(omega > 0.0):
+            raise ParameterError(f"omega must be > 0 rad/s, got {omega!r}")
+        amplitude = np.asarray(gain, dtype=float) * self.max_torque * np.abs(self.phasor(omega))
+        return 0.5 * (amplitude / omega) ** 2  # type: ignore[no-any-return]
+
+
+def _checked_inputs(
+    inertia: float, max_torque: float, angle: float, omega: ArrayLike
+) -> tuple[float, float, float, FloatArray]:
+    inertia = require_positive("inertia (kg*m^2)", inertia)
+    max_torque = require_positive("max_torque (N*m)", max_torque)
+    if require_finite("angle (rad)", angle) == 0.0:
+        raise ParameterError("angle must be non-zero (rad): a rest-to-rest slew has to move")
+    w = np.atleast_1d(np.asarray(omega, dtype=float))
+    if w.ndim != 1 or not np.all(np.isfinite(w)) or np.any(w <= 0.0):
+        raise ParameterError(f"omega must be a 1-D array of finite rad/s > 0, got {omega!r}")
+    if np.any(np.diff(w) <= 0.0):
+        raise ParameterError(f"omega must be strictly ascending (rad/s), got {omega!r}")
+    return inertia, max_torque, float(angle), w
+
+
+# ----------------------------------------------------------------------------- conditions
+# Internal units: t_r and nu = omega t_r. The first half is ``gaps`` (g_0 .. g_L, from 0
+# to T/2) with the level ``first`` (+-1) on g_0; d_j = g_j + ... + g_L.
+
+
+def _half_steps(gaps: FloatArray, first: float) -> tuple[FloatArray, FloatArray, float]:
+    """(d, a, a_mid): first-half step distances to T/2, amplitudes, the step at T/2."""
+    d = np.cumsum(gaps[::-1])[::-1]
+    a = first * np.concatenate([[1.0], 2.0 * (-1.0) ** np.arange(1, gaps.size)])
+    return d, a, 2.0 * first * (-1.0) ** gaps.size
+
+
+def _symmetric_steps(gaps: FloatArray, first: float) -> tuple[FloatArray, FloatArray]:
+    """(all step times, amplitudes) of the antisymmetric profile, in units of t_r."""
+    d, a, a_mid = _half_steps(gaps, first)
+    times = np.concatenate([d[0] - d, [d[0]], d[0] + d[::-1]])
+    return times, np.concatenate([a, [a_mid], a[::-1]])
+
+
+def _residual(gaps: FloatArray, first: float, nus: FloatArray, robust: bool) -> FloatArray:
+    """Rigid (``2 I |angle| / (u0 t_r^2) = 1/2``), ``F_k`` and, robust, ``nu_k G_k``."""
+    d, a, a_mid = _half_steps(gaps, first)
+    phase = np.outer(nus, d)
+    rows: list[FloatArray] = [
+        np.array([2.0 * (a @ d**2) - 0.5]),
+        2.0 * (np.cos(phase) @ a) + a_mid,
+    ]
+    if robust:
+        rows.append(2.0 * nus * ((np.sin(phase) * d) @ a))
+    return np.concatenate(rows)
+
+
+def rest_to_rest_conditions(
+    switch_times: ArrayLike,
+    amplitudes: ArrayLike,
+    inertia: float,
+    max_torque: float,
+    angle: float,
+    omega: ArrayLike,
+    robust: bool = False,
+) -> FloatArray:
+    """Dimensionless residuals of any candidate profile, no symmetry assumed (0: exact).
+
+    ``[angle error / angle, sum a t / T, Re Z_1, Im Z_1, ...]`` and, robust,
+    ``Re, Im (dZ_k/domega) / T`` after each mode's pair (times s, omega rad/s).
+    """
+    t, a = np.asarray(switch_times, dtype=float), np.asarray(amplitudes, dtype=float)
+    rows = [[max_torque * (a @ t**2) / (2.0 * inertia * angle) - 1.0, (a @ t) / t[-1]]]
+    for w in np.atleast_1d(np.asarray(omega, dtype=float)):
+        z = np.exp(-1j * w * t) * a
+        rows.append([z.sum().real, z.sum().imag])
+        if robust:
+            slope = (-1j * t * z).sum() / t[-1]
+            rows.append([slope.real, slope.imag])
+    return np.concatenate(rows)
+
+
+# ----------------------------------------------------------------------------- solver
+
+
+def _odd_basis(d: FloatArray, nus: FloatArray, robust: bool) -> FloatArray:
+    """The antisymmetric switching function's basis at distances ``d``: d, sin, (d cos)."""
+    phase = np.outer(d, nus)
+    columns = [d[:, None], np.sin(phase)] + ([d[:, None] * np.cos(phase)] if robust else [])
+    return np.hstack(columns)
+
+
+def _max_angle(
+    half: float, nus: FloatArray, robust: bool, n_intervals: int
+) -> tuple[float, FloatArray]:
+    """LP on ``n_intervals`` of ``0 < d < half``: the largest ``-int d v dd`` (the slew is
+    1/8) under the modes' conditions, ``|v| <= 1``. Returns it and sigma's coefficients."""
+    edges = np.linspace(0.0, half, n_intervals + 1)
+    phase, w = np.outer(nus, edges), nus[:, None]
+    primitives = [edges[None, :] ** 2 / 2.0, -np.cos(phase) / w]  # of d, sin(nu d)
+    if robust:
+        primitives.append(edges * np.sin(phase) / w + np.cos(phase) / w**2)  # of d cos(nu d)
+    moments = np.diff(np.vstack(primitives), axis=1)
+    scale = np.max(np.abs(moments[1:]), axis=1)
+    fit = scipy.optimize.linprog(
+        moments[0],
+        A_eq=moments[1:] / scale[:, None],
+        b_eq=np.zeros(scale.size),
+        bounds=(-1.0, 1.0),
+        method="highs-ds",
+    )
+    if fit.status != 0:
+        raise TimeOptimalDesignError(f"the linear programme failed: {fit.message}")
+    return -fit.fun, np.concatenate([[1.0], -fit.eqlin.marginals / scale])
+
+
+def _lp_half(
+    nus: FloatArray, robust: bool, n_intervals: int
+) -> tuple[FloatArray, FloatArray, float] | None:
+    """(gaps, sigma's coefficients, first) of the LP's time-optimum (module docstring),
+    or None if the LP cannot reach the slew."""
+    high = 1.05 * (0.5 + np.sum((2.0 if robust else 1.0) * np.pi / nus) / 2)  # ZV/ZVD-shaped
+    for _ in range(20):
+        if _max_angle(high, nus, robust, n_intervals)[0] >= 0.125:
+            break
+        high *= 1.2
+    else:
+        return None
+    half = scipy.optimize.brentq(
+        lambda h: _max_angle(h, nus, robust, n_intervals)[0] - 0.125, 0.5, high, xtol=1e-12
+    )
+    coefficients = _max_angle(half, nus, robust, n_intervals)[1]
+
+    def sigma(d: FloatArray) -> FloatArray:
+        return _odd_basis(np.atleast_1d(d), nus, robust) @ coefficients  # type: ignore[no-any-return]
+
+    grid = np.linspace(0.0, half, 8 * n_intervals + 1)
+    values = sigma(grid)
+    changes = np.nonzero(values[1:-1] * values[2:] < 0.0)[0] + 1
+    zeros = [scipy.optimize.brentq(lambda d: sigma(d)[0], grid[i], grid[i + 1]) for i in changes]
+    d = np.concatenate([[half], np.sort(zeros)[::-1], [0.0]])
+    return -np.diff(d), coefficients / np.linalg.norm(coefficients), float(np.sign(values[-1]))
+
+
+def _polish(
+    gaps: FloatArray, coefficients: FloatArray, first: float, nus: FloatArray, robust: bool
+) -> FloatArray | None:
+    """Newton on the extremal's square system (conditions, sigma = 0 at the switches,
+    |c| = 1) for the gaps and sigma's coefficients c; None unless converged and ordered."""
+    n = gaps.size
+
+    def equations(z: FloatArray) -> FloatArray:
+        sigma = _odd_basis(_half_steps(z[:n], first)[0][1:], nus, robust) @ z[n:]
+        return np.concatenate([_residual(z[:n], first, nus, robust), sigma, [z[n:] @ z[n:] - 1]])
+
+    start = np.concatenate([gaps, coefficients])
+    fit = scipy.optimize.least_squares(equations, start, method="lm", **_TIGHT)
+    g = fit.x[:n]
+    converged = np.max(np.abs(equations(fit.x))) < 1e-11
+    return g if converged and np.min(g) > _MIN_GAP * g.sum() else None
+
+
+def _optimal_half(nus: FloatArray, robust: bool) -> tuple[FloatArray, float]:
+    """(gaps, first) of the certified time-optimal half, refining the LP grid if needed."""
+    if nus.size == 0:
+        return np.array([0.5]), 1.0  # rigid bang-bang: one switch at t_r / 2
+    for n_intervals in _LP_INTERVALS:
+        seed = _lp_half(nus, robust, n_intervals)
+        if seed is None:
+            continue
+        gaps, coefficients, first = seed
+        polished = _polish(gaps, coefficients, first, nus, robust)
+        if polished is not None and _margin(*_symmetric_steps(polished, first), nus, robust) > 0:
+            return polished, first
+    raise TimeOptimalDesignError(
+        f"no {'robust ' if robust else ''}time-optimal profile found for nu = omega t_r = "
+        f"{np.round(nus, 4).tolist()}: Newton from the linear programme's optimum (up to "
+        f"{_LP_INTERVALS[-1]} intervals) gave no certified extremal"
+    )
+
+
+# ----------------------------------------------------------------------------- certificate
+
+
+def _margin(times: FloatArray, a: FloatArray, nus: FloatArray, robust: bool) -> float:
+    """``min sigma u / max |sigma|`` on a dense grid (switches excluded), sigma the null
+    vector of the full basis at the switches; minus its relative singular value if none."""
+    t, nus = times / times[-1], nus * times[-1]
+
+    def basis(x: FloatArray) -> FloatArray:
+        columns = [np.ones_like(x), x]
+        for c, s in zip(np.cos(np.outer(nus, x)), np.sin(np.outer(nus, x)), strict=True):
+            columns += [c, s] + ([x * c, x * s] if robust else [])
+        return np.column_stack(columns)
+
+    _, singular, vt = np.linalg.svd(basis(t[1:-1]))
+    if singular.size >= vt.shape[0] and singular[-1] > 1e-9 * singular[0]:
+        return -float(singular[-1] / singular[0])
+    grid = np.linspace(0.0, 1.0, int(400 + 40 * t.size + 40 * nus.max(initial=0.0)))[1:-1]
+    grid = grid[np.min(np.abs(grid[:, None] - t[1:-1]), axis=1) > 1e-9]
+    sigma = basis(grid) @ vt[-1]
+    u = np.concatenate([[0.0], np.cumsum(a)])[np.searchsorted(t, grid, side="right")]
+    product = sigma * u * np.sign(sigma[0] * u[0])
+    return float(np.min(product) / np.max(np.abs(sigma)))
+
+
+def pontryagin_margin(profile: BangBangProfile) -> float:
+    """> 0 iff a switching function vanishes at every switch and has the sign of ``u``
+    between them (the profile is then time-optimal): ``min sigma u / max |sigma|``."""
+    return _margin(
+        np.asarray(profile.switch_times),
+        np.asarray(profile.amplitudes),
+        np.asarray(profile.design_omega),
+        profile.robust,
+    )
+
+
+# ----------------------------------------------------------------------------- design
+
+
+def time_optimal_profile(
+    inertia: float, max_torque: float, angle: float, omega: ArrayLike = (), robust: bool = False
+) -> BangBangProfile:
+    """The (robust) time-optimal rest-to-rest profile cancelling the modes ``omega``.
+
+    Args:
+        inertia: kg*m^2, total rigid inertia I (> 0).
+        max_torque: N*m, u0 (> 0).
+        angle: rad, the slew (non-zero; a negative slew mirrors the positive one).
+        omega: rad/s, flexible modes to cancel, strictly ascending (empty: rigid).
+        robust: also zero ``dZ/domega`` at each mode.
+
+    Raises:
+        ParameterError: bad input; TimeOptimalDesignError (a ParameterError) if no
+            converged, certified profile is found.
+    """
+    inertia, max_torque, angle, omega = _checked_inputs(inertia, max_torque, angle, omega)
+    t_r = 2.0 * math.sqrt(inertia * abs(angle) / max_torque)
+    times, a = _symmetric_steps(*_optimal_half(omega * t_r, robust))
+    signed = math.copysign(1.0, angle) * a
+    robust = robust and omega.size > 0
+    residual = rest_to_rest_conditions(
+        times * t_r, signed, inertia, max_torque, angle, omega, robust
+    )
+    worst = float(np.max(np.abs(residual)))
+    if not worst <= RESIDUAL_TOL or np.any(np.diff(times) <= _MIN_GAP * times[-1]):
+        raise TimeOptimalDesignError(
+            f"time-optimal design did not converge: worst residual {worst:.3g} (tolerance "
+            f"{RESIDUAL_TOL:g}) or switch times not increasing: {times * t_r}"
+        )
+    return BangBangProfile(
+        tuple((times * t_r).tolist()),
+        tuple(signed.tolist()),
+        max_torque,
+        inertia,
+        angle,
+        tuple(omega.tolist()),
+        robust,
+    )
+
+
+def rigid_profile(inertia: float, max_torque: float, angle: float) -> BangBangProfile:
+    """The rigid-body bang-bang: ``u0 sgn(angle)`` for ``t_r / 2``, then the opposite."""
+    return time_optimal_profile(inertia, max_torque, angle)
+
+
+def from_modal_model(
+    model: ModalModel, angle: float, n_modes: int, robust: bool = False
+) -> BangBangProfile:
+    """The profile for the first ``n_modes`` flexible modes of a modal model
+    (``model.omega[1 : n_modes + 1]``; ``params.total_inertia``, ``params.max_torque``)."""
+    require_int("n_modes", n_modes, minimum=0)
+    if n_modes > model.n_modes - 1:
+        raise ParameterError(
+            f"n_modes must be <= {model.n_modes - 1} (the model's flexible modes), got {n_modes}"
+        )
+    p = model.params
+    return time_optimal_profile(
+        p.total_inertia, p.max_torque, angle, model.omega[1 : n_modes + 1], robust
+    )
+
+
+# ----------------------------------------------------------------------------- robustness
+
+
+def sensitivity(
+    profile: BangBangProfile, omega_nominal: float, gain: float, frequency_errors: ArrayLike
+) -> FloatArray:
+    """J, a mode's residual energy at ``omega_nominal (1 + frequency_errors)`` (rad/s;
+    errors relative) with its modal gain ``gain`` (1/(kg^0.5*m)) unchanged."""
+    omega = require_positive("omega_nominal (rad/s)", omega_nominal)
+    errors = np.asarray(frequency_errors, dtype=float)
+    if not np.all(errors > -1.0):
+        raise ParameterError(f"frequency_errors must be > -1 (relative), got {errors!r}")
+    return profile.residual_energy(omega * (1.0 + errors), gain)
+
+
+def robustness_width(
+    profile: BangBangProfile,
+    omega_nominal: float,
+    gain: float = 1.0,
+    threshold: float = DEFAULT_THRESHOLD,
+    reference_energy: float | None = None,
+    max_error: float = 0.5,
+) -> tuple[float, float]:
+    """%, the band ``(lower <= 0, upper >= 0)`` of relative frequency error about 0 where
+    the mode's residual energy stays below ``threshold * reference_energy``.
+
+    ``reference_energy`` (J) defaults to the rigid bang-bang's residual energy in the
+    same mode (same slew, ``omega_nominal`` rad/s, ``gain``), so the band then does not
+    depend on ``gain``. Clipped at ``+-100 max_error``; ``(0, 0)`` if the mode is not
+    cancelled at ``omega_nominal``.
+    """
+    threshold = require_positive("threshold", threshold)
+    if reference_energy is None:
+        rigid = rigid_profile(profile.inertia, profile.max_torque, profile.angle)
+        reference_energy = float(sensitivity(rigid, omega_nominal, gain, 0.0))
+    limit = threshold * require_positive("reference_energy (J)", reference_energy)
+
+    def excess(error: FloatArray) -> FloatArray:
+        return sensitivity(profile, omega_nominal, gain, error) / limit - 1.0
+
+    step = min(2e-3, 0.05 / (omega_nominal * profile.duration))  # <= 0.05 rad of phase
+    ends = []
+    for direction in (-1.0, 1.0):
+        grid = direction * np.arange(0.0, max_error + step, step)
+        above = np.nonzero(excess(grid) >= 0.0)[0]
+        if above.size and above[0] == 0:
+            return 0.0, 0.0
+        ends.append(
+            grid[-1]
+            if above.size == 0
+            else scipy.optimize.brentq(excess, grid[above[0] - 1], grid[above[0]], xtol=1e-12)
+        )
+    return 100.0 * float(ends[0]), 100.0 * float(ends[1])
+
+
+# ----------------------------------------------------------------------------- controller
+
+
+class TimeOptimalBangBang(ErrorFeedback):
+    """Open-loop (robust) time-optimal rest-to-rest profile as a sampled controller.
+
+    ``plan`` designs :func:`time_optimal_profile` for the slew ``-e0`` (a moving target
+    or a non-zero initial rate is refused; a zero error gives zero torque); measurements
+    are not used afterwards. Each call returns the profile's MEAN torque over the coming
+    hold ``[t, t + h]`` (``h = control_step``, else the spacing of the last two calls, the
+    first call giving the value at ``t``, as :class:`~spaceslew.control.shaping.
+    ShapedBangBang`): every hold carries the profile's exact impulse and the cancellation
+    error is ``O((omega h)^2)``. ``|u| <= u0`` (a mean of values in ``[-u0, u0]``, clipped
+    against round-off).
+
+    Args:
+        inertia: kg*m^2, design total rigid inertia I.
+        max_torque: N*m, u0.
+        omega: rad/s, design flexible modes to cancel (strictly ascending).
+        robust: the robust (repeated-zero) profile.
+        control_step: s, the hold, or None to take it from the calls' spacing.
+    """
+
+    def __init__(
+        self,
+        inertia: float,
+        max_torque: float,
+        omega: ArrayLike,
+        robust: bool = False,
+        control_step: float | None = None,
+    ) -> None:
+        super().__init__(inertia, max_torque)
+        self.omega = _checked_inputs(inertia, max_torque, 1.0, omega)[3]
+        self.robust = bool(robust)
+        self.name = "robust-time-optimal" if self.robust else "time-optimal"
+        self.control_step = None
+        if control_step is not None:
+            self.control_step = require_positive("control_step (s)", control_step)
+        self.profile: BangBangProfile | None = None
+        self._last: float | None = None
+        self._hold = 0.0
+
+    def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
+        if target.kind != "fixed":
+            raise ParameterError(
+                f"{self.name} is a rest-to-rest law: the target must be fixed, got a "
+                f"{target.kind} target (rate {target.rate!r} rad/s, acceleration "
+                f"{target.acceleration!r} rad/s^2)"
+            )
+        super().plan(t0, measurement, target)
+
+    def _plan(self, e0: float, e_dot0: float) -> None:
+        t_r = 2.0 * math.sqrt(self.inertia * abs(e0) / self.max_torque)
+        if abs(e_dot0) * t_r > 1e-9 * abs(e0) or (e0 == 0.0 and e_dot0 != 0.0):
+            raise ParameterError(
+                f"{self.name} is a rest-to-rest law: the initial error rate must be 0 rad/s, "
+                f"got {e_dot0!r} rad/s"
+            )
+        self._last, self._hold, self.profile = None, 0.0, None
+        if e0 != 0.0:
+            self.profile = time_optimal_profile(
+                self.inertia, self.max_torque, -e0, self.omega, self.robust
+            )
+
+    def _torque(self, tau: float, e: float, e_dot: float) -> float:
+        if self.profile is None:
+            return 0.0
+        hold = self.control_step
+        if hold is None:
+            if self._last is not None and tau > self._last:
+                self._hold = tau - self._last
+            self._last, hold = tau, self._hold
+        mean = float(self.profile.mean_torque(tau, hold))
+        return min(max(mean, -self.max_torque), self.max_torque)
+
+    @property
+    def manoeuvre_time(self) -> float:
+        """s, the planned profile's duration (0 before ``plan`` or for a zero error)."""
+        return 0.0 if self.profile is None else self.profile.duration
+
+    def settings(self) -> dict[str, float | str | bool]:
+        extra: dict[str, float | str | bool] = {
+            "robust": self.robust,
+            "design_omegas": ",".join(f"{w!r}" for w in self.omega.tolist()),
+            "sampled": self.control_step is not None,
+        }
+        if self.control_step is not None:
+            extra["control_step"] = self.control_step
+        return super().settings() | extra
