@@ -220,11 +220,11 @@ def _yaw(quaternions_xyzw: np.ndarray) -> np.ndarray:
 
 @pytest.mark.parametrize("plant", ["mujoco", "rigid"])
 def test_replay_poses_both_bodies_and_the_joint(plant, tmp_path):
-    from spaceslew.viz.recording import frame_indices
-    from spaceslew.viz.two_body_replay import write_r2p2_replay
+    from spaceslew.viz.recording import frame_indices, write_scene
+    from spaceslew.viz.two_body_replay import SCENE
 
     result = run(short("synchronized", plant, offset=Y0, duration=1.0))
-    data = _read(write_r2p2_replay(result, tmp_path / "replay.rrd"))
+    data = _read(write_scene(SCENE, result, tmp_path / "replay.rrd"))
     frames = frame_indices(result.t)
     for body, angle in (("body_a", "theta_a"), ("body_b", "hub_angle")):
         yaw = _yaw(data[f"/world/{body}"]["Transform3D:quaternion"])
@@ -240,13 +240,14 @@ def test_replay_poses_both_bodies_and_the_joint(plant, tmp_path):
 
 def test_replay_refuses_a_single_body_result(tmp_path):
     from spaceslew.sim.results import SlewResult
-    from spaceslew.viz.two_body_replay import write_r2p2_replay
+    from spaceslew.viz.recording import write_scene
+    from spaceslew.viz.two_body_replay import SCENE
 
     n = 3
     series = {name: np.zeros(n) for name in SERIES}
     plain = SlewResult(series, "qpos", np.zeros((n, 2)), {"plant": "mujoco"})
     with pytest.raises(ParameterError, match="not an R2P2 result"):
-        write_r2p2_replay(plain, tmp_path / "x.rrd")
+        write_scene(SCENE, plain, tmp_path / "x.rrd")
 
 
 def test_fig8_and_its_companion_are_drawn_with_labelled_axes(tmp_path):

@@ -1,6 +1,6 @@
 """The spacecraft scene of a replay: a saved single-body slew as a rerun recording.
 
-``write_spacecraft_replay(result, "replay.rrd")`` reads a
+``write_scene(SCENE, result, "replay.rrd")`` reads a
 :class:`~spaceslew.sim.results.SlewResult` (it never re-runs the simulation) and writes,
 on one timeline ``time`` (s):
 
@@ -35,7 +35,6 @@ right). Everything is logged in bulk with ``send_columns`` through the shared wr
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -56,11 +55,10 @@ from spaceslew.viz.recording import (
     log_bodies,
     log_phase,
     two_column_blueprint,
-    write_scene,
     yaw_xyzw,
 )
 
-__all__ = ["SCENE", "blueprint", "body_poses", "modal_qpos", "write_spacecraft_replay"]
+__all__ = ["SCENE", "blueprint", "body_poses", "modal_qpos"]
 
 
 def _spacecraft_of(result: SlewResult) -> SpacecraftParams:
@@ -277,14 +275,3 @@ SCENE = Scene(
     blueprint=blueprint,
     name=_recording_name,
 )
-
-
-def write_spacecraft_replay(
-    result: SlewResult,
-    path: str | Path,
-    exaggeration: float = 1.0,
-    rate_hz: float = FRAME_RATE_HZ,
-) -> Path:
-    """Write a single-body ``result`` as a rerun recording at ``path`` (module docstring;
-    arguments as :func:`spaceslew.viz.recording.write_scene`)."""
-    return write_scene(SCENE, result, path, exaggeration, rate_hz)

@@ -1,6 +1,6 @@
 """A saved two-body (R2P2) slew as a rerun recording (``.rrd``), written without a viewer.
 
-``write_r2p2_replay(result, "replay.rrd")`` reads a result of
+``write_scene(SCENE, result, "replay.rrd")`` reads a result of
 :func:`spaceslew.r2p2.simulate.run` (it never re-runs the simulation) and writes, on the
 timeline ``time`` (s), through the shared writer of :mod:`spaceslew.viz.recording`
 (frame selection, kinematics, geom shapes, the staged file, no telemetry):
@@ -23,7 +23,6 @@ timeline ``time`` (s), through the shared writer of :mod:`spaceslew.viz.recordin
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -46,7 +45,6 @@ from spaceslew.viz.recording import (
     log_bodies,
     log_phase,
     two_column_blueprint,
-    write_scene,
     yaw_xyzw,
 )
 
@@ -222,14 +220,3 @@ SCENE = Scene(
     blueprint=blueprint,
     name=_recording_name,
 )
-
-
-def write_r2p2_replay(
-    result: SlewResult,
-    path: str | Path,
-    exaggeration: float = 1.0,
-    rate_hz: float = FRAME_RATE_HZ,
-) -> Path:
-    """Write a two-body ``result`` as a rerun recording at ``path`` (module docstring;
-    arguments as :func:`spaceslew.viz.recording.write_scene`)."""
-    return write_scene(SCENE, result, path, exaggeration, rate_hz)
