@@ -127,7 +127,7 @@ def _shaped_smooth(kind: str) -> Builder:
 LAWS: Mapping[str, Law] = {
     "bang-bang": Law(_bang_bang, frozenset()),
     "smooth": Law(_smooth, SMOOTH_SETTINGS),
-    "lqr-modal": Law(_lqr, frozenset(LQR_SETTINGS)),
+    "lqr-modal": Law(_lqr, LQR_SETTINGS),
     **{kind: Law(_shaped_bang_bang(kind), shaper_keys(kind)) for kind in KINDS},
     **{
         f"smooth-{kind}": Law(_shaped_smooth(kind), SMOOTH_SETTINGS | shaper_keys(kind))

@@ -16,7 +16,6 @@ tip deflection, generalised coordinates).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, Protocol, TypeVar
@@ -75,7 +74,7 @@ M = TypeVar("M")
 def checked_measurement(measurement: M, time_s: float) -> M:
     """``measurement`` (a dataclass of floats) if every field is finite, else
     :class:`~spaceslew.errors.SimulationError` naming the state and the time (s)."""
-    values = dataclasses.asdict(measurement)  # type: ignore[call-overload]
+    values = vars(measurement)  # the fields, uncopied: this runs every control step
     if not all(math.isfinite(value) for value in values.values()):
         state = ", ".join(f"{name} {value}" for name, value in values.items())
         raise SimulationError(
