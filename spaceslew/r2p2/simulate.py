@@ -5,10 +5,11 @@ called with the rigid-body measurement of both bodies and the joint
 (:class:`~spaceslew.control.multibody.TwoBodyMeasurement`), its command
 ``(U_A, U_B, F_y)`` is recorded and held over ``[t_k, t_k+1)`` (zero-order hold). Sample
 0 is the initial state; the last sample's command is not simulated (as
-:mod:`spaceslew.sim.simulate`).
+:mod:`spaceslew.sim.loop`).
 
 Plants: :mod:`spaceslew.r2p2.plants`; the result: :mod:`spaceslew.r2p2.results`. The
-loop, the control-step count and the run metadata are those of :mod:`spaceslew.sim`.
+loop, the control-step count and the recorded discretisation are those of
+:mod:`spaceslew.sim.loop`.
 """
 
 from __future__ import annotations

@@ -3,9 +3,10 @@
 The controller is called with the plant's hub measurement at every control step.
 
 A controller with ``needs_modal_state = True`` (the LQR baseline, the one law allowed
-privileged information) receives a :class:`~spaceslew.control.lqr.ModalMeasurement`
+privileged information) receives a :class:`~spaceslew.control.base.ModalMeasurement`
 instead: the hub measurement plus the plant's modal coordinates in the modes of the
-controller's design model (:mod:`spaceslew.reference.projection`).
+controller's design model (:mod:`spaceslew.models.projection`,
+:mod:`spaceslew.reference.projection`).
 """
 
 from __future__ import annotations
