@@ -18,6 +18,15 @@ from spaceslew.errors import ParameterError, require_int, require_positive
 
 P = TypeVar("P", bound="_TomlParams")
 
+#: The range of every non-zero continuous parameter, in SI units. Far beyond any
+#: spacecraft (hub inertias of 1e-9 to 1e12 kg*m^2, lengths of a nanometre to a billion
+#: km), and inside it every product the models form (up to a length to the fourth power,
+#: squared in an eigenproblem) stays finite in double precision; beyond it a value is a
+#: unit mistake, and 1e300 would overflow into NaN.
+PARAM_RANGE = (1e-9, 1e12)
+#: Most appendages on a hub (every model holds one chain or beam per appendage).
+MAX_APPENDAGES = 64
+
 
 class _TomlParams:
     """Mixin: validated construction from / serialisation to one TOML table."""
@@ -31,12 +40,12 @@ class _TomlParams:
         for field in fields(self):  # type: ignore[arg-type]
             value = getattr(self, field.name)
             if field.name in self.INTEGER:
-                require_int(field.name, value, minimum=1)
+                _check_count(field.name, require_int(field.name, value, minimum=1))
             else:
                 checked = require_positive(
                     field.name, value, allow_zero=field.name in self.NON_NEGATIVE
                 )
-                object.__setattr__(self, field.name, checked)
+                object.__setattr__(self, field.name, _check_range(field.name, checked))
 
     @classmethod
     def from_dict(cls: type[P], table: dict[str, Any]) -> P:
@@ -82,6 +91,21 @@ class _TomlParams:
 
     def save_toml(self, path: str | Path) -> None:
         Path(path).write_text(self.to_toml(), encoding="utf-8")
+
+
+def _check_range(name: str, value: float) -> float:
+    low, high = PARAM_RANGE
+    if value != 0.0 and not low <= value <= high:
+        raise ParameterError(
+            f"{name} = {value!r} is outside [{low:g}, {high:g}] (SI units; see PARAM_RANGE)"
+        )
+    return value
+
+
+def _check_count(name: str, value: int) -> int:
+    if value > MAX_APPENDAGES:
+        raise ParameterError(f"{name} must be <= {MAX_APPENDAGES}, got {value}")
+    return value
 
 
 @dataclass(frozen=True)

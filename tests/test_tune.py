@@ -29,7 +29,7 @@ def test_a_deg_setting_and_its_rad_equivalent_are_the_same_law():
     rad = equivalent_settings(DEG_FIG3, "rad")
     assert rad["alpha"] == pytest.approx(1 - 0.07 * math.pi / 180)
     assert equivalent_settings(rad, "deg") == pytest.approx(DEG_FIG3)
-    short = BASE.with_(duration=1.5)
+    short = BASE.with_(duration=1.5, allow_unstable=True)  # the same chatter, both units
     u_deg = run(short.with_(settings=DEG_FIG3)).torque
     u_rad = run(short.with_(settings=rad)).torque
     np.testing.assert_allclose(u_rad, u_deg, rtol=0, atol=1e-9 * BASE.spacecraft.max_torque)

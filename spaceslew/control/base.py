@@ -131,6 +131,17 @@ class Controller(Protocol):
         ...
 
 
+def max_stable_step(controller: object) -> float:
+    """s, the longest control period at which the planned, sampled law is stable.
+
+    The law's own ``max_stable_step()`` (the smooth law, and what wraps it); laws without
+    one (the open-loop profiles, the bang-bang switching law, the LQR) report no limit:
+    ``math.inf``.
+    """
+    method = getattr(controller, "max_stable_step", None)
+    return float(method()) if callable(method) else math.inf
+
+
 class ErrorFeedback:
     """Shared plumbing of the rigid-body controllers: design values, planning, the error.
 

@@ -40,8 +40,13 @@ SCENARIOS = ("synchronized", "flexible-only")
 CANTILEVER_BETA1_L = 1.8751040687119611
 #: Default lateral cutoff omega_n as a fraction of B's clamped-appendage frequency.
 CUTOFF_FRACTION = 0.1
+#: The joint's lateral travel, as a fraction of the shorter arm min(R_A, R_B). The model
+#: gives the slide no stop; the paper's Y is a small alignment offset, and beyond half an
+#: arm B's centroid is no longer near the interface point the limits were derived for.
+OFFSET_TRAVEL_FRACTION = 0.5
 # Index of each actuator in the eq (49) input vector (F_y, U_A, U_B).
 _F_Y, _U_A, _U_B = range(3)
+_MAP_NAMES = ("F_y", "U_A", "U_B")
 
 
 class Actuators(NamedTuple):
@@ -194,6 +199,45 @@ def default_cutoff(params: R2P2Params) -> float:
     return CUTOFF_FRACTION * clamped_appendage_frequency(params)
 
 
+def check_lateral_loop(
+    params: R2P2Params, omega_n: float, offset: float, carriage_mass: float = 0.0
+) -> None:
+    """Refuse a lateral loop (57) and initial offset ``Y0`` the actuators cannot honour.
+
+    Rules: ``omega_n`` (rad/s) below B's clamped-appendage frequency (the loop sees only
+    Y: at the first flexible mode it would drive it); ``|Y0|`` (m) within the joint's
+    travel ``OFFSET_TRAVEL_FRACTION min(R_A, R_B)``; and the damping's demand at the start,
+    ``omega_n^2 |Y0|`` (when the rise multiplier still holds the profile near zero), within
+    each actuator's physical limit.
+
+    Raises:
+        ParameterError: naming the value and the limit it breaks.
+    """
+    ceiling = clamped_appendage_frequency(params)
+    if not omega_n < ceiling:
+        raise ParameterError(
+            f"omega_n = {omega_n:.6g} rad/s must be below B's clamped-appendage frequency "
+            f"{ceiling:.6g} rad/s (the lateral loop would excite the appendages; "
+            f"default: {CUTOFF_FRACTION} of it)"
+        )
+    travel = OFFSET_TRAVEL_FRACTION * min(params.arm_a, params.arm_b)
+    if abs(offset) > travel:
+        raise ParameterError(
+            f"offset Y0 = {offset:.6g} m is beyond the joint's travel +-{travel:.6g} m "
+            f"({OFFSET_TRAVEL_FRACTION} x the shorter arm)"
+        )
+    per_unit = np.abs(lateral_damping_inputs(params, 1.0, carriage_mass).map_inputs())
+    demand = per_unit * omega_n**2 * abs(offset)
+    bound = physical_limits(params).map_inputs()
+    worst = int(np.argmax(demand / bound))
+    if demand[worst] > bound[worst]:
+        raise ParameterError(
+            f"offset Y0 = {offset:.6g} m with omega_n = {omega_n:.6g} rad/s needs "
+            f"{_MAP_NAMES[worst]} = {demand[worst]:.6g} at the start (omega_n^2 Y0 of damping), "
+            f"above its physical limit {bound[worst]:.6g}; reduce Y0 or omega_n"
+        )
+
+
 def lateral_damping(y: float, y_rate: float, omega_n: float, zeta: float = 1.0) -> float:
     """m/s^2, eq (57): ``d = -2 zeta omega_n Y_dot - omega_n^2 Y`` (zeta = 1: critical)."""
     omega = require_positive("omega_n", omega_n)
@@ -323,6 +367,10 @@ class TwoBodySlew:
         u = self._law(t, self._body_b(measurement))
         d = lateral_damping(measurement.y, measurement.y_rate, self.omega_n, self.zeta)
         return self.limits.map_inputs() * (u / self._u0) + self._per_unit_damping * d
+
+    def max_stable_step(self) -> float:
+        """s, the smooth profile's :meth:`SmoothSlew.max_stable_step` (needs :meth:`plan`)."""
+        return self._law.max_stable_step()
 
     def settings(self) -> dict[str, float | str | bool]:
         """Every setting, flat and JSON-serialisable; the smooth law's prefixed ``smooth_``."""

@@ -74,7 +74,7 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
-from spaceslew.control.base import ErrorFeedback, Measurement, Target
+from spaceslew.control.base import ErrorFeedback, Measurement, Target, max_stable_step
 from spaceslew.control.rigid import arc_times
 from spaceslew.control.tracking import arc_torques
 from spaceslew.errors import (
@@ -535,6 +535,11 @@ class ShapedCommand:
         command = float(self.inner(t, measurement))  # type: ignore[operator]
         self._history.append(t, command)
         return _shaped_mean(self._history, self.shaper, t, self._hold.update(t))
+
+    def max_stable_step(self) -> float:
+        """s, the wrapped law's limit (:func:`spaceslew.control.base.max_stable_step`);
+        the shaper's delays only lower the true one."""
+        return max_stable_step(self.inner)
 
     def settings(self) -> dict[str, float | str | bool]:
         inner = dict(self.inner.settings())  # type: ignore[attr-defined]

@@ -116,6 +116,10 @@ class RigidPiece:
 #: Most segments per appendage a model may have: stepping cost grows about as N^3 and
 #: the timestep as 1/N^2 (N = 40 already runs ~2.3 s per simulated second).
 MAX_N_SEGMENTS = 200
+#: Most hinges (appendages x segments) in one spacecraft model: the stiffness calibration
+#: solves a dense eigenproblem of that size (measured: 1,282 DOF, 64 x 20, build 2.2 s;
+#: cost ~n^3, memory ~n^2: 1,000 x 20 took minutes and 12.9 GB before failing).
+MAX_HINGES = 1280
 
 
 def checked_segments(n_segments: object) -> int:
@@ -414,6 +418,12 @@ def _spacecraft_spec(
     integrator: str,
     stiffness_factor: float,
 ) -> mujoco.MjSpec:
+    hinges = params.n_appendages * n_segments
+    if hinges > MAX_HINGES:
+        raise ParameterError(
+            f"n_appendages x n_segments = {params.n_appendages} x {n_segments} = {hinges} "
+            f"hinges; the MuJoCo model allows at most {MAX_HINGES} (fewer segments?)"
+        )
     spec = new_spec("spacecraft", integrator)
     hub = spec.worldbody.add_body(name="hub", pos=[0.0, 0.0, 0.0])
     hub.add_joint(name="hub_hinge", type=HINGE, axis=list(Z_AXIS))

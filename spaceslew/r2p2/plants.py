@@ -107,6 +107,7 @@ class MujocoTwoBodyPlant:
         model = self.physics.model
         self.control_dt = control_dt
         self.timestep = float(self.physics.timestep())
+        self.n_dof = int(self.physics.model.nv)
         names = [model.id2name(j, "joint") for j in range(model.njnt)]
         self.n_segments = sum(name.startswith("app0_j") for name in names)
         self.coordinate_joints = tuple(names)  # every joint is a 1-dof hinge or slide

@@ -11,7 +11,12 @@ from types import MappingProxyType
 from typing import Any
 
 from spaceslew.control.base import DEFAULT_CONTROL_DT
-from spaceslew.control.multibody import SCENARIOS, TwoBodySlew
+from spaceslew.control.multibody import (
+    SCENARIOS,
+    TwoBodySlew,
+    check_lateral_loop,
+    default_cutoff,
+)
 from spaceslew.errors import ParameterError, require_finite, require_positive
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
 
@@ -53,6 +58,9 @@ class R2P2Scenario:
         n_segments: MuJoCo segments per appendage (None: the model default).
         duration: s (None: ``DURATION_FACTOR t_rigid + DURATION_MARGIN_S``).
         control_dt: s, control period.
+        allow_unstable: run even if the sampled smooth profile is unstable at
+            ``control_dt``.
+        force: run even if the estimated wall time is above the limit.
     """
 
     params: R2P2Params = DEFAULT_R2P2
@@ -65,6 +73,8 @@ class R2P2Scenario:
     n_segments: int | None = None
     duration: float | None = None
     control_dt: float = DEFAULT_CONTROL_DT
+    allow_unstable: bool = False
+    force: bool = False
 
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:
@@ -79,6 +89,10 @@ class R2P2Scenario:
         if self.duration is not None:
             require_positive("duration", self.duration)
         object.__setattr__(self, "settings", dict(self.settings))  # own copy; picklable
+        if self.omega_n is not None:
+            require_positive("omega_n", self.omega_n)
+        omega_n = default_cutoff(self.params) if self.omega_n is None else self.omega_n
+        check_lateral_loop(self.params, omega_n, self.offset)
 
     def controller(self) -> TwoBodySlew:
         """The scenario's controller (refuses limits beyond the physical ones)."""

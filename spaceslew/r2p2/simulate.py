@@ -25,7 +25,15 @@ from spaceslew.errors import SimulationError
 from spaceslew.r2p2.plants import TwoBodyPlant, build_plant
 from spaceslew.r2p2.results import COMMAND_SERIES, EXTRA_SERIES, R2P2Result
 from spaceslew.r2p2.scenario import R2P2Scenario
-from spaceslew.sim.loop import closed_loop, control_steps, discretisation, package_versions
+from spaceslew.sim.cost import check_cost, estimate_cost, wall_limit_s
+from spaceslew.sim.loop import (
+    check_control_period,
+    check_sampled_stability,
+    closed_loop,
+    control_steps,
+    discretisation,
+    package_versions,
+)
 from spaceslew.sim.plants import PlantSample
 from spaceslew.sim.results import SERIES
 from spaceslew.sim.scenario import DURATION_FACTOR, DURATION_MARGIN_S
@@ -34,14 +42,20 @@ __all__ = ["default_duration", "rigid_time", "run", "slew"]
 
 
 def slew(
-    plant: TwoBodyPlant, controller: TwoBodySlew, target_angle: float, duration: float
+    plant: TwoBodyPlant,
+    controller: TwoBodySlew,
+    target_angle: float,
+    duration: float,
+    allow_unstable: bool = False,
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """Run the closed loop for ``duration`` s; return the series and the coordinates."""
+    """Run the closed loop for ``duration`` s; return the series and the coordinates
+    (a profile unstable at the control period refused unless ``allow_unstable``)."""
     n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in (*SERIES, *EXTRA_SERIES)}
 
     def begin(t0: float, measurement: TwoBodyMeasurement) -> None:
         controller.plan(t0, measurement, target_angle)
+        check_sampled_stability(controller, plant.control_dt, allow_unstable)
 
     def decide(t: float, measurement: TwoBodyMeasurement) -> Actuators:
         command = controller(t, measurement)
@@ -100,11 +114,21 @@ def default_duration(scenario: R2P2Scenario, controller: TwoBodySlew | None = No
 
 
 def run(scenario: R2P2Scenario) -> R2P2Result:
-    """Run one two-body scenario end to end and return its result."""
+    """Run one two-body scenario end to end and return its result.
+
+    Refused before the first step if the control period cannot resolve the manoeuvre or
+    the run is too costly (:mod:`spaceslew.sim.cost`; ``scenario.force`` lifts the
+    wall-time limit), and once planned if the profile is unstable at the control period.
+    """
     controller = scenario.controller()
     plant = build_plant(scenario)
     duration = scenario.duration or default_duration(scenario, controller)
-    series, coordinates = slew(plant, controller, scenario.angle, duration)
+    check_control_period(scenario.control_dt, rigid_time(scenario, controller))
+    n_steps = control_steps(duration, plant.control_dt)
+    check_cost(estimate_cost(plant, n_steps), plant, wall_limit_s(scenario.force))
+    series, coordinates = slew(
+        plant, controller, scenario.angle, duration, scenario.allow_unstable
+    )
     return R2P2Result(
         series, "qpos", coordinates, _metadata(scenario, plant, controller, duration)
     )

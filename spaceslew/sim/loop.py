@@ -15,11 +15,15 @@ from typing import Any
 import numpy as np
 
 import spaceslew
+from spaceslew.control.base import max_stable_step
 from spaceslew.errors import ParameterError
 from spaceslew.sim.plants import PlantSample
 
 __all__ = [
     "MAX_CONTROL_STEPS",
+    "MIN_CONTROL_STEPS_PER_MANOEUVRE",
+    "check_control_period",
+    "check_sampled_stability",
     "closed_loop",
     "control_steps",
     "discretisation",
@@ -44,6 +48,39 @@ def control_steps(duration: float, control_dt: float) -> int:
             f"at most {MAX_CONTROL_STEPS} are allowed (shorten the run or coarsen the period)"
         )
     return n_steps
+
+
+#: Fewest control periods in the rigid-body minimum time t_rigid: a switch is placed to
+#: within one period, so coarser periods misplace it by more than 5 % of the manoeuvre.
+MIN_CONTROL_STEPS_PER_MANOEUVRE = 20
+
+
+def check_control_period(control_dt: float, t_rigid: float) -> None:
+    """Refuse a control period ``control_dt`` (s) too coarse for a manoeuvre of ``t_rigid`` s.
+
+    A run with no manoeuvre (``t_rigid = 0``: starting on target) has no such limit.
+    """
+    most = t_rigid / MIN_CONTROL_STEPS_PER_MANOEUVRE
+    if t_rigid > 0.0 and control_dt > most:
+        raise ParameterError(
+            f"control_dt = {control_dt:g} s cannot resolve a manoeuvre of t_rigid = "
+            f"{t_rigid:.4g} s: at most t_rigid / {MIN_CONTROL_STEPS_PER_MANOEUVRE} = "
+            f"{most:.3g} s"
+        )
+
+
+def check_sampled_stability(controller: Any, control_dt: float, allow_unstable: bool) -> None:
+    """Refuse a planned law whose sampled form is unstable at ``control_dt`` (s).
+
+    Unless ``allow_unstable``: a study of the instability itself may ask for it.
+    """
+    limit = max_stable_step(controller)
+    if control_dt > limit and not allow_unstable:
+        raise ParameterError(
+            f"law {controller.name!r} sampled at control_dt = {control_dt:g} s is unstable: "
+            f"max_stable_step() = {limit:.3g} s (shorten --control-dt, change the settings, "
+            "or pass --allow-unstable)"
+        )
 
 
 def closed_loop(

@@ -118,6 +118,7 @@ class MujocoPlant:
         self.control_dt = control_dt
         self.timestep = float(self.physics.timestep())
         self.n_segments = self.physics.n_segments
+        self.n_dof = int(self.physics.model.nv)
         self._params = params
         self._projection: MujocoModalProjection | None = None
 

@@ -53,6 +53,10 @@ class Scenario:
         design: parameters the controller is designed on (None: ``spacecraft``); the
             robustness study disperses ``spacecraft`` while keeping ``design`` nominal.
         modal_method: ``"zoh"`` or ``"rk4"`` for the modal plant.
+        allow_unstable: run even if the sampled law is unstable at ``control_dt``
+            (:func:`spaceslew.sim.loop.check_sampled_stability`).
+        force: run even if the estimated wall time is above the limit of
+            :mod:`spaceslew.sim.cost` (the physics-step cap still holds).
     """
 
     spacecraft: SpacecraftParams = DEFAULT_SPACECRAFT
@@ -67,6 +71,8 @@ class Scenario:
     control_dt: float = DEFAULT_CONTROL_DT
     design: SpacecraftParams | None = None
     modal_method: str = "zoh"
+    allow_unstable: bool = False
+    force: bool = False
 
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:

@@ -21,7 +21,15 @@ from spaceslew.control.registry import build_controller
 from spaceslew.control.rigid import minimum_time
 from spaceslew.errors import SimulationError
 from spaceslew.reference.modal import ModalModel, build_modal_model
-from spaceslew.sim.loop import closed_loop, control_steps, discretisation, package_versions
+from spaceslew.sim.cost import check_cost, estimate_cost, wall_limit_s
+from spaceslew.sim.loop import (
+    check_control_period,
+    check_sampled_stability,
+    closed_loop,
+    control_steps,
+    discretisation,
+    package_versions,
+)
 from spaceslew.sim.plants import (
     ModalReferencePlant,
     MujocoPlant,
@@ -39,11 +47,14 @@ def slew(
     target: Target,
     duration: float,
     modal_basis: ModalModel | None = None,
+    allow_unstable: bool = False,
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Run the closed loop for ``duration`` s; return the series and coordinates.
 
     ``modal_basis``: the modes in which a controller that ``needs_modal_state`` gets the
     plant's modal coordinates (default: the plant's own spacecraft's modal model).
+    A law whose sampled form is unstable at the plant's control period is refused once
+    planned, unless ``allow_unstable`` (:func:`spaceslew.sim.loop.check_sampled_stability`).
     """
     n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in SERIES}
@@ -78,20 +89,25 @@ def slew(
 
     def begin(t0: float, measurement: Measurement) -> None:
         controller.plan(t0, measurement, target)
+        check_sampled_stability(controller, plant.control_dt, allow_unstable)
 
     return series, closed_loop(plant, n_steps, begin, decide, record, observe)
 
 
-def default_duration(scenario: Scenario) -> float:
-    """s, DURATION_FACTOR * t_rigid + DURATION_MARGIN_S (long enough to show settling)."""
+def rigid_time(scenario: Scenario) -> float:
+    """s, t_rigid of eq (10) for the scenario's initial error on its design spacecraft."""
     design = scenario.design_params
-    t_rigid = minimum_time(
+    return minimum_time(
         scenario.initial_error,
         scenario.initial_error_rate,
         design.total_inertia,
         design.max_torque,
     )
-    return DURATION_FACTOR * t_rigid + DURATION_MARGIN_S
+
+
+def default_duration(scenario: Scenario) -> float:
+    """s, DURATION_FACTOR * t_rigid + DURATION_MARGIN_S (long enough to show settling)."""
+    return DURATION_FACTOR * rigid_time(scenario) + DURATION_MARGIN_S
 
 
 def build_plant(scenario: Scenario, target: Target) -> Plant:
@@ -110,17 +126,30 @@ def build_plant(scenario: Scenario, target: Target) -> Plant:
 
 
 def run(scenario: Scenario) -> SlewResult:
-    """Run one scenario end to end and return its result."""
+    """Run one scenario end to end and return its result.
+
+    Raises:
+        ParameterError: before the first step, if the run would take more physics steps
+            or (estimated, unless ``scenario.force``) wall time than
+            :mod:`spaceslew.sim.cost` allows, if the control period cannot resolve the
+            manoeuvre, or if the sampled law is unstable at it (unless
+            ``scenario.allow_unstable``).
+    """
     target = Target(acceleration=scenario.target_acceleration)
     controller = build_controller(
         scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
     )
     plant = build_plant(scenario, target)
     duration = scenario.duration or default_duration(scenario)
+    check_control_period(scenario.control_dt, rigid_time(scenario))
+    n_steps = control_steps(duration, plant.control_dt)
+    check_cost(estimate_cost(plant, n_steps), plant, wall_limit_s(scenario.force))
     basis = None
     if controller.needs_modal_state:
         basis = build_modal_model(scenario.design_params)  # the design model's modes
-    series, coordinates = slew(plant, controller, target, duration, basis)
+    series, coordinates = slew(
+        plant, controller, target, duration, basis, allow_unstable=scenario.allow_unstable
+    )
     return SlewResult(
         series,
         plant.coordinate_name,
