@@ -55,7 +55,7 @@ def test_slew_json_summary_and_out_dir(capsys, tmp_path):
     ):
         assert key in doc, key
     assert doc["plant"] == "modal" and doc["duration"] == 1.0
-    assert {p.name for p in out_dir.iterdir()} == {"result.npz", "summary.json"}
+    assert {p.name for p in out_dir.iterdir()} == {"result.npz", "summary.json", "manifest.json"}
 
 
 def run_cli_status(capsys, *argv):

@@ -4,7 +4,10 @@ Each subcommand lives in its own module of this package and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` (args -> exit status).
 Every :class:`~spaceslew.errors.ParameterError` becomes one line on stderr and exit
 status 2, as do argparse usage errors, unreadable or unwritable files, and inputs beyond
-what the numerics can handle; a diverging simulation exits 1.
+what the numerics can handle; a diverging simulation exits 1, and so does any other
+failure (one line; ``SPACESLEW_DEBUG=1`` shows the traceback). Ctrl-C exits 130 with one
+line; SIGTERM and SIGHUP exit 128 + the signal's number, after every ``finally`` ran
+(staging directories removed, worker processes stopped).
 """
 
 from __future__ import annotations
@@ -12,9 +15,12 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
-from collections.abc import Sequence
-from typing import NoReturn
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -52,21 +58,68 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP, raised in the main thread so that every ``finally`` runs."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_terminated(signum: int, frame: Any) -> None:
+    raise Terminated(signum)
+
+
+@contextmanager
+def _termination_raises() -> Iterator[None]:
+    """SIGTERM and SIGHUP raise :class:`Terminated` for the block (handlers restored).
+
+    Only the main thread may set handlers; called from another thread, nothing changes.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, _raise_terminated) for sig in _STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+_STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    command = "spaceslew"
+    try:
+        with _termination_raises():
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            command = f"spaceslew {args.command}"
+            return _run(command, args)
+    except KeyboardInterrupt:
+        print(f"{command}: interrupted", file=sys.stderr)
+        return 130
+    except Terminated as exc:
+        print(f"{command}: stopped by {signal.Signals(exc.signum).name}", file=sys.stderr)
+        return 128 + exc.signum
+
+
+def _run(command: str, args: argparse.Namespace) -> int:
+    """``args.func(args)``, with every failure turned into one line and an exit status."""
     try:
         status: int = args.func(args)
     except ParameterError as exc:
-        print(f"spaceslew {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
     except SimulationError as exc:
-        print(f"spaceslew {args.command}: simulation failed: {exc}", file=sys.stderr)
+        print(f"{command}: simulation failed: {exc}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # stdout closed early (e.g. piped into head)
         return 0
     except OSError as exc:  # a file that cannot be read or written
-        print(f"spaceslew {args.command}: error: {exc}", file=sys.stderr)
+        print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
     except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
         # Input that passed every check but is still outside what the numerics can do
@@ -75,11 +128,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         if os.environ.get("SPACESLEW_DEBUG"):
             raise
         print(
-            f"spaceslew {args.command}: error: input outside the numerically valid range "
+            f"{command}: error: input outside the numerically valid range "
             f"({type(exc).__name__}: {exc})",
             file=sys.stderr,
         )
         return 2
+    except Exception as exc:  # a bug: still one line, never a traceback
+        if os.environ.get("SPACESLEW_DEBUG"):
+            raise
+        print(
+            f"{command}: internal error ({type(exc).__name__}: {exc}); "
+            "SPACESLEW_DEBUG=1 shows the traceback",
+            file=sys.stderr,
+        )
+        return 1
     return status
 
 

@@ -6,6 +6,8 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Iterable
+from contextlib import AbstractContextManager, nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -114,6 +116,40 @@ def add_discretisation_options(parser: argparse.ArgumentParser) -> None:
         metavar="S",
         help="control period in s (zero-order hold)",
     )
+
+
+def add_run_limit_options(parser: argparse.ArgumentParser) -> None:
+    """``--force`` (past the wall-time estimate) and ``--allow-unstable``."""
+    from spaceslew.sim.cost import MAX_ESTIMATED_WALL_S
+
+    group = parser.add_argument_group("refusals that may be overridden")
+    group.add_argument(
+        "--force",
+        action="store_true",
+        help=f"run even if the estimated wall time is above {MAX_ESTIMATED_WALL_S / 60:g} min "
+        "(the cap on physics steps still holds)",
+    )
+    group.add_argument(
+        "--allow-unstable",
+        action="store_true",
+        help="run a law even if its sampled form is unstable at --control-dt "
+        "(its max_stable_step() is shorter)",
+    )
+
+
+def run_limits(args: argparse.Namespace) -> dict[str, bool]:
+    """The Scenario fields of :func:`add_run_limit_options`' flags."""
+    return {"force": args.force, "allow_unstable": args.allow_unstable}
+
+
+def staged_output(out: Path | None, replaceable: Iterable[str]) -> AbstractContextManager[Any]:
+    """``--out DIR`` as one unit (:func:`spaceslew.io.run_dir.run_directory`): locked and
+    probed now, replaced whole when the block completes; ``None`` without ``--out``."""
+    if out is None:
+        return nullcontext(None)
+    from spaceslew.io.run_dir import run_directory
+
+    return run_directory(out, replaceable)
 
 
 def add_parallel_options(parser: argparse.ArgumentParser) -> None:

@@ -18,12 +18,15 @@ from spaceslew.cli.common import (
     DEFAULT_ANGLE_DEG,
     add_discretisation_options,
     add_parallel_options,
+    add_run_limit_options,
     add_spacecraft_option,
     finite_float,
     output_dir,
     print_json,
+    run_limits,
     slew_angle,
     spacecraft_from_args,
+    staged_output,
 )
 from spaceslew.errors import ParameterError
 from spaceslew.io.settings_file import load_settings
@@ -63,6 +66,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--duration", type=finite_float, default=None, metavar="S", help="run length in s"
     )
+    add_run_limit_options(parser)
     add_parallel_options(parser)
     parser.add_argument("--json", action="store_true", help="print the rows as JSON")
     parser.add_argument(
@@ -90,7 +94,7 @@ def _entries(args: argparse.Namespace) -> list:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.studies.compare import compare, format_table, save_comparison
+    from spaceslew.studies.compare import COMPARE_FILE, compare, format_table, save_comparison
 
     entries = _entries(args)
     base = rest_to_rest(
@@ -100,10 +104,13 @@ def run_command(args: argparse.Namespace) -> int:
         n_segments=args.n_segments,
         control_dt=args.control_dt,
         duration=args.duration,
+        **run_limits(args),
     )
-    rows, results = compare(base, entries, args.workers, progress=not args.quiet)
-    if args.out:
-        save_comparison(rows, results, args.out)
+    files = [COMPARE_FILE, *(entry.label for entry in entries)]
+    with staged_output(args.out, files) as staging:
+        rows, results = compare(base, entries, args.workers, progress=not args.quiet)
+        if staging is not None:
+            save_comparison(rows, results, staging)
     if args.json:
         print_json([row.as_dict() for row in rows])
     else:

@@ -14,8 +14,14 @@ import argparse
 import math
 from typing import Any
 
-from spaceslew.cli.common import finite_float, output_dir, positive_int
-from spaceslew.cli.slew import SMOOTH_FLAGS, add_smooth_options, check_output_flags, finish
+from spaceslew.cli.common import (
+    add_run_limit_options,
+    finite_float,
+    output_dir,
+    positive_int,
+    run_limits,
+)
+from spaceslew.cli.slew import SMOOTH_FLAGS, add_smooth_options, run_and_save
 from spaceslew.control.base import DEFAULT_CONTROL_DT
 from spaceslew.control.multibody import SCENARIOS
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
@@ -72,6 +78,7 @@ def register(subparsers: Any) -> None:
         help="run length in s (default: 2.5 t_rigid + 5 s)",
     )
     parser.add_argument("--control-dt", type=finite_float, default=DEFAULT_CONTROL_DT, metavar="S")
+    add_run_limit_options(parser)
     parser.add_argument(
         "--out",
         type=output_dir,
@@ -104,13 +111,13 @@ def scenario_from_args(args: argparse.Namespace) -> R2P2Scenario:
         n_segments=args.n_segments,
         duration=args.duration,
         control_dt=args.control_dt,
+        **run_limits(args),
     )
 
 
 def run_command(args: argparse.Namespace) -> int:
     from spaceslew.r2p2.simulate import run
 
-    check_output_flags(args)
-    result = run(scenario_from_args(args))
-    finish(result, args)
+    scenario = scenario_from_args(args)
+    run_and_save(args, lambda: run(scenario))
     return 0

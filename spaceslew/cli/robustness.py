@@ -24,6 +24,7 @@ from spaceslew.cli.common import (
     print_json,
     slew_angle,
     spacecraft_from_args,
+    staged_output,
 )
 from spaceslew.io.settings_file import load_settings
 from spaceslew.sim.scenario import PLANTS, rest_to_rest
@@ -84,10 +85,11 @@ def run_command(args: argparse.Namespace) -> int:
         n_segments=args.n_segments,
         control_dt=args.control_dt,
     )
-    result = study(base, plants, entries, args.workers, progress=not args.quiet)
-    document = result.as_dict()
-    if args.out:
-        write_json(document, Path(args.out) / RESULT_FILE)
+    with staged_output(args.out, [RESULT_FILE]) as staging:
+        result = study(base, plants, entries, args.workers, progress=not args.quiet)
+        document = result.as_dict()
+        if staging is not None:
+            write_json(document, Path(staging) / RESULT_FILE)
     if args.json:
         print_json(document)
         return 0

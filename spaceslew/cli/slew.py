@@ -8,19 +8,24 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from collections.abc import Callable
+
 from spaceslew.cli.common import (
     DEFAULT_ANGLE_DEG,
     add_discretisation_options,
+    add_run_limit_options,
     add_spacecraft_option,
     finite_float,
     output_dir,
     print_json,
+    run_limits,
     spacecraft_from_args,
+    staged_output,
 )
 from spaceslew.control.registry import law_names
 from spaceslew.errors import ParameterError
 from spaceslew.io.settings_file import load_settings
-from spaceslew.sim.results import SlewResult, save_result
+from spaceslew.sim.results import RESULT_FILE, SUMMARY_FILE, SlewResult, save_result
 from spaceslew.sim.scenario import FIG3_SETTINGS, PLANTS, Scenario
 
 #: Smooth-law flags, named as the settings (units: T1 s, phi in the tanh unit's rate unit).
@@ -53,12 +58,14 @@ def register(subparsers: Any) -> None:
         metavar="S",
         help="run length in s (default: 2.5 t_rigid + 5 s)",
     )
+    add_run_limit_options(parser)
     parser.add_argument(
         "--out",
         type=output_dir,
         metavar="DIR",
         default=None,
-        help="write result.npz and summary.json here (only if the run completes)",
+        help="the run's directory: result.npz, summary.json, manifest.json, replaced whole "
+        "when the run completes",
     )
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument(
@@ -155,15 +162,15 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         n_segments=args.n_segments,
         duration=args.duration,
         control_dt=args.control_dt,
+        **run_limits(args),
     )
 
 
 def run_command(args: argparse.Namespace) -> int:
     from spaceslew.sim.simulate import run
 
-    check_output_flags(args)
-    result = run(scenario_from_args(args))
-    finish(result, args)
+    scenario = scenario_from_args(args)
+    run_and_save(args, lambda: run(scenario))
     return 0
 
 
@@ -173,18 +180,33 @@ def check_output_flags(args: argparse.Namespace) -> None:
         raise ParameterError("--rerun writes DIR/replay.rrd: give --out DIR too")
 
 
-def finish(result: SlewResult, args: argparse.Namespace) -> None:
-    """Save the completed run to --out (with its replay if --rerun), then report it."""
-    if args.out:
+#: What a run writes into --out (beside manifest.json): an older run holding only these
+#: may be replaced.
+RUN_FILES = (RESULT_FILE, SUMMARY_FILE, "replay.rrd")
+
+
+def run_and_save(args: argparse.Namespace, job: Callable[[], SlewResult]) -> SlewResult:
+    """Run ``job`` with --out staged, then report the result.
+
+    --out is locked and probed before the run and replaced whole by this run's files
+    (result, summary, and with --rerun its replay) once everything is written.
+    """
+    check_output_flags(args)
+    with staged_output(args.out, RUN_FILES) as staging:
+        result = job()
+        if staging is not None:
+            save_run(result, Path(staging), args.rerun)
+    report(result, args.json)
+    return result
+
+
+def save_run(result: SlewResult, directory: Path, with_replay: bool) -> None:
+    """The run's files in ``directory`` (its replay too if ``with_replay``)."""
+    save_result(result, directory)
+    if with_replay:
         from spaceslew.viz.replay import REPLAY_FILE, write_replay
 
-        out = Path(args.out)
-        save_result(result, out)
-        if args.rerun:
-            write_replay(result, out / REPLAY_FILE)  # dispatches two-body results
-        else:
-            (out / REPLAY_FILE).unlink(missing_ok=True)  # a replay of an earlier run
-    report(result, args.json)
+        write_replay(result, directory / REPLAY_FILE)  # dispatches two-body results
 
 
 def report(result: SlewResult, as_json: bool) -> None:

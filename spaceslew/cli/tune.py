@@ -83,20 +83,20 @@ def run_command(args: argparse.Namespace) -> int:
         n_segments=args.n_segments,
         control_dt=args.control_dt,
     )
-    result = tune(
-        base,
-        bound_factor=args.bound_factor,
-        samples=args.samples,
-        starts=args.starts,
-        max_evals=args.max_evals,
-        seed=args.seed,
-        workers=args.workers,
-        confirm_plant=None if args.confirm_plant == "none" else args.confirm_plant,
-        progress=not args.quiet,
-    )
-    text = settings_toml("smooth", result.settings) + _verdict(result) + "\n"
     out = Path(args.out)
-    with staged_file(out) as temporary:
+    with staged_file(out) as temporary:  # probes --out before the search
+        result = tune(
+            base,
+            bound_factor=args.bound_factor,
+            samples=args.samples,
+            starts=args.starts,
+            max_evals=args.max_evals,
+            seed=args.seed,
+            workers=args.workers,
+            confirm_plant=None if args.confirm_plant == "none" else args.confirm_plant,
+            progress=not args.quiet,
+        )
+        text = settings_toml("smooth", result.settings) + _verdict(result) + "\n"
         temporary.write_text(text, encoding="utf-8")
     if args.json:
         print_json(result.as_dict() | {"out": str(out)})

@@ -13,6 +13,10 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from spaceslew.errors import ParameterError
+
+__all__ = ["current_umask", "staged_file"]
+
 
 @contextmanager
 def staged_file(path: Path) -> Iterator[Path]:
@@ -20,23 +24,31 @@ def staged_file(path: Path) -> Iterator[Path]:
 
     An interrupted write leaves ``path`` as it was (absent or the previous file). The
     file gets the permissions of a plain ``open`` (0o666 minus the umask), not the
-    0o600 of a temporary file.
+    0o600 of a temporary file. The temporary is created on entry, so a destination that
+    cannot be written is found before the block's work.
+
+    Raises:
+        ParameterError: ``path``'s directory cannot be created or written (naming ``path``).
     """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle = tempfile.NamedTemporaryFile(
-        dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix, delete=False
-    )
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle = tempfile.NamedTemporaryFile(
+            dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix, delete=False
+        )
+    except OSError as exc:
+        raise ParameterError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
     handle.close()
     temporary = Path(handle.name)
     try:
         yield temporary
-        os.chmod(temporary, 0o666 & ~_umask())
+        os.chmod(temporary, 0o666 & ~current_umask())
         os.replace(temporary, path)
     finally:
         temporary.unlink(missing_ok=True)
 
 
-def _umask() -> int:
+def current_umask() -> int:
+    """The process's umask (read without changing it for longer than a call)."""
     mask = os.umask(0)
     os.umask(mask)
     return mask

@@ -26,7 +26,6 @@ swap away a user's directory.
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 import errno
 import fcntl
 import hashlib
@@ -39,6 +38,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from spaceslew.errors import ParameterError
+from spaceslew.io.atomic import current_umask
 
 __all__ = [
     "MANIFEST_FILE",
@@ -106,11 +106,15 @@ def run_directory(out: str | Path, replaceable: Iterable[str] = ()) -> Iterator[
 
 
 def write_manifest(directory: Path) -> Path:
-    """Write ``directory/manifest.json``: the size and SHA-256 of every other file."""
+    """Write ``directory/manifest.json``: the size and SHA-256 of every other file, by
+    its path relative to ``directory`` (subdirectories included)."""
     files = {
-        path.name: {"bytes": path.stat().st_size, "sha256": _sha256(path)}
-        for path in sorted(directory.iterdir())
-        if path.is_file() and path.name != MANIFEST_FILE
+        path.relative_to(directory).as_posix(): {
+            "bytes": path.stat().st_size,
+            "sha256": _sha256(path),
+        }
+        for path in sorted(directory.rglob("*"))
+        if path.is_file() and path != directory / MANIFEST_FILE
     }
     manifest = directory / MANIFEST_FILE
     manifest.write_text(json.dumps({"files": files}, indent=2) + "\n", encoding="utf-8")
@@ -224,7 +228,7 @@ def _new_staging(out: Path) -> Path:
 
 def _swap_in(staging: Path, out: Path) -> None:
     """Make ``staging`` be ``out`` in one step; the old ``out`` ends at ``staging``'s name."""
-    os.chmod(staging, 0o777 & ~_umask())
+    os.chmod(staging, 0o777 & ~current_umask())
     if not out.exists():
         os.rename(staging, out)
         return
@@ -251,14 +255,9 @@ def _exchange(a: Path, b: Path) -> bool:
 
 
 def _libc() -> ctypes.CDLL | None:
-    name = ctypes.util.find_library("c")
+    """The C library's symbols (those of the running process: no ldconfig lookup)."""
     try:
-        return ctypes.CDLL(name, use_errno=True) if name else None
+        return ctypes.CDLL(None, use_errno=True)
     except OSError:
         return None
 
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask

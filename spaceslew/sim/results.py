@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,7 @@ import numpy as np
 
 from spaceslew.errors import ParameterError
 from spaceslew.io.atomic import staged_file
+from spaceslew.io.run_dir import check_manifest
 
 #: Time series every result carries, all of shape (n_samples,), SI units.
 SERIES = (
@@ -248,11 +250,8 @@ def load_result(path: str | Path) -> SlewResult:
             f"no saved result at {str(path)!r} (expected a directory with "
             f"{RESULT_FILE} or an .npz file)"
         )
-    try:
-        with np.load(npz, allow_pickle=False) as data:
-            arrays = {key: data[key] for key in data.files}
-    except (OSError, ValueError) as exc:
-        raise ParameterError(f"cannot read result {str(npz)!r}: {exc}") from None
+    check_manifest(npz.parent, npz.name)
+    arrays = _read_arrays(npz)
     try:
         metadata = json.loads(str(arrays.pop("metadata_json")))
     except KeyError:
@@ -263,4 +262,30 @@ def load_result(path: str | Path) -> SlewResult:
     if coordinate_name is None:
         raise ParameterError(f"{str(npz)!r} holds no generalised coordinates {COORDINATE_NAMES}")
     coordinates = arrays.pop(coordinate_name)
+    _check_finite(npz, {**arrays, coordinate_name: coordinates})
     return SlewResult(arrays, coordinate_name, coordinates, metadata)
+
+
+def _read_arrays(npz: Path) -> dict[str, np.ndarray]:
+    """Every array of ``npz``, or a ParameterError saying why it is not a result file."""
+    try:
+        with np.load(npz, allow_pickle=False) as data:
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise ValueError("a single array, not an .npz archive")
+            return {key: data[key] for key in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        reason = "not an .npz archive" if "pickled" in str(exc) else str(exc)
+        raise ParameterError(
+            f"cannot read result {str(npz)!r}: {reason} (truncated, or not a spaceslew result)"
+        ) from None
+
+
+def _check_finite(npz: Path, arrays: dict[str, np.ndarray]) -> None:
+    """A result holds finite samples only; NaN or inf means a corrupted or foreign file."""
+    for name, values in arrays.items():
+        if values.dtype.kind == "f" and not np.isfinite(values).all():
+            count = int(values.size - np.isfinite(values).sum())
+            raise ParameterError(
+                f"{str(npz)!r}: series {name!r} holds {count} non-finite value(s); "
+                "a spaceslew result holds only finite samples"
+            )

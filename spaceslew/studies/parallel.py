@@ -1,15 +1,24 @@
 """Many runs over the machine's cores: :func:`run_parallel`, and the picklable jobs
 :func:`simulate` and :func:`simulate_metrics`.
 
-``concurrent.futures.ProcessPoolExecutor`` (a :class:`~spaceslew.sim.scenario.Scenario`
-is picklable), with a progress bar; compare, tune and robustness use it.
+A ``multiprocessing`` pool (a :class:`~spaceslew.sim.scenario.Scenario` is picklable),
+with a progress bar; compare, tune and robustness use it. The workers never outlive the
+run: any exception in the parent (a failed job, Ctrl-C, SIGTERM or SIGHUP turned into an
+exception by the CLI) terminates the pool at once, the workers ignore Ctrl-C (the parent
+alone reports it), and on Linux each worker is also sent SIGTERM by the kernel if its
+parent dies without cleaning up (``PR_SET_PDEATHSIG``: even a SIGKILLed parent leaves no
+orphan).
 """
 
 from __future__ import annotations
 
+import ctypes
+import multiprocessing
 import os
+import signal
+import sys
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from functools import partial
 from typing import Any, TypeVar
 
 from spaceslew.errors import ParameterError
@@ -21,9 +30,10 @@ from spaceslew.sim.simulate import run
 __all__ = ["default_workers", "run_parallel", "simulate", "simulate_metrics"]
 
 T = TypeVar("T")
-
-
 X = TypeVar("X")
+
+#: prctl option: the signal a process receives when its parent thread exits (Linux).
+_PR_SET_PDEATHSIG = 1
 
 
 def default_workers(n_jobs: int) -> int:
@@ -58,13 +68,39 @@ def run_parallel(
                 results[index] = job(item)
                 bar.advance(describe(item))
             return results
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(job, item): i for i, item in enumerate(items)}
-            for future in as_completed(futures):
-                index = futures[future]
-                results[index] = future.result()
+        pool = multiprocessing.get_context().Pool(
+            workers, initializer=_worker_setup, initargs=(os.getpid(),)
+        )
+        try:
+            for index, value in pool.imap_unordered(partial(_indexed, job), enumerate(items)):
+                results[index] = value
                 bar.advance(describe(items[index]))
+        except BaseException:
+            pool.terminate()  # running jobs stop now, not when they finish
+            raise
+        else:
+            pool.close()
+        finally:
+            pool.join()
     return results
+
+
+def _indexed(job: Callable[[X], T], indexed_item: tuple[int, X]) -> tuple[int, T]:
+    index, item = indexed_item
+    return index, job(item)
+
+
+def _worker_setup(parent_pid: int) -> None:
+    """In each worker: Ctrl-C is the parent's to report; SIGTERM/SIGHUP end the worker
+    (not the CLI's handlers inherited through fork); the parent's death ends it too."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+        if os.getppid() != parent_pid:  # the parent died before prctl took effect
+            os._exit(1)
 
 
 def simulate(scenario: Scenario) -> SlewResult:

@@ -46,6 +46,10 @@ ENERGY_FLOOR_J = 1e-16
 APPLICATION_ID = "spaceslew"
 
 
+#: Largest factor on the elastic deflection in the 3D view: the default spacecraft's
+#: peak tip deflection (~1 cm on a 2 m appendage) times 1000 is already five appendage
+#: lengths, a picture of nothing.
+MAX_EXAGGERATION = 1000.0
 #: File name of a run's replay, beside its result.npz.
 REPLAY_FILE = "replay.rrd"
 
@@ -322,7 +326,10 @@ def write_scene(
     Returns:
         The path written.
     """
-    require_positive("exaggeration", exaggeration, allow_zero=True)
+    if require_positive("exaggeration", exaggeration, allow_zero=True) > MAX_EXAGGERATION:
+        raise ParameterError(
+            f"exaggeration must be within [0, {MAX_EXAGGERATION:g}], got {exaggeration!r}"
+        )
     result = scene.prepare(result)
     poses = scene.poses(result, exaggeration, rate_hz)
 
