@@ -6,14 +6,15 @@ Every :class:`~spaceslew.errors.ParameterError` becomes one line on stderr and e
 status 2, as do argparse usage errors, unreadable or unwritable files, and inputs beyond
 what the numerics can handle; a diverging simulation exits 1, and so does any other
 failure (one line; ``SPACESLEW_DEBUG=1`` shows the traceback). Ctrl-C exits 130 with one
-line; SIGTERM and SIGHUP exit 128 + the signal's number, after every ``finally`` ran
-(staging directories removed, worker processes stopped).
+line, SIGTERM and SIGHUP 128 + the signal's number, with temporaries removed and worker
+processes stopped.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import multiprocessing
 import os
 import signal
 import sys
@@ -58,28 +59,41 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-class Terminated(BaseException):
-    """SIGTERM or SIGHUP, raised in the main thread so that every ``finally`` runs."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
+#: Signals that stop a command: Ctrl-C (exit 130), SIGTERM and SIGHUP (128 + number).
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
-def _raise_terminated(signum: int, frame: Any) -> None:
-    raise Terminated(signum)
+def _stop(signum: int, frame: Any) -> None:
+    """Leave now, cleanly: no exception to unwind (one raised in a signal handler can land
+    where Python ignores it, e.g. a fork handler, and the command would go on).
+
+    The temporaries being written are removed (:mod:`spaceslew.io.temporaries`), worker
+    processes are killed (the kernel also signals them when their parent dies, on
+    Linux: ``PR_SET_PDEATHSIG``), an output directory's lock goes with the process, and
+    every ``--out`` holds the previous run or this one, whole.
+    """
+    from spaceslew.io.temporaries import remove_all
+
+    for child in multiprocessing.active_children():
+        child.kill()
+    remove_all()
+    what = "interrupted" if signum == signal.SIGINT else f"stopped by {signal.Signals(signum).name}"
+    os.write(2, f"{_COMMAND[0]}: {what}\n".encode())
+    os._exit(130 if signum == signal.SIGINT else 128 + signum)
+
+
+#: The running command's name, for the stop line.
+_COMMAND = ["spaceslew"]
 
 
 @contextmanager
-def _termination_raises() -> Iterator[None]:
-    """SIGTERM and SIGHUP raise :class:`Terminated` for the block (handlers restored).
-
-    Only the main thread may set handlers; called from another thread, nothing changes.
-    """
+def _stops_cleanly() -> Iterator[None]:
+    """:data:`STOP_SIGNALS` end the command through :func:`_stop` (handlers restored
+    afterwards). Only the main thread may set handlers; elsewhere nothing changes."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = {sig: signal.signal(sig, _raise_terminated) for sig in _STOP_SIGNALS}
+    previous = {sig: signal.signal(sig, _stop) for sig in STOP_SIGNALS}
     try:
         yield
     finally:
@@ -87,23 +101,12 @@ def _termination_raises() -> Iterator[None]:
             signal.signal(sig, handler)
 
 
-_STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
-    command = "spaceslew"
-    try:
-        with _termination_raises():
-            parser = build_parser()
-            args = parser.parse_args(argv)
-            command = f"spaceslew {args.command}"
-            return _run(command, args)
-    except KeyboardInterrupt:
-        print(f"{command}: interrupted", file=sys.stderr)
-        return 130
-    except Terminated as exc:
-        print(f"{command}: stopped by {signal.Signals(exc.signum).name}", file=sys.stderr)
-        return 128 + exc.signum
+    with _stops_cleanly():
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        _COMMAND[0] = f"spaceslew {args.command}"
+        return _run(_COMMAND[0], args)
 
 
 def _run(command: str, args: argparse.Namespace) -> int:

@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from spaceslew.errors import ParameterError
+from spaceslew.io import temporaries
 
 __all__ = ["current_umask", "staged_file"]
 
@@ -38,13 +39,14 @@ def staged_file(path: Path) -> Iterator[Path]:
     except OSError as exc:
         raise ParameterError(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
     handle.close()
-    temporary = Path(handle.name)
+    temporary = temporaries.register(Path(handle.name))
     try:
         yield temporary
         os.chmod(temporary, 0o666 & ~current_umask())
         os.replace(temporary, path)
     finally:
         temporary.unlink(missing_ok=True)
+        temporaries.forget(temporary)
 
 
 def current_umask() -> int:

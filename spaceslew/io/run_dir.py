@@ -15,8 +15,9 @@
    kill between them leaves no ``DIR`` (nothing) rather than a mixed one.
 
 A run killed with SIGKILL (which Python cannot see) leaves its staging directory; the next
-writer to ``DIR``, holding the lock, removes it. Every exit Python sees (an exception,
-Ctrl-C, SIGTERM turned into an exception by the CLI) removes it at once.
+writer to ``DIR``, holding the lock, removes it. Every exit Python sees (an exception, and
+the CLI's handler of Ctrl-C, SIGTERM and SIGHUP: :mod:`spaceslew.io.temporaries`)
+removes it at once.
 
 ``DIR`` may be new, empty, or a previous spaceslew run (it has a manifest, or holds only
 file names spaceslew writes there); anything else is refused, so ``--out .`` can never
@@ -38,6 +39,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from spaceslew.errors import ParameterError
+from spaceslew.io import temporaries
 from spaceslew.io.atomic import current_umask
 
 __all__ = [
@@ -45,6 +47,7 @@ __all__ = [
     "OutputBusyError",
     "check_manifest",
     "lock_path",
+
     "run_directory",
     "stray_temporaries",
 ]
@@ -96,13 +99,14 @@ def run_directory(out: str | Path, replaceable: Iterable[str] = ()) -> Iterator[
     with _locked(out):
         _remove_strays(out)
         _check_replaceable(out, frozenset(replaceable) | {MANIFEST_FILE})
-        staging = _new_staging(out)
+        staging = temporaries.register(_new_staging(out))
         try:
             yield staging
             write_manifest(staging)
             _swap_in(staging, out)
         finally:
             shutil.rmtree(staging, ignore_errors=True)
+            temporaries.forget(staging)
 
 
 def write_manifest(directory: Path) -> Path:

@@ -48,6 +48,24 @@ TIMESTEP_SAFETY = 0.75
 ACCEPT_FRACTION = 0.9
 
 
+#: The highest natural frequency of a chain model of a uniform appendage (N rigid
+#: segments, calibrated hinge springs), in units of (N/L)^2 sqrt(EI/rho): measured 8.81 at
+#: N = 5 rising to 8.87 at N = 160 on the default spacecraft (``scripts/cost_model.py``).
+CHAIN_FREQUENCY_RATIO = 8.8
+
+
+def chain_frequency_estimate(
+    length: float, flexural_rigidity: float, linear_density: float, n_segments: int
+) -> float:
+    """rad/s, a chain model's highest natural frequency from its parameters alone (no
+    model is built): ``CHAIN_FREQUENCY_RATIO (N/L)^2 sqrt(EI/rho)``."""
+    return (
+        CHAIN_FREQUENCY_RATIO
+        * (n_segments / length) ** 2
+        * math.sqrt(flexural_rigidity / linear_density)
+    )
+
+
 def check_integrator(integrator: str) -> str:
     """Return ``integrator`` if it is one of :data:`INTEGRATORS`, else raise."""
     if integrator not in INTEGRATORS:

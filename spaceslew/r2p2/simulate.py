@@ -25,7 +25,8 @@ from spaceslew.errors import SimulationError
 from spaceslew.r2p2.plants import TwoBodyPlant, build_plant
 from spaceslew.r2p2.results import COMMAND_SERIES, EXTRA_SERIES, R2P2Result
 from spaceslew.r2p2.scenario import R2P2Scenario
-from spaceslew.sim.cost import check_cost, estimate_cost, wall_limit_s
+from spaceslew.models.two_body import R2P2_DEFAULT_N_SEGMENTS
+from spaceslew.sim.cost import RunCost, chain_cost, check_cost, plant_cost, wall_limit_s
 from spaceslew.sim.loop import (
     check_control_period,
     check_sampled_stability,
@@ -121,16 +122,33 @@ def run(scenario: R2P2Scenario) -> R2P2Result:
     wall-time limit), and once planned if the profile is unstable at the control period.
     """
     controller = scenario.controller()
-    plant = build_plant(scenario)
     duration = scenario.duration or default_duration(scenario, controller)
     check_control_period(scenario.control_dt, rigid_time(scenario, controller))
-    n_steps = control_steps(duration, plant.control_dt)
-    check_cost(estimate_cost(plant, n_steps), plant, wall_limit_s(scenario.force))
+    n_steps = control_steps(duration, scenario.control_dt)
+    wall_limit = wall_limit_s(scenario.force)
+    if scenario.plant == "mujoco":
+        check_cost(_chain_cost(scenario, n_steps), wall_limit)  # before a costly build
+    plant = build_plant(scenario)
+    check_cost(plant_cost(plant, n_steps), wall_limit)
     series, coordinates = slew(
         plant, controller, scenario.angle, duration, scenario.allow_unstable
     )
     return R2P2Result(
         series, "qpos", coordinates, _metadata(scenario, plant, controller, duration)
+    )
+
+
+def _chain_cost(scenario: R2P2Scenario, n_steps: int) -> RunCost:
+    """The lower bound of :func:`spaceslew.sim.cost.chain_cost` for B's appendages."""
+    params = scenario.params
+    return chain_cost(
+        n_steps,
+        scenario.control_dt,
+        params.n_appendages_b,
+        scenario.n_segments or R2P2_DEFAULT_N_SEGMENTS,
+        params.appendage_length_b,
+        params.flexural_rigidity_b,
+        params.linear_density_b,
     )
 
 
@@ -155,5 +173,6 @@ def _metadata(
         "max_torque": abs(limits.U_B),
         "total_inertia": controller.inertia * u_b_share,
         "coordinate_joints": list(plant.coordinate_joints),
+        "allow_unstable": scenario.allow_unstable,
         "versions": package_versions(),
     }

@@ -4,12 +4,17 @@ A plant's timestep comes from its highest natural frequency (``models/timestep.p
 a stiff or finely divided structure can need millions of physics steps per simulated
 second. :func:`check_cost` refuses, before the first step, a run whose physics steps
 exceed :data:`MAX_PHYSICS_STEPS` (always) or whose estimated wall time exceeds the
-caller's limit (the CLI's default :data:`MAX_ESTIMATED_WALL_S`, lifted by ``--force``).
+caller's limit (:func:`wall_limit_s`: :data:`MAX_ESTIMATED_WALL_S`, none with ``force``).
+It is applied twice: to :func:`chain_cost`, a lower bound from the parameters alone,
+before a MuJoCo model is built (building a 200-segment model takes minutes), then to
+:func:`plant_cost`, from the built plant's own timestep.
 
-The wall-time model is a measured upper envelope on this project's reference machine
-(2 cores; ``scripts/cost_model.py`` re-measures it): a fixed cost per control step (law,
-recording, the dm_control step) plus a cost per physics step that grows with the model's
-degrees of freedom ``nv`` as MuJoCo's dense factorisation does.
+The wall-time model is an envelope of measurements on this project's machine, unloaded
+(2 cores; ``scripts/cost_model.py`` re-measures it; a machine shared with other jobs ran
+up to twice slower): a fixed cost per control step (law, recording, the dm_control step)
+plus a cost per physics step that grows with the model's degrees of freedom ``nv`` as
+MuJoCo's dense factorisation does. It decides refusals at the scale of minutes, not
+seconds.
 """
 
 from __future__ import annotations
@@ -19,17 +24,23 @@ from dataclasses import dataclass
 from typing import Any
 
 from spaceslew.errors import ParameterError
+from spaceslew.models.timestep import (
+    DEFAULT_INTEGRATOR,
+    chain_frequency_estimate,
+    substeps_for_period,
+)
 
 __all__ = [
     "MAX_ESTIMATED_WALL_S",
     "MAX_PHYSICS_STEPS",
     "RunCost",
+    "chain_cost",
     "check_cost",
-    "estimate_cost",
+    "plant_cost",
     "wall_limit_s",
 ]
 
-#: Most physics steps one run may take, with or without ``--force`` (1e9 steps is hours at
+#: Most physics steps one run may take, with or without ``force`` (1e9 steps is hours at
 #: the cheapest model's ~16 us per step; beyond, the step count is a modelling mistake).
 MAX_PHYSICS_STEPS = 1_000_000_000
 #: s, the estimated wall time above which a run is refused unless forced.
@@ -45,6 +56,21 @@ COST_PER_DOF2_S = 0.01e-6
 #: s, per integrator substep of the modal plants stepped in Python (RK4: ~190 us, the
 #: rotating model ~260 us, the rigid two-body model similar).
 MODAL_SUBSTEP_COST_S = 300e-6
+#: The chain's frequency estimate is halved for the check before the build, so that only
+#: a run that is too costly even then is refused without building it.
+CHAIN_ESTIMATE_MARGIN = 0.5
+
+
+@dataclass(frozen=True)
+class RunCost:
+    """A run's size: ``control_steps`` of ``control_dt`` s at a physics ``timestep`` (s),
+    ``physics_steps`` in all, and the estimated wall time ``wall_s`` (s)."""
+
+    control_steps: int
+    control_dt: float
+    timestep: float
+    physics_steps: int
+    wall_s: float
 
 
 def wall_limit_s(force: bool) -> float:
@@ -52,36 +78,48 @@ def wall_limit_s(force: bool) -> float:
     return math.inf if force else MAX_ESTIMATED_WALL_S
 
 
-@dataclass(frozen=True)
-class RunCost:
-    """A run's size: ``control_steps``, ``physics_steps`` and ``wall_s`` (estimated, s)."""
-
-    control_steps: int
-    physics_steps: int
-    wall_s: float
+def mujoco_step_cost_s(nv: int) -> float:
+    """s, the envelope of one RK4 physics step of a MuJoCo model with ``nv`` DOF."""
+    return COST_PER_DOF_S * nv + COST_PER_DOF2_S * nv * nv
 
 
-def estimate_cost(plant: Any, n_control_steps: int) -> RunCost:
-    """The cost of ``n_control_steps`` control periods of ``plant``.
+def _cost(control_steps: int, control_dt: float, substeps: int, step_s: float) -> RunCost:
+    physics_steps = control_steps * substeps
+    wall_s = control_steps * CONTROL_STEP_COST_S + physics_steps * step_s
+    return RunCost(control_steps, control_dt, control_dt / substeps, physics_steps, wall_s)
 
-    ``plant`` has ``control_dt`` and ``timestep`` (s), ``name``, and for MuJoCo plants
-    ``n_dof`` (the model's nv).
-    """
+
+def plant_cost(plant: Any, control_steps: int) -> RunCost:
+    """The cost of ``control_steps`` control periods of a built ``plant`` (its
+    ``control_dt``, ``timestep`` and ``name``; MuJoCo plants also ``n_dof``, their nv)."""
     substeps = max(1, round(plant.control_dt / plant.timestep))
-    physics_steps = n_control_steps * substeps
-    wall_s = n_control_steps * CONTROL_STEP_COST_S + physics_steps * _step_cost_s(plant)
-    return RunCost(n_control_steps, physics_steps, wall_s)
-
-
-def _step_cost_s(plant: Any) -> float:
     if plant.name == "mujoco":
-        nv = plant.n_dof
-        return COST_PER_DOF_S * nv + COST_PER_DOF2_S * nv * nv
-    substeps = round(plant.control_dt / plant.timestep)
-    return MODAL_SUBSTEP_COST_S if substeps > 1 else 0.0  # ZOH: one exact update, counted above
+        step_s = mujoco_step_cost_s(plant.n_dof)
+    else:  # one exact ZOH update is counted in the control step; RK4 substeps are not
+        step_s = MODAL_SUBSTEP_COST_S if substeps > 1 else 0.0
+    return _cost(control_steps, plant.control_dt, substeps, step_s)
 
 
-def check_cost(cost: RunCost, plant: Any, max_wall_s: float = MAX_ESTIMATED_WALL_S) -> RunCost:
+def chain_cost(
+    control_steps: int,
+    control_dt: float,
+    n_chains: int,
+    n_segments: int,
+    length: float,
+    flexural_rigidity: float,
+    linear_density: float,
+) -> RunCost:
+    """A lower bound of the cost of a MuJoCo model of ``n_chains`` appendages of
+    ``n_segments`` each (length m, EI N*m^2, density kg/m), before building it."""
+    omega = CHAIN_ESTIMATE_MARGIN * chain_frequency_estimate(
+        length, flexural_rigidity, linear_density, n_segments
+    )
+    substeps = substeps_for_period(omega, DEFAULT_INTEGRATOR, control_dt)
+    nv = n_chains * n_segments + 2  # the hub's and the wheel's hinges besides the chains
+    return _cost(control_steps, control_dt, substeps, mujoco_step_cost_s(nv))
+
+
+def check_cost(cost: RunCost, max_wall_s: float = MAX_ESTIMATED_WALL_S) -> RunCost:
     """Return ``cost`` if the run may start; else raise, naming what makes it expensive.
 
     Raises:
@@ -89,8 +127,8 @@ def check_cost(cost: RunCost, plant: Any, max_wall_s: float = MAX_ESTIMATED_WALL
             estimated wall time above ``max_wall_s`` (``math.inf``: no limit).
     """
     why = (
-        f"{cost.control_steps} control steps of {plant.control_dt:g} s at a timestep of "
-        f"{plant.timestep:.3g} s, set by the model's highest natural frequency"
+        f"{cost.control_steps} control steps of {cost.control_dt:g} s at a timestep of "
+        f"{cost.timestep:.3g} s, set by the model's highest natural frequency"
     )
     if cost.physics_steps > MAX_PHYSICS_STEPS:
         raise ParameterError(

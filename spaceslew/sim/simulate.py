@@ -21,7 +21,8 @@ from spaceslew.control.registry import build_controller
 from spaceslew.control.rigid import minimum_time
 from spaceslew.errors import SimulationError
 from spaceslew.reference.modal import ModalModel, build_modal_model
-from spaceslew.sim.cost import check_cost, estimate_cost, wall_limit_s
+from spaceslew.models.mjcf import DEFAULT_N_SEGMENTS
+from spaceslew.sim.cost import RunCost, chain_cost, check_cost, plant_cost, wall_limit_s
 from spaceslew.sim.loop import (
     check_control_period,
     check_sampled_stability,
@@ -135,15 +136,18 @@ def run(scenario: Scenario) -> SlewResult:
             manoeuvre, or if the sampled law is unstable at it (unless
             ``scenario.allow_unstable``).
     """
+    duration = scenario.duration or default_duration(scenario)
+    check_control_period(scenario.control_dt, rigid_time(scenario))
+    n_steps = control_steps(duration, scenario.control_dt)
+    wall_limit = wall_limit_s(scenario.force)
+    if scenario.plant == "mujoco":
+        check_cost(_chain_cost(scenario, n_steps), wall_limit)  # before a costly build
     target = Target(acceleration=scenario.target_acceleration)
     controller = build_controller(
         scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
     )
     plant = build_plant(scenario, target)
-    duration = scenario.duration or default_duration(scenario)
-    check_control_period(scenario.control_dt, rigid_time(scenario))
-    n_steps = control_steps(duration, plant.control_dt)
-    check_cost(estimate_cost(plant, n_steps), plant, wall_limit_s(scenario.force))
+    check_cost(plant_cost(plant, n_steps), wall_limit)
     basis = None
     if controller.needs_modal_state:
         basis = build_modal_model(scenario.design_params)  # the design model's modes
@@ -158,6 +162,20 @@ def run(scenario: Scenario) -> SlewResult:
     )
 
 
+def _chain_cost(scenario: Scenario, n_steps: int) -> RunCost:
+    """The lower bound of :func:`spaceslew.sim.cost.chain_cost` for the MuJoCo plant."""
+    craft = scenario.spacecraft
+    return chain_cost(
+        n_steps,
+        scenario.control_dt,
+        craft.n_appendages,
+        scenario.n_segments or DEFAULT_N_SEGMENTS,
+        craft.appendage_length,
+        craft.flexural_rigidity,
+        craft.linear_density,
+    )
+
+
 def _metadata(
     scenario: Scenario, plant: Plant, controller: Controller, duration: float
 ) -> dict[str, Any]:
@@ -169,6 +187,7 @@ def _metadata(
         "design_spacecraft": scenario.design_params.to_dict(),
         **discretisation(plant, duration),
         "modal_method": scenario.modal_method if plant.name == "modal" else None,
+        "allow_unstable": scenario.allow_unstable,
         "target": {"angle": 0.0, "rate": 0.0, "acceleration": scenario.target_acceleration},
         "initial": {"error": scenario.initial_error, "error_rate": scenario.initial_error_rate},
         "max_torque": scenario.design_params.max_torque,
