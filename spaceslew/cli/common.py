@@ -118,8 +118,8 @@ def add_discretisation_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def add_run_limit_options(parser: argparse.ArgumentParser) -> None:
-    """``--force`` (past the wall-time estimate) and ``--allow-unstable``."""
+def add_run_limit_options(parser: argparse.ArgumentParser, unstable: bool = True) -> None:
+    """``--force`` (past the wall-time estimate) and, if ``unstable``, ``--allow-unstable``."""
     from spaceslew.sim.cost import MAX_ESTIMATED_WALL_S
 
     group = parser.add_argument_group("refusals that may be overridden")
@@ -129,6 +129,8 @@ def add_run_limit_options(parser: argparse.ArgumentParser) -> None:
         help=f"run even if the estimated wall time is above {MAX_ESTIMATED_WALL_S / 60:g} min "
         "(the cap on physics steps still holds)",
     )
+    if not unstable:
+        return
     group.add_argument(
         "--allow-unstable",
         action="store_true",

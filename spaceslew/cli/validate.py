@@ -7,6 +7,7 @@ import sys
 from typing import Any
 
 from spaceslew.cli.common import (
+    add_run_limit_options,
     add_spacecraft_option,
     positive_int,
     print_json,
@@ -25,6 +26,7 @@ def register(subparsers: Any) -> None:
         default=None,
         help="MuJoCo segments per appendage (default: the model's)",
     )
+    add_run_limit_options(parser, unstable=False)
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
     parser.set_defaults(func=run_command)
 
@@ -35,7 +37,9 @@ def run_command(args: argparse.Namespace) -> int:
     def progress(case: str) -> None:
         sys.stderr.write(f"validate: running {case} on MuJoCo and the modal references\n")
 
-    report = validate(spacecraft_from_args(args), args.n_segments, progress=progress)
+    report = validate(
+        spacecraft_from_args(args), args.n_segments, progress=progress, force=args.force
+    )
     if args.json:
         print_json(report.to_dict())
     else:

@@ -136,18 +136,13 @@ def run(scenario: Scenario) -> SlewResult:
             manoeuvre, or if the sampled law is unstable at it (unless
             ``scenario.allow_unstable``).
     """
-    duration = scenario.duration or default_duration(scenario)
-    check_control_period(scenario.control_dt, rigid_time(scenario))
-    n_steps = control_steps(duration, scenario.control_dt)
-    wall_limit = wall_limit_s(scenario.force)
-    if scenario.plant == "mujoco":
-        check_cost(_chain_cost(scenario, n_steps), wall_limit)  # before a costly build
+    duration, n_steps = check_before_build(scenario)
     target = Target(acceleration=scenario.target_acceleration)
     controller = build_controller(
         scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
     )
     plant = build_plant(scenario, target)
-    check_cost(plant_cost(plant, n_steps), wall_limit)
+    check_cost(plant_cost(plant, n_steps), wall_limit_s(scenario.force))
     basis = None
     if controller.needs_modal_state:
         basis = build_modal_model(scenario.design_params)  # the design model's modes
@@ -160,6 +155,23 @@ def run(scenario: Scenario) -> SlewResult:
         coordinates,
         _metadata(scenario, plant, controller, duration),
     )
+
+
+def check_before_build(scenario: Scenario) -> tuple[float, int]:
+    """(duration s, control steps) of ``scenario``, checked before anything is built:
+    the control period against the manoeuvre, the control-step cap, and for MuJoCo the
+    cost bound of :func:`spaceslew.sim.cost.chain_cost` (a fine model takes minutes to
+    build).
+
+    Raises:
+        ParameterError: naming the rule the scenario breaks.
+    """
+    duration = scenario.duration or default_duration(scenario)
+    check_control_period(scenario.control_dt, rigid_time(scenario))
+    n_steps = control_steps(duration, scenario.control_dt)
+    if scenario.plant == "mujoco":
+        check_cost(_chain_cost(scenario, n_steps), wall_limit_s(scenario.force))
+    return duration, n_steps
 
 
 def _chain_cost(scenario: Scenario, n_steps: int) -> RunCost:

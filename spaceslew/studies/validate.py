@@ -191,18 +191,28 @@ def validate(
     limits: Thresholds = Thresholds(),
     progress: Callable[[str], None] | None = None,
     references: tuple[str, ...] = REFERENCES,
+    force: bool = False,
 ) -> ValidationReport:
-    """Run every case on MuJoCo and on each reference; the first reference counts."""
+    """Run every case on MuJoCo and on each reference; the first reference counts.
+
+    Every MuJoCo run's cost is checked before any model is built (``force``: no
+    wall-time limit; :func:`spaceslew.sim.simulate.check_before_build`).
+    """
     from spaceslew.models.mjcf import DEFAULT_N_SEGMENTS
-    from spaceslew.sim.simulate import run
+    from spaceslew.sim.simulate import check_before_build, run
 
     n_segments = n_segments or DEFAULT_N_SEGMENTS
+    bases = {
+        name: scenario.with_(spacecraft=params, n_segments=n_segments, force=force)
+        for name, scenario in (cases or validation_cases()).items()
+    }
+    for base in bases.values():
+        check_before_build(base.with_(plant="mujoco"))
     checks, table = frequency_checks(params, n_segments, limits)
     report = ValidationReport(checks=checks, frequencies=table)
-    for name, scenario in (cases or validation_cases()).items():
+    for name, base in bases.items():
         if progress:
             progress(name)
-        base = scenario.with_(spacecraft=params, n_segments=n_segments)
         mujoco = run(base.with_(plant="mujoco"))
         for index, reference in enumerate(references):
             result = run(base.with_(plant=reference))
