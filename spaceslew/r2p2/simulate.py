@@ -25,7 +25,16 @@ from spaceslew.errors import SimulationError
 from spaceslew.r2p2.plants import TwoBodyPlant, build_plant
 from spaceslew.r2p2.results import COMMAND_SERIES, EXTRA_SERIES, R2P2Result
 from spaceslew.r2p2.scenario import R2P2Scenario
-from spaceslew.sim.loop import closed_loop, control_steps, discretisation, package_versions
+from spaceslew.models.two_body import R2P2_DEFAULT_N_SEGMENTS
+from spaceslew.sim.cost import RunCost, chain_cost, check_cost, plant_cost, wall_limit_s
+from spaceslew.sim.loop import (
+    check_control_period,
+    check_sampled_stability,
+    closed_loop,
+    control_steps,
+    discretisation,
+    package_versions,
+)
 from spaceslew.sim.plants import PlantSample
 from spaceslew.sim.results import SERIES
 from spaceslew.sim.scenario import DURATION_FACTOR, DURATION_MARGIN_S
@@ -34,14 +43,20 @@ __all__ = ["default_duration", "rigid_time", "run", "slew"]
 
 
 def slew(
-    plant: TwoBodyPlant, controller: TwoBodySlew, target_angle: float, duration: float
+    plant: TwoBodyPlant,
+    controller: TwoBodySlew,
+    target_angle: float,
+    duration: float,
+    allow_unstable: bool = False,
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """Run the closed loop for ``duration`` s; return the series and the coordinates."""
+    """Run the closed loop for ``duration`` s; return the series and the coordinates
+    (a profile unstable at the control period refused unless ``allow_unstable``)."""
     n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in (*SERIES, *EXTRA_SERIES)}
 
     def begin(t0: float, measurement: TwoBodyMeasurement) -> None:
         controller.plan(t0, measurement, target_angle)
+        check_sampled_stability(controller, plant.control_dt, allow_unstable)
 
     def decide(t: float, measurement: TwoBodyMeasurement) -> Actuators:
         command = controller(t, measurement)
@@ -100,13 +115,40 @@ def default_duration(scenario: R2P2Scenario, controller: TwoBodySlew | None = No
 
 
 def run(scenario: R2P2Scenario) -> R2P2Result:
-    """Run one two-body scenario end to end and return its result."""
+    """Run one two-body scenario end to end and return its result.
+
+    Refused before the first step if the control period cannot resolve the manoeuvre or
+    the run is too costly (:mod:`spaceslew.sim.cost`; ``scenario.force`` lifts the
+    wall-time limit), and once planned if the profile is unstable at the control period.
+    """
     controller = scenario.controller()
-    plant = build_plant(scenario)
     duration = scenario.duration or default_duration(scenario, controller)
-    series, coordinates = slew(plant, controller, scenario.angle, duration)
+    check_control_period(scenario.control_dt, rigid_time(scenario, controller))
+    n_steps = control_steps(duration, scenario.control_dt)
+    wall_limit = wall_limit_s(scenario.force)
+    if scenario.plant == "mujoco":
+        check_cost(_chain_cost(scenario, n_steps), wall_limit)  # before a costly build
+    plant = build_plant(scenario)
+    check_cost(plant_cost(plant, n_steps), wall_limit)
+    series, coordinates = slew(
+        plant, controller, scenario.angle, duration, scenario.allow_unstable
+    )
     return R2P2Result(
         series, "qpos", coordinates, _metadata(scenario, plant, controller, duration)
+    )
+
+
+def _chain_cost(scenario: R2P2Scenario, n_steps: int) -> RunCost:
+    """The lower bound of :func:`spaceslew.sim.cost.chain_cost` for B's appendages."""
+    params = scenario.params
+    return chain_cost(
+        n_steps,
+        scenario.control_dt,
+        params.n_appendages_b,
+        scenario.n_segments or R2P2_DEFAULT_N_SEGMENTS,
+        params.appendage_length_b,
+        params.flexural_rigidity_b,
+        params.linear_density_b,
     )
 
 
@@ -131,5 +173,6 @@ def _metadata(
         "max_torque": abs(limits.U_B),
         "total_inertia": controller.inertia * u_b_share,
         "coordinate_joints": list(plant.coordinate_joints),
+        "allow_unstable": scenario.allow_unstable,
         "versions": package_versions(),
     }

@@ -21,7 +21,16 @@ from spaceslew.control.registry import build_controller
 from spaceslew.control.rigid import minimum_time
 from spaceslew.errors import SimulationError
 from spaceslew.reference.modal import ModalModel, build_modal_model
-from spaceslew.sim.loop import closed_loop, control_steps, discretisation, package_versions
+from spaceslew.models.mjcf import DEFAULT_N_SEGMENTS
+from spaceslew.sim.cost import RunCost, chain_cost, check_cost, plant_cost, wall_limit_s
+from spaceslew.sim.loop import (
+    check_control_period,
+    check_sampled_stability,
+    closed_loop,
+    control_steps,
+    discretisation,
+    package_versions,
+)
 from spaceslew.sim.plants import (
     ModalReferencePlant,
     MujocoPlant,
@@ -39,11 +48,14 @@ def slew(
     target: Target,
     duration: float,
     modal_basis: ModalModel | None = None,
+    allow_unstable: bool = False,
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Run the closed loop for ``duration`` s; return the series and coordinates.
 
     ``modal_basis``: the modes in which a controller that ``needs_modal_state`` gets the
     plant's modal coordinates (default: the plant's own spacecraft's modal model).
+    A law whose sampled form is unstable at the plant's control period is refused once
+    planned, unless ``allow_unstable`` (:func:`spaceslew.sim.loop.check_sampled_stability`).
     """
     n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in SERIES}
@@ -78,20 +90,25 @@ def slew(
 
     def begin(t0: float, measurement: Measurement) -> None:
         controller.plan(t0, measurement, target)
+        check_sampled_stability(controller, plant.control_dt, allow_unstable)
 
     return series, closed_loop(plant, n_steps, begin, decide, record, observe)
 
 
-def default_duration(scenario: Scenario) -> float:
-    """s, DURATION_FACTOR * t_rigid + DURATION_MARGIN_S (long enough to show settling)."""
+def rigid_time(scenario: Scenario) -> float:
+    """s, t_rigid of eq (10) for the scenario's initial error on its design spacecraft."""
     design = scenario.design_params
-    t_rigid = minimum_time(
+    return minimum_time(
         scenario.initial_error,
         scenario.initial_error_rate,
         design.total_inertia,
         design.max_torque,
     )
-    return DURATION_FACTOR * t_rigid + DURATION_MARGIN_S
+
+
+def default_duration(scenario: Scenario) -> float:
+    """s, DURATION_FACTOR * t_rigid + DURATION_MARGIN_S (long enough to show settling)."""
+    return DURATION_FACTOR * rigid_time(scenario) + DURATION_MARGIN_S
 
 
 def build_plant(scenario: Scenario, target: Target) -> Plant:
@@ -110,22 +127,64 @@ def build_plant(scenario: Scenario, target: Target) -> Plant:
 
 
 def run(scenario: Scenario) -> SlewResult:
-    """Run one scenario end to end and return its result."""
+    """Run one scenario end to end and return its result.
+
+    Raises:
+        ParameterError: before the first step, if the run would take more physics steps
+            or (estimated, unless ``scenario.force``) wall time than
+            :mod:`spaceslew.sim.cost` allows, if the control period cannot resolve the
+            manoeuvre, or if the sampled law is unstable at it (unless
+            ``scenario.allow_unstable``).
+    """
+    duration, n_steps = check_before_build(scenario)
     target = Target(acceleration=scenario.target_acceleration)
     controller = build_controller(
         scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
     )
     plant = build_plant(scenario, target)
-    duration = scenario.duration or default_duration(scenario)
+    check_cost(plant_cost(plant, n_steps), wall_limit_s(scenario.force))
     basis = None
     if controller.needs_modal_state:
         basis = build_modal_model(scenario.design_params)  # the design model's modes
-    series, coordinates = slew(plant, controller, target, duration, basis)
+    series, coordinates = slew(
+        plant, controller, target, duration, basis, allow_unstable=scenario.allow_unstable
+    )
     return SlewResult(
         series,
         plant.coordinate_name,
         coordinates,
         _metadata(scenario, plant, controller, duration),
+    )
+
+
+def check_before_build(scenario: Scenario) -> tuple[float, int]:
+    """(duration s, control steps) of ``scenario``, checked before anything is built:
+    the control period against the manoeuvre, the control-step cap, and for MuJoCo the
+    cost bound of :func:`spaceslew.sim.cost.chain_cost` (a fine model takes minutes to
+    build).
+
+    Raises:
+        ParameterError: naming the rule the scenario breaks.
+    """
+    duration = scenario.duration or default_duration(scenario)
+    check_control_period(scenario.control_dt, rigid_time(scenario))
+    n_steps = control_steps(duration, scenario.control_dt)
+    if scenario.plant == "mujoco":
+        check_cost(_chain_cost(scenario, n_steps), wall_limit_s(scenario.force))
+    return duration, n_steps
+
+
+def _chain_cost(scenario: Scenario, n_steps: int) -> RunCost:
+    """The lower bound of :func:`spaceslew.sim.cost.chain_cost` for the MuJoCo plant."""
+    craft = scenario.spacecraft
+    return chain_cost(
+        n_steps,
+        scenario.control_dt,
+        craft.n_appendages,
+        scenario.n_segments or DEFAULT_N_SEGMENTS,
+        craft.appendage_length,
+        craft.flexural_rigidity,
+        craft.linear_density,
     )
 
 
@@ -140,6 +199,7 @@ def _metadata(
         "design_spacecraft": scenario.design_params.to_dict(),
         **discretisation(plant, duration),
         "modal_method": scenario.modal_method if plant.name == "modal" else None,
+        "allow_unstable": scenario.allow_unstable,
         "target": {"angle": 0.0, "rate": 0.0, "acceleration": scenario.target_acceleration},
         "initial": {"error": scenario.initial_error, "error_rate": scenario.initial_error_rate},
         "max_torque": scenario.design_params.max_torque,
