@@ -87,6 +87,9 @@ def test_default_entries_are_the_issues_laws():
         "lqr-modal",
         "zv",
         "zvd",
+        "time-optimal",
+        "robust-time-optimal",
+        "tracked-time-optimal",
     ]
 
 

@@ -12,13 +12,23 @@ name               what it is                                                  s
 ``zv`` ``zvd``     rigid bang-bang convolved with an input shaper, open loop   none
 ``ei``
 ``smooth-zv`` ...  the smooth law's command passed through that shaper         hub only
+``time-optimal``   time-optimal rest-to-rest bang-bang of the first ``n_modes``  none
+                   flexible modes (:mod:`~spaceslew.control.time_optimal`),
+                   open loop; ``n_modes = 0``: the rigid bang-bang profile
+``robust-time-``   the same with zero slope at each mode (frequency errors)     none
+``optimal``
+``tracked-time-``  robust time-optimal feedforward + PD on the design model's    hub only
+``optimal``        predicted hub motion (:mod:`~spaceslew.control.tracked`)
 =================  ==========================================================  =========
 
 The shapers are designed on the design spacecraft's modal model (undamped): settings
 ``n_modes`` (flexible modes cancelled, convolved; default 1, the first), ``zeta`` (design
 damping ratio, default 0) and, for EI, ``tolerance`` (vibration tolerance V). The LQR
 (:class:`~spaceslew.control.lqr.TerminalLQRModal`) is the one law that reads privileged
-modal coordinates; it says so with ``needs_modal_state``.
+modal coordinates; it says so with ``needs_modal_state``. The time-optimal laws take
+``n_modes`` (default 1; >= 0, robust >= 1), designed on the design spacecraft's modal
+model; ``tracked-time-optimal`` takes the settings of
+:class:`~spaceslew.control.tracked.TrackedTimeOptimal` (defaults there).
 """
 
 from __future__ import annotations
@@ -38,6 +48,8 @@ from spaceslew.control.shaping import (
     first_mode_shaper,
 )
 from spaceslew.control.smooth import SmoothSlew
+from spaceslew.control.time_optimal import TimeOptimalBangBang
+from spaceslew.control.tracked import TRACKED_SETTINGS, TrackedTimeOptimal
 from spaceslew.errors import ParameterError, require_int
 from spaceslew.params import SpacecraftParams
 from spaceslew.reference.modal import build_modal_model
@@ -123,11 +135,33 @@ def _shaped_smooth(kind: str) -> Builder:
     return build
 
 
+def _time_optimal(robust: bool) -> Builder:
+    def build(
+        design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+    ) -> Controller:
+        n_modes = require_int("n_modes", settings.get("n_modes", 1), minimum=int(robust))
+        omega = build_modal_model(design, n_modes=max(2, 1 + n_modes)).omega[1 : 1 + n_modes]
+        return TimeOptimalBangBang(
+            design.total_inertia, design.max_torque, omega, robust, control_step=control_dt
+        )
+
+    return build
+
+
+def _tracked(
+    design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+) -> Controller:
+    return TrackedTimeOptimal(build_modal_model(design), **settings, control_step=control_dt)
+
+
 #: Every law by name.
 LAWS: Mapping[str, Law] = {
     "bang-bang": Law(_bang_bang, frozenset()),
     "smooth": Law(_smooth, SMOOTH_SETTINGS),
     "lqr-modal": Law(_lqr, LQR_SETTINGS),
+    "time-optimal": Law(_time_optimal(robust=False), frozenset({"n_modes"})),
+    "robust-time-optimal": Law(_time_optimal(robust=True), frozenset({"n_modes"})),
+    "tracked-time-optimal": Law(_tracked, TRACKED_SETTINGS),
     **{kind: Law(_shaped_bang_bang(kind), shaper_keys(kind)) for kind in KINDS},
     **{
         f"smooth-{kind}": Law(_shaped_smooth(kind), SMOOTH_SETTINGS | shaper_keys(kind))

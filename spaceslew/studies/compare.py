@@ -1,8 +1,9 @@
 """The laws side by side: the same spacecraft, slew and plant for every law.
 
 :func:`compare` runs the entries of :data:`DEFAULT_ENTRIES` (bang-bang, the smooth law
-with the paper's Fig 3 and Fig 4 settings and with tuned settings, the terminal LQR, and
-the ZV and ZVD shaped bang-bang) from one base :class:`~spaceslew.sim.scenario.Scenario`
+with the paper's Fig 3 and Fig 4 settings and with tuned settings, the terminal LQR, the
+ZV and ZVD shaped bang-bang, the open-loop time-optimal and robust time-optimal profiles
+and the closed-loop tracked time-optimal law) from one base :class:`~spaceslew.sim.scenario.Scenario`
 and tabulates, for each, the settle time and its ratio to the rigid-body minimum time
 ``t_rigid`` (eq 10), the residual elastic energy (at the settle time) and its ratio to
 bang-bang's, the peak torque and the torque sign changes (metrics of
@@ -42,6 +43,10 @@ GOAL_ENERGY_RATIO = 1e-3
 #: 9e-4 J (measured, modal plant, 15 deg): the hub rate then never stays within the
 #: settling tolerance, so the shapers are designed on the first two flexible modes.
 SHAPER_MODES = 2
+#: Flexible modes the compared time-optimal profiles cancel: two are not enough, the
+#: time-optimal profile of two modes leaves mode 3 (11 Hz) with a hub rate of 0.056 deg/s
+#: (0.079 robust), above the settling tolerance; three modes cost 4e-4 t_rigid more.
+TIME_OPTIMAL_MODES = 3
 #: The tuned smooth law used when no settings file is given: the winner of
 #: ``spaceslew tune`` with its defaults (15 deg, default spacecraft, modal plant, 1 kHz,
 #: residual energy <= 1e-3 x bang-bang's; 128 Sobol points + 2 x 60 Nelder-Mead
@@ -81,6 +86,9 @@ def default_entries(tuned: Mapping[str, Any] | None = None) -> list[Entry]:
         Entry("lqr-modal", "lqr-modal"),
         Entry("zv", "zv", shaped),
         Entry("zvd", "zvd", shaped),
+        Entry("time-optimal", "time-optimal", {"n_modes": TIME_OPTIMAL_MODES}),
+        Entry("robust-time-optimal", "robust-time-optimal", {"n_modes": TIME_OPTIMAL_MODES}),
+        Entry("tracked-time-optimal", "tracked-time-optimal"),
     ]
 
 
