@@ -1,4 +1,6 @@
-"""``spaceslew figures``: the paper's figures on the default (or a given) spacecraft.
+"""``spaceslew figures``: the paper's figures on the default (or a given) spacecraft, and
+the limits study's sensitivity and Pareto figures (``--only sensitivity pareto``; modal
+plant, a few minutes on 2 cores).
 
 Writes ``fig2.png`` ... into ``--out``, each figure's runs beside it (``fig3/result.npz``,
 ``summary.json``, ``replay.rrd``) and ``report.md`` with the metrics of every run. A
@@ -49,11 +51,12 @@ def register(subparsers: Any) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.viz.figures import FigureOptions, figure_spec, make_figures
+    from spaceslew.studies.figures import CATALOGUE
+    from spaceslew.viz.figures import FigureOptions, make_figures
 
     names = args.only
     for name in names or []:
-        figure_spec(name)  # unknown names fail before anything runs
+        CATALOGUE.spec(name)  # unknown names fail before anything runs
     options = FigureOptions(
         plant=args.plant,
         quick=args.quick,
@@ -61,7 +64,7 @@ def run_command(args: argparse.Namespace) -> int:
         n_segments=args.n_segments,
         replays=not args.no_replay,
     )
-    report = make_figures(args.out, options, names, progress=not args.quiet)
+    report = make_figures(args.out, options, names, not args.quiet, CATALOGUE)
     for path in [*report.pngs, report.report]:
         print(path)
     return 0

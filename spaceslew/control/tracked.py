@@ -101,15 +101,15 @@ def predicted_hub_motion(
 
 def shaped_profile(profile: BangBangProfile, shaper: Shaper) -> BangBangProfile:
     """``profile`` convolved with ``shaper``: each step ``a_j`` at ``t_j`` becomes steps
-    ``a_j A_i`` at ``t_j + s_i`` (equal times merged). Still within ``+-u0`` (``A_i > 0``,
-    sum 1) and rest to rest; its phasor is the product of both (zeros of both)."""
+    ``a_j A_i`` at ``t_j + s_i``. Still within ``+-u0`` (``A_i > 0``, sum 1) and rest to
+    rest; its phasor is the product of both (the zeros of both)."""
     times = np.add.outer(profile.switch_times, shaper.times).ravel()
     steps = np.multiply.outer(profile.amplitudes, shaper.amplitudes).ravel()
-    merged, index = np.unique(np.round(times, 12), return_inverse=True)
+    order = np.argsort(times, kind="stable")
     return replace(
         profile,
-        switch_times=tuple(merged.tolist()),
-        amplitudes=tuple(np.bincount(index, weights=steps).tolist()),
+        switch_times=tuple(times[order].tolist()),
+        amplitudes=tuple(steps[order].tolist()),
     )
 
 

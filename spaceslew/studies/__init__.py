@@ -1,5 +1,5 @@
 """Studies of many runs: the parallel runner, the law comparison, the tuner, the robustness
-study and the MuJoCo-versus-modal cross-validation.
+study, the MuJoCo-versus-modal cross-validation, the limits study and the study figures.
 """
 
 from spaceslew._exports import lazy_exports
@@ -10,6 +10,7 @@ _EXPORTS = {
     "tune": "spaceslew.studies.tune",
     "study": "spaceslew.studies.robustness",
     "validate": "spaceslew.studies.validate",
+    "limits": "spaceslew.studies.limits",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -7,6 +7,8 @@ from spaceslew._exports import lazy_exports
 
 _EXPORTS = {
     "plot_overview": "spaceslew.viz.plots",
+    "plot_sensitivity": "spaceslew.viz.limits_plots",
+    "plot_pareto": "spaceslew.viz.limits_plots",
     "plot_control": "spaceslew.viz.plots",
     "plot_phase_plane": "spaceslew.viz.plots",
     "write_replay": "spaceslew.viz.replay",

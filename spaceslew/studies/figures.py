@@ -1,0 +1,81 @@
+"""Every figure ``spaceslew figures`` makes: the catalogue of :mod:`spaceslew.viz.figures`
+plus the figures drawn from studies (the limits study's sensitivity and Pareto figures).
+
+The study figures have no runs of their own in the catalogue's sense: their draw function
+runs the limits study (:func:`spaceslew.studies.limits.limits`, modal plant only, all
+runs in parallel; coarser with ``quick``) once per options and draws from its document.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from functools import lru_cache
+from typing import TYPE_CHECKING, Any
+
+from spaceslew.sim.results import SlewResult
+from spaceslew.sim.scenario import Scenario, rest_to_rest
+from spaceslew.studies.limits import limits, sweep_errors
+from spaceslew.viz import figures as viz_figures
+from spaceslew.viz.figure_spec import QUICK_CONTROL_DT, FigureOptions, FigureSpec
+from spaceslew.viz.limits_plots import plot_pareto, plot_sensitivity
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["CATALOGUE", "LIMITS_FIGURES"]
+
+#: deg, the slew of the study figures (that of the paper's Figs 3 and 4).
+LIMITS_ANGLE_DEG = 15.0
+#: %, the frequency-error sweep of the figures: (max, step), and with ``quick``.
+SWEEP_PCT = (30.0, 2.5)
+QUICK_SWEEP_PCT = (30.0, 10.0)
+
+
+@lru_cache(maxsize=4)
+def limits_document(options: FigureOptions) -> dict[str, Any]:
+    """The limits study for these options (modal plant), computed once per options."""
+    base = rest_to_rest(LIMITS_ANGLE_DEG, spacecraft=options.spacecraft)
+    sweep = SWEEP_PCT
+    if options.quick:
+        base, sweep = base.with_(control_dt=QUICK_CONTROL_DT), QUICK_SWEEP_PCT
+    study = limits(base, errors_pct=sweep_errors(*sweep), plants=("modal",), progress=False)
+    return study.as_dict()
+
+
+def _no_runs(options: FigureOptions) -> dict[str, Scenario]:
+    return {}
+
+
+def _draw_sensitivity(results: Mapping[str, SlewResult], options: FigureOptions) -> Figure:
+    return plot_sensitivity(limits_document(options))
+
+
+def _draw_pareto(results: Mapping[str, SlewResult], options: FigureOptions) -> Figure:
+    return plot_pareto(limits_document(options))
+
+
+#: The limits study's figures.
+LIMITS_FIGURES: tuple[FigureSpec, ...] = (
+    FigureSpec(
+        "sensitivity",
+        f"{LIMITS_ANGLE_DEG:g} deg rest-to-rest on the modal plant: every law's residual "
+        "elastic energy over the rigid bang-bang's against the flexible-frequency error "
+        "(-30 .. +30 %); `spaceslew limits`",
+        _no_runs,
+        _draw_sensitivity,
+    ),
+    FigureSpec(
+        "pareto",
+        f"{LIMITS_ANGLE_DEG:g} deg rest-to-rest on the modal plant: settle time / t_rigid "
+        "against robustness width (band of frequency error below 5 % of bang-bang's "
+        "residual energy); `spaceslew limits`",
+        _no_runs,
+        _draw_pareto,
+    ),
+)
+
+#: Every figure of ``spaceslew figures``.
+CATALOGUE = viz_figures.FigureCatalogue.of(
+    [*viz_figures.CATALOGUE.figures.values(), *LIMITS_FIGURES],
+    viz_figures.CATALOGUE.overlays,
+)

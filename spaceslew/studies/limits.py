@@ -1,0 +1,283 @@
+"""The physical limit and every law against it: ``spaceslew limits``.
+
+For one spacecraft and rest-to-rest slew, every law of :func:`limit_entries` (the rigid
+minimum time, the time-optimal profiles of 1, 2 and 3 flexible modes, the robust
+time-optimal one, the ZV, ZVD and EI shaped bang-bang, the terminal LQR, the paper's
+smooth law with the Fig 3, Fig 4 and tuned settings, and the tracked time-optimal law) is
+run on the modal AND the MuJoCo plant, and on modal plants whose flexible frequencies are
+off by ``x`` (:func:`detuned`: EI scaled by ``(1 + x)^2``, which scales every flexible
+frequency by exactly ``1 + x`` and leaves the mode shapes and modal gains unchanged, since
+the stiffness matrix is proportional to EI and the hub has none). Per law:
+
+* ``design_time``: s, the planned manoeuvre's duration for the laws that plan one (the
+  open-loop profiles, the tracked law), else None; and its ratio to ``t_rigid`` (eq 10).
+* per plant: the settle time (:data:`~spaceslew.sim.results.SETTLE_RULE`) and its ratio
+  to ``t_rigid``, and the residual elastic energy: at the settle time, or at the end of
+  the run if the hub never settles (then ``settled`` is false), with its ratio to the
+  rigid bang-bang profile's on the same plant (the ``rigid`` row: :data:`REFERENCE`).
+* ``width_pct``: the robustness width, the band ``[lower, upper]`` (%) of frequency error
+  about 0 in which the residual energy on the detuned modal plant stays below
+  :data:`THRESHOLD` (5 %) of the rigid bang-bang's on the nominal modal plant; crossings
+  interpolated linearly in ``sqrt(energy)`` between the sweep's points, clipped at the
+  sweep's ends.
+
+The runs go through :func:`spaceslew.studies.parallel.run_parallel` (one call for all of
+them) on the scenarios of :func:`spaceslew.studies.compare.scenarios_for`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from spaceslew.control.base import Measurement, Target
+from spaceslew.control.registry import build_controller
+from spaceslew.errors import ParameterError
+from spaceslew.params import SpacecraftParams
+from spaceslew.sim.results import SETTLE_RULE, format_metric
+from spaceslew.sim.scenario import Scenario
+from spaceslew.studies.compare import SHAPER_MODES, TIME_OPTIMAL_MODES, Entry, default_entries
+from spaceslew.studies.parallel import run_parallel, simulate_metrics
+
+#: The row whose residual energy is the reference: the rigid bang-bang profile (open loop).
+REFERENCE = "rigid"
+#: Residual energy that bounds the robustness width, relative to the reference's.
+THRESHOLD = 0.05
+#: %, the sensitivity sweep: frequency errors from -MAX to +MAX in steps of STEP.
+DEFAULT_MAX_ERROR_PCT = 30.0
+DEFAULT_STEP_PCT = 2.5
+PLANTS = ("modal", "mujoco")
+
+
+def limit_entries(tuned: Mapping[str, Any] | None = None) -> list[Entry]:
+    """The rows, the reference first: rigid, time-optimal 1-3, robust, ZV, ZVD, EI, LQR,
+    smooth (Fig 3, Fig 4, tuned) and the tracked time-optimal law."""
+    compared = {e.label: e for e in default_entries(tuned)}
+    rows = [Entry(REFERENCE, "time-optimal", {"n_modes": 0})]
+    rows += [Entry(f"time-optimal-{n}", "time-optimal", {"n_modes": n}) for n in (1, 2, 3)]
+    rows.append(compared["robust-time-optimal"])
+    rows += [compared["zv"], compared["zvd"], Entry("ei", "ei", {"n_modes": SHAPER_MODES})]
+    labels = ("lqr-modal", "smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal")
+    return rows + [compared[label] for label in labels]
+
+
+def detuned(spacecraft: SpacecraftParams, frequency_error: float) -> SpacecraftParams:
+    """``spacecraft`` with every flexible frequency times ``1 + frequency_error``."""
+    if not frequency_error > -1.0:
+        raise ParameterError(f"frequency_error must be > -1 (relative), got {frequency_error!r}")
+    rigidity = spacecraft.flexural_rigidity * (1.0 + frequency_error) ** 2
+    return replace(spacecraft, flexural_rigidity=rigidity)
+
+
+def sweep_errors(max_error_pct: float, step_pct: float) -> list[float]:
+    """%, ``-max .. +max`` in ``step`` (0 included; ``max`` a multiple of ``step``)."""
+    if not 0.0 < step_pct <= max_error_pct < 100.0:
+        raise ParameterError(
+            f"need 0 < step <= max error < 100 %, got step {step_pct!r} %, max {max_error_pct!r} %"
+        )
+    n = int(round(max_error_pct / step_pct))
+    if not math.isclose(n * step_pct, max_error_pct):
+        raise ParameterError(f"max error {max_error_pct} % is not a multiple of {step_pct} %")
+    return [k * step_pct for k in range(-n, n + 1)]
+
+
+def residual_energy(metrics: Mapping[str, Any]) -> float:
+    """J, the elastic energy at the settle time, or at the end if never settled."""
+    settled = metrics["residual_elastic_energy"]
+    return float(metrics["final_elastic_energy"] if settled is None else settled)
+
+
+def design_time(entry: Entry, base: Scenario) -> float | None:
+    """s, the manoeuvre the law plans for ``base``'s slew (None: no planned duration)."""
+    law = build_controller(entry.law, base.design_params, entry.settings, base.control_dt)
+    if not hasattr(law, "manoeuvre_time"):
+        return None
+    law.plan(0.0, Measurement(base.initial_error, base.initial_error_rate), Target())
+    return float(law.manoeuvre_time)
+
+
+def width(errors_pct: Sequence[float], ratios: Sequence[float], threshold: float) -> list[float]:
+    """%, ``[lower, upper]``: where ``ratios`` (at ``errors_pct``, 0 included) first reach
+    ``threshold`` on each side of 0, interpolated linearly in the amplitude ``sqrt(ratio)``
+    (linear in the error near a simple zero); ``[0, 0]`` if reached at 0."""
+    x, r = np.asarray(errors_pct, dtype=float), np.sqrt(np.asarray(ratios, dtype=float))
+    threshold = math.sqrt(threshold)
+    centre = int(np.flatnonzero(x == 0.0)[0])
+    if r[centre] >= threshold:
+        return [0.0, 0.0]
+    ends = []
+    for direction in (-1, 1):
+        index = centre
+        while 0 <= index + direction < x.size and r[index + direction] < threshold:
+            index += direction
+        if not 0 <= index + direction < x.size:
+            ends.append(float(x[index]))
+            continue
+        a, b = index, index + direction
+        fraction = (threshold - r[a]) / (r[b] - r[a])
+        ends.append(float(x[a] + fraction * (x[b] - x[a])))
+    return ends
+
+
+@dataclass(frozen=True)
+class LimitsStudy:
+    """The metrics of every run, by row label."""
+
+    base: Scenario
+    entries: list[Entry]
+    design_times: dict[str, float | None]
+    nominal: dict[str, dict[str, Mapping[str, Any]]]  # plant -> label -> metrics
+    errors_pct: list[float]
+    sweep: dict[str, list[Mapping[str, Any]]]  # label -> metrics per error (modal)
+
+    @property
+    def t_rigid(self) -> float:
+        """s, eq (10) on the nominal spacecraft."""
+        return float(self.nominal["modal"][REFERENCE]["t_rigid"])
+
+    def reference_energy(self, plant: str) -> float:
+        """J, the rigid bang-bang profile's residual elastic energy on ``plant``."""
+        return residual_energy(self.nominal[plant][REFERENCE])
+
+    def sensitivity(self, label: str) -> list[float]:
+        """The row's residual energy on the detuned modal plants over the reference's."""
+        reference = self.reference_energy("modal")
+        return [residual_energy(m) / reference for m in self.sweep[label]]
+
+    def row(self, entry: Entry) -> dict[str, Any]:
+        """One row of the table (JSON-ready)."""
+        time = self.design_times[entry.label]
+        document: dict[str, Any] = {
+            "law": entry.label,
+            "registered_law": entry.law,
+            "settings": dict(entry.settings),
+            "design_time": time,
+            "design_time_ratio": None if time is None else time / self.t_rigid,
+        }
+        for plant, runs in self.nominal.items():
+            m = runs[entry.label]
+            settle, energy = m["settle_time"], residual_energy(m)
+            document[plant] = {
+                "settle_time": settle,
+                "settle_time_ratio": None if settle is None else settle / float(m["t_rigid"]),
+                "settled": settle is not None,
+                "residual_energy": energy,
+                "residual_energy_ratio": energy / self.reference_energy(plant),
+            }
+        document["width_pct"] = width(self.errors_pct, self.sensitivity(entry.label), THRESHOLD)
+        return document
+
+    def as_dict(self) -> dict[str, Any]:
+        """The whole study: the table, the sweep, the definitions."""
+        return {
+            "angle_deg": -math.degrees(self.base.initial_error),
+            "spacecraft": self.base.design_params.to_dict(),
+            "t_rigid": self.t_rigid,
+            "reference": REFERENCE,
+            "reference_energy": {plant: self.reference_energy(plant) for plant in self.nominal},
+            "threshold": THRESHOLD,
+            "settle_rule": SETTLE_RULE,
+            "rows": [self.row(e) for e in self.entries],
+            "frequency_errors_pct": list(self.errors_pct),
+            "sensitivity": {e.label: self.sensitivity(e.label) for e in self.entries},
+        }
+
+
+def limits(
+    base: Scenario,
+    entries: Sequence[Entry] | None = None,
+    errors_pct: Sequence[float] | None = None,
+    plants: Sequence[str] = PLANTS,
+    workers: int | None = None,
+    progress: bool = True,
+) -> LimitsStudy:
+    """Run every entry on each of ``plants`` and on the detuned modal plants.
+
+    ``base`` gives the spacecraft (the design of every law), the slew and the
+    discretisation; its plant is ignored. ``errors_pct`` must contain 0 (default
+    :func:`sweep_errors` of the defaults); ``plants`` must contain ``"modal"``.
+    """
+    entries = list(entries or limit_entries())
+    if not entries or entries[0].label != REFERENCE:
+        raise ParameterError(f"the first entry must be {REFERENCE!r} (the energy reference)")
+    errors = list(errors_pct or sweep_errors(DEFAULT_MAX_ERROR_PCT, DEFAULT_STEP_PCT))
+    if 0.0 not in errors or "modal" not in plants:
+        raise ParameterError("the sweep must include 0 % and the plants the modal one")
+    nominal = base.design_params
+    cases = [(plant, 0.0) for plant in plants] + [("modal", x) for x in errors if x != 0.0]
+    jobs = [
+        (case, entry, base.with_(plant=case[0], spacecraft=detuned(nominal, case[1] / 100.0)))
+        for case in cases
+        for entry in entries
+    ]
+    scenarios = [
+        scenario.with_(design=nominal, law=entry.law, settings=dict(entry.settings))
+        for _, entry, scenario in jobs
+    ]
+    metrics = run_parallel(scenarios, simulate_metrics, workers, "limits", progress)
+    by_case: dict[tuple[str, float], dict[str, Mapping[str, Any]]] = {}
+    for (case, entry, _), m in zip(jobs, metrics, strict=True):
+        by_case.setdefault(case, {})[entry.label] = m
+    sweep = {
+        e.label: [by_case[("modal", x)][e.label] for x in errors]
+        for e in entries
+    }
+    return LimitsStudy(
+        base,
+        entries,
+        {e.label: design_time(e, base) for e in entries},
+        {plant: by_case[(plant, 0.0)] for plant in plants},
+        errors,
+        sweep,
+    )
+
+
+# --- the table -------------------------------------------------------------------------------
+
+
+def table_rows(document: Mapping[str, Any]) -> tuple[list[str], list[list[str]]]:
+    """The printed table's header (units in it) and cells, from :meth:`LimitsStudy.as_dict`."""
+    plants = [p for p in PLANTS if p in document["reference_energy"]]
+    head = ["law", "T (s)", "T/t_rigid"]
+    for plant in plants:
+        head += [f"settle {plant} (s)", "/t_rigid", f"E {plant} (J)", "/E_rigid"]
+    head.append("width (%)")
+    body = []
+    for row in document["rows"]:
+        planned = row["design_time"] is not None
+        cells = [row["law"], f"{row['design_time']:.3f}" if planned else "-"]
+        cells.append(f"{row['design_time_ratio']:.4f}" if planned else "-")
+        for plant in plants:
+            p = row[plant]
+            cells += [format_metric(p["settle_time"], "{:.3f}"), format_metric(p["settle_time_ratio"], "{:.3f}")]
+            cells += [f"{p['residual_energy']:.2e}", f"{p['residual_energy_ratio']:.1e}"]
+        lower, upper = row["width_pct"]
+        cells.append(f"{lower:+.1f}/{upper:+.1f}")
+        body.append(cells)
+    return head, body
+
+
+def format_table(document: Mapping[str, Any]) -> str:
+    """An aligned text table and its definitions."""
+    head, body = table_rows(document)
+    widths = [max(len(r[i]) for r in [head, *body]) for i in range(len(head))]
+    lines = []
+    for cells in [head, *body]:
+        padded = [cells[0].ljust(widths[0])]
+        padded += [c.rjust(w) for c, w in zip(cells[1:], widths[1:], strict=True)]
+        lines.append("  ".join(padded))
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    errors = document["frequency_errors_pct"]
+    lines.append(
+        f"t_rigid = {document['t_rigid']:.3f} s (eq 10). T: the planned manoeuvre (open-loop "
+        f"and tracked laws). Settled: {SETTLE_RULE}. E: elastic energy at the settle time "
+        f"(at the end of the run if never settled), E_rigid: the rigid bang-bang profile's. "
+        f"Width: frequency error keeping E below {document['threshold']:g} E_rigid on the "
+        f"modal plant (swept {errors[0]:+g} .. {errors[-1]:+g} %, step "
+        f"{errors[1] - errors[0]:g} %)."
+    )
+    return "\n".join(lines)

@@ -1,0 +1,72 @@
+"""Plots of the limits study (``spaceslew limits``), drawn from its JSON document.
+
+:func:`plot_sensitivity`: each law's residual elastic energy on the modal plant, over the
+rigid bang-bang's, against the flexible-frequency error; :func:`plot_pareto`: settle time
+over t_rigid against robustness width. Both read the document of
+:meth:`spaceslew.studies.limits.LimitsStudy.as_dict` and never simulate.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["plot_pareto", "plot_sensitivity"]
+
+#: Row labels drawn in the sensitivity figure's second panel (the open-loop profiles).
+_OPEN_LOOP = ("time-optimal", "robust-time-optimal", "zv", "zvd", "ei", "rigid")
+
+
+def _is_open_loop(row: Mapping[str, Any]) -> bool:
+    return str(row["registered_law"]) in _OPEN_LOOP
+
+
+def plot_sensitivity(document: Mapping[str, Any]) -> Figure:
+    """Residual energy / rigid bang-bang's against frequency error, open-loop laws left,
+    closed-loop laws right; the 5 % threshold dashed."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5), sharey=True, layout="constrained")
+    errors = document["frequency_errors_pct"]
+    for row in document["rows"]:
+        ax = axes[0] if _is_open_loop(row) else axes[1]
+        ax.semilogy(errors, document["sensitivity"][row["law"]], marker=".", label=row["law"])
+    for ax, title in zip(axes, ("open loop", "closed loop, hub-only except lqr-modal"), strict=True):
+        ax.axhline(document["threshold"], color="k", linestyle="--", linewidth=1)
+        ax.set_xlabel("flexible-frequency error (%)")
+        ax.set_title(title)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("residual elastic energy / rigid bang-bang's (1)")
+    fig.suptitle(
+        f"{document['angle_deg']:g} deg rest-to-rest, modal plant: residual energy against "
+        f"frequency error (dashed: {document['threshold']:g}, the robustness-width threshold)"
+    )
+    return fig
+
+
+def plot_pareto(document: Mapping[str, Any]) -> Figure:
+    """Settle time / t_rigid (modal plant) against the robustness width (upper - lower)."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 6), layout="constrained")
+    for row in document["rows"]:
+        ratio = row["modal"]["settle_time_ratio"]
+        if ratio is None:
+            continue
+        lower, upper = row["width_pct"]
+        marker = "s" if _is_open_loop(row) else "o"
+        ax.scatter(upper - lower, ratio, marker=marker, s=50)
+        ax.annotate(row["law"], (upper - lower, ratio), textcoords="offset points", xytext=(5, 4))
+    ax.axhline(1.0, color="k", linestyle=":", linewidth=1)
+    ax.set_xlabel("robustness width: frequency-error band below 5 % of bang-bang's energy (%)")
+    ax.set_ylabel("settle time / t_rigid, modal plant (1)")
+    ax.set_title(
+        f"{document['angle_deg']:g} deg rest-to-rest: time against robustness "
+        "(squares open loop, circles closed loop; laws that never settle omitted)"
+    )
+    ax.grid(True, alpha=0.3)
+    return fig
