@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from spaceslew.cli import main
-from spaceslew.control.registry import build_controller
 from spaceslew.control.base import Measurement, Target
+from spaceslew.control.registry import build_controller
 from spaceslew.control.time_optimal import rigid_profile, robustness_width
 from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_SPACECRAFT
@@ -122,3 +122,15 @@ def test_bad_sweep_and_entries_are_refused(capsys):
         limits(BASE, [Entry("zv", "zv")], [0.0], progress=False)
     assert main(["limits", "--step", "40", "--max-error", "30"]) == 2
     assert "step" in capsys.readouterr().err
+
+
+def test_figures_are_catalogued_and_drawn_with_units(small_study):
+    from spaceslew.studies.figures import CATALOGUE
+    from spaceslew.viz.figures import figure_names
+    from spaceslew.viz.limits_plots import plot_pareto, plot_sensitivity
+
+    assert CATALOGUE.names() == [*figure_names(), "sensitivity", "pareto"]
+    for fig in (plot_sensitivity(small_study), plot_pareto(small_study)):
+        for ax in fig.axes:
+            for label in (ax.get_xlabel(), ax.get_ylabel()):
+                assert label and label.endswith(")"), label

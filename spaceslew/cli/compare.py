@@ -2,11 +2,11 @@
 
 Rows: bang-bang, the smooth law with the paper's Fig 3 and Fig 4 settings and with tuned
 settings (``--tuned FILE``, written by ``spaceslew tune``; default: the built-in tuned
-settings of spaceslew.studies.compare), the terminal LQR (privileged modal state), and the ZV and
-ZVD shaped bang-bang (two flexible modes), the open-loop time-optimal and robust
-time-optimal profiles (three modes) and the tracked time-optimal law (hub only). Columns: settle time and its ratio to
-t_rigid, residual elastic energy and its ratio to bang-bang's, peak torque, sign changes.
-The runs go in parallel over the machine's cores.
+settings of spaceslew.studies.compare), the terminal LQR (privileged modal state), the ZV
+and ZVD shaped bang-bang (two flexible modes), the open-loop time-optimal and robust
+time-optimal profiles (three modes) and the tracked time-optimal law (hub only).
+Columns: settle time and its ratio to t_rigid, residual elastic energy and its ratio to
+bang-bang's, peak torque, sign changes. The runs go in parallel over the machine's cores.
 """
 
 from __future__ import annotations

@@ -81,7 +81,9 @@ def run_command(args: argparse.Namespace) -> int:
         n_segments=args.n_segments,
         control_dt=args.control_dt,
     )
-    study = limits(base, limit_entries(tuned), errors, workers=args.workers, progress=not args.quiet)
+    study = limits(
+        base, limit_entries(tuned), errors, workers=args.workers, progress=not args.quiet
+    )
     document = study.as_dict()
     if args.out:
         write_json(document, Path(args.out) / RESULT_FILE)

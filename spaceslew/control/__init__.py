@@ -4,9 +4,10 @@ A law sees the hub's rigid-body measurement and the target's motion, nothing els
 (``base``: Measurement, Target, the Controller protocol with its declared capabilities).
 ``rigid`` (minimum time, bang-bang, eqs 6-10), ``smooth`` (the tanh-smoothed law, eqs
 11-22), ``tracking`` (moving and accelerating targets, eqs 23-48), ``intercept`` (the
-exact rigid-body references), the baselines ``lqr`` and ``shaping``, ``time_optimal`` (the
-flexible time-optimal limit), ``tracked`` (its closed-loop, hub-only tracking law), ``multibody`` (the
-two-body actuator limits, eqs 49-57), and ``registry``: every law by name, one table.
+exact rigid-body references), the baselines ``lqr`` and ``shaping``, ``time_optimal``
+(the flexible time-optimal limit), ``tracked`` (its closed-loop, hub-only tracking law),
+``multibody`` (the two-body actuator limits, eqs 49-57), and ``registry``: every law by
+name, one table.
 """
 
 from spaceslew._exports import lazy_exports

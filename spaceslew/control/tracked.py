@@ -170,8 +170,8 @@ class TrackedTimeOptimal(ErrorFeedback):
         omega_c = self.bandwidth * float(omega[1])
         self.kp = self.inertia * omega_c**2  # N*m/rad
         self.kd = 2.0 * self.damping * self.inertia * omega_c  # N*m*s/rad
-        self.control_step = 0.0 if control_step is None else require_positive(
-            "control_step (s)", control_step
+        self.control_step = (
+            0.0 if control_step is None else require_positive("control_step (s)", control_step)
         )
         self.profile: BangBangProfile | None = None
         self._e0 = 0.0
@@ -255,4 +255,3 @@ def _fraction(name: str, value: object, top: float) -> float:
         interval = "(0, 1)" if top == 1.0 else "[0, 1)"
         raise ParameterError(f"{name} must be in {interval}, got {value!r}")
     return x
-

@@ -3,9 +3,9 @@
 :func:`compare` runs the entries of :data:`DEFAULT_ENTRIES` (bang-bang, the smooth law
 with the paper's Fig 3 and Fig 4 settings and with tuned settings, the terminal LQR, the
 ZV and ZVD shaped bang-bang, the open-loop time-optimal and robust time-optimal profiles
-and the closed-loop tracked time-optimal law) from one base :class:`~spaceslew.sim.scenario.Scenario`
-and tabulates, for each, the settle time and its ratio to the rigid-body minimum time
-``t_rigid`` (eq 10), the residual elastic energy (at the settle time) and its ratio to
+and the closed-loop tracked time-optimal law) from one base
+:class:`~spaceslew.sim.scenario.Scenario` and tabulates, for each, the settle time and
+its ratio to the rigid-body minimum time ``t_rigid`` (eq 10), the residual elastic energy (at the settle time) and its ratio to
 bang-bang's, the peak torque and the torque sign changes (metrics of
 :mod:`spaceslew.sim.results`). The project's goal, :data:`GOAL_SETTLE_RATIO` and
 :data:`GOAL_ENERGY_RATIO`, is printed with the table.

@@ -40,7 +40,7 @@ from spaceslew.errors import ParameterError
 from spaceslew.params import SpacecraftParams
 from spaceslew.sim.results import SETTLE_RULE, format_metric
 from spaceslew.sim.scenario import Scenario
-from spaceslew.studies.compare import SHAPER_MODES, TIME_OPTIMAL_MODES, Entry, default_entries
+from spaceslew.studies.compare import SHAPER_MODES, Entry, default_entries
 from spaceslew.studies.parallel import run_parallel, simulate_metrics
 
 #: The row whose residual energy is the reference: the rigid bang-bang profile (open loop).
@@ -222,10 +222,7 @@ def limits(
     by_case: dict[tuple[str, float], dict[str, Mapping[str, Any]]] = {}
     for (case, entry, _), m in zip(jobs, metrics, strict=True):
         by_case.setdefault(case, {})[entry.label] = m
-    sweep = {
-        e.label: [by_case[("modal", x)][e.label] for x in errors]
-        for e in entries
-    }
+    sweep = {e.label: [by_case[("modal", x)][e.label] for x in errors] for e in entries}
     return LimitsStudy(
         base,
         entries,
@@ -253,7 +250,10 @@ def table_rows(document: Mapping[str, Any]) -> tuple[list[str], list[list[str]]]
         cells.append(f"{row['design_time_ratio']:.4f}" if planned else "-")
         for plant in plants:
             p = row[plant]
-            cells += [format_metric(p["settle_time"], "{:.3f}"), format_metric(p["settle_time_ratio"], "{:.3f}")]
+            cells += [
+                format_metric(p["settle_time"], "{:.3f}"),
+                format_metric(p["settle_time_ratio"], "{:.3f}"),
+            ]
             cells += [f"{p['residual_energy']:.2e}", f"{p['residual_energy_ratio']:.1e}"]
         lower, upper = row["width_pct"]
         cells.append(f"{lower:+.1f}/{upper:+.1f}")

@@ -34,13 +34,16 @@ def plot_sensitivity(document: Mapping[str, Any]) -> Figure:
     for row in document["rows"]:
         ax = axes[0] if _is_open_loop(row) else axes[1]
         ax.semilogy(errors, document["sensitivity"][row["law"]], marker=".", label=row["law"])
-    for ax, title in zip(axes, ("open loop", "closed loop, hub-only except lqr-modal"), strict=True):
+    for ax, title in zip(
+        axes, ("open loop", "closed loop, hub-only except lqr-modal"), strict=True
+    ):
         ax.axhline(document["threshold"], color="k", linestyle="--", linewidth=1)
         ax.set_xlabel("flexible-frequency error (%)")
         ax.set_title(title)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
-    axes[0].set_ylabel("residual elastic energy / rigid bang-bang's (1)")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+        ax.set_ylabel("residual elastic energy / rigid bang-bang's (1)")
     fig.suptitle(
         f"{document['angle_deg']:g} deg rest-to-rest, modal plant: residual energy against "
         f"frequency error (dashed: {document['threshold']:g}, the robustness-width threshold)"
