@@ -7,8 +7,8 @@ and the closed-loop tracked time-optimal law) from one base
 :class:`~spaceslew.sim.scenario.Scenario` and tabulates, for each, the settle time and
 its ratio to the rigid-body minimum time ``t_rigid`` (eq 10), the residual elastic energy
 (at the settle time) and its ratio to bang-bang's, the peak torque and the torque sign
-changes (metrics of :mod:`spaceslew.sim.results`). The project's goal, :data:`GOAL_SETTLE_RATIO` and
-:data:`GOAL_ENERGY_RATIO`, is printed with the table.
+changes (metrics of :mod:`spaceslew.sim.results`). The project's goal,
+:data:`GOAL_SETTLE_RATIO` and :data:`GOAL_ENERGY_RATIO`, is printed with the table.
 
 The runs go over the machine's cores through :func:`spaceslew.studies.parallel.run_parallel`.
 
