@@ -130,7 +130,9 @@ def test_figures_are_catalogued_and_drawn_with_units(small_study):
     from spaceslew.viz.limits_plots import plot_pareto, plot_sensitivity
 
     assert CATALOGUE.names() == [*figure_names(), "sensitivity", "pareto"]
+    import matplotlib.pyplot as plt
+
     for fig in (plot_sensitivity(small_study), plot_pareto(small_study)):
-        for ax in fig.axes:
-            for label in (ax.get_xlabel(), ax.get_ylabel()):
-                assert label and label.endswith(")"), label
+        labels = [label for ax in fig.axes for label in (ax.get_xlabel(), ax.get_ylabel())]
+        plt.close(fig)
+        assert all(label and label.endswith(")") for label in labels), labels

@@ -68,7 +68,7 @@ def plot_pareto(document: Mapping[str, Any]) -> Figure:
     ax.set_xlabel("robustness width: frequency-error band below 5 % of bang-bang's energy (%)")
     ax.set_ylabel("settle time / t_rigid, modal plant (1)")
     ax.set_title(
-        f"{document['angle_deg']:g} deg rest-to-rest: time against robustness "
+        f"{document['angle_deg']:g} deg rest-to-rest: time against robustness\n"
         "(squares open loop, circles closed loop; laws that never settle omitted)"
     )
     ax.grid(True, alpha=0.3)
