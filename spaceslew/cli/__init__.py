@@ -38,6 +38,7 @@ SUBCOMMANDS = (
     "compare",
     "tune",
     "robustness",
+    "limits",
 )
 
 
