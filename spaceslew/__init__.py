@@ -1,6 +1,6 @@
 """spaceslew: near-minimum-time, closed-loop slewing of flexible spacecraft.
 
-After Thompson, Junkins and Vadali, "Near-Minimum Time, Closed-Loop Slewing of Flexible
+After Byers, Vadali and Junkins, "Near-Minimum Time, Closed-Loop Slewing of Flexible
 Spacecraft", J. Guidance, Control, and Dynamics 13(1), 1990.
 """
 

@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import dataclasses
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
+
+import tomli_w
 
 from spaceslew.errors import ParameterError, require_int, require_positive
 
@@ -23,6 +26,8 @@ class _TomlParams:
     """Mixin: validated construction from / serialisation to one TOML table."""
 
     TOML_TABLE: ClassVar[str]
+    #: Each field's SI unit as reports write it ("" for a count).
+    UNITS: ClassVar[Mapping[str, str]]
     #: Fields that may be zero (all others must be strictly positive).
     NON_NEGATIVE: ClassVar[frozenset[str]] = frozenset()
     INTEGER: ClassVar[frozenset[str]] = frozenset()
@@ -75,10 +80,12 @@ class _TomlParams:
         return dataclasses.asdict(self)  # type: ignore[call-overload, no-any-return]
 
     def to_toml(self) -> str:
-        """The TOML text of this object (``repr`` of a float round-trips exactly)."""
-        lines = [f"[{self.TOML_TABLE}]"]
-        lines += [f"{key} = {value!r}" for key, value in self.to_dict().items()]
-        return "\n".join(lines) + "\n"
+        """The TOML text of this object (tomli-w writes floats exactly: they round-trip)."""
+        return tomli_w.dumps({self.TOML_TABLE: self.to_dict()})
+
+    def unit_rows(self) -> list[tuple[str, float | int, str]]:
+        """``(field, value, unit)`` for every field, in declaration order (for reports)."""
+        return [(key, value, self.UNITS[key]) for key, value in self.to_dict().items()]
 
     def save_toml(self, path: str | Path) -> None:
         Path(path).write_text(self.to_toml(), encoding="utf-8")
@@ -104,6 +111,16 @@ class SpacecraftParams(_TomlParams):
     """
 
     TOML_TABLE: ClassVar[str] = "spacecraft"
+    UNITS: ClassVar[Mapping[str, str]] = {
+        "hub_inertia": "kg·m²",
+        "hub_radius": "m",
+        "appendage_length": "m",
+        "linear_density": "kg/m",
+        "flexural_rigidity": "N·m²",
+        "max_torque": "N·m",
+        "tip_mass": "kg",
+        "n_appendages": "",
+    }
     NON_NEGATIVE: ClassVar[frozenset[str]] = frozenset({"tip_mass"})
     INTEGER: ClassVar[frozenset[str]] = frozenset({"n_appendages"})
 
@@ -164,6 +181,22 @@ class R2P2Params(_TomlParams):
     """
 
     TOML_TABLE: ClassVar[str] = "r2p2"
+    UNITS: ClassVar[Mapping[str, str]] = {
+        "mass_a": "kg",
+        "inertia_a": "kg·m²",
+        "arm_a": "m",
+        "core_mass_b": "kg",
+        "core_inertia_b": "kg·m²",
+        "arm_b": "m",
+        "core_radius_b": "m",
+        "appendage_length_b": "m",
+        "linear_density_b": "kg/m",
+        "flexural_rigidity_b": "N·m²",
+        "max_torque_a": "N·m",
+        "max_torque_b": "N·m",
+        "max_force_y": "N",
+        "n_appendages_b": "",
+    }
     INTEGER: ClassVar[frozenset[str]] = frozenset({"n_appendages_b"})
 
     mass_a: float = 200.0

@@ -20,6 +20,33 @@ def test_modes_json_lists_inertia_and_frequencies(capsys):
     assert doc["total_inertia"] == pytest.approx(30.666666666666668)
     assert doc["modal_hz"][0] == 0.0 and len(doc["modal_hz"]) == 4
     assert len(doc["mujoco_hz"]) == 4 and doc["n_segments"] == 5
+    # the first mode is calibrated; the higher ones converge from above (O(1/N^2))
+    assert doc["mujoco_hz"][1] == pytest.approx(doc["modal_hz"][1], rel=1e-6)
+    assert doc["mujoco_hz"][2] > doc["modal_hz"][2]
+
+
+def test_modes_json_always_has_mujoco_frequencies_at_the_default_segments(capsys):
+    from spaceslew.models.segments import DEFAULT_N_SEGMENTS
+
+    status, out, _ = run_cli(capsys, "modes", "--json", "--n-modes", "3")
+    doc = json.loads(out)
+    assert status == 0 and doc["n_segments"] == DEFAULT_N_SEGMENTS
+    assert len(doc["mujoco_hz"]) == len(doc["modal_hz"]) == 3
+
+
+def test_slew_table_gives_every_metric_a_unit_and_never_for_an_unsettled_run(capsys):
+    """A 1 s run of a 15 deg slew (t_rigid 2.5 s) cannot have settled."""
+    from spaceslew.cli.summary import METRIC_UNITS
+
+    status, out, _ = run_cli(capsys, "slew", "--plant", "modal", "--duration", "1", "--quiet")
+    assert status == 0
+    head, _, _, *rows = out.strip().splitlines()
+    assert "modal plant" in head and "segments" not in head  # no segments on the modal plant
+    table = {line.split()[0]: line.split()[1:] for line in rows}
+    assert table["settle_time"] == ["never", "s"]
+    assert table["residual_elastic_energy"] == ["never", "J"]
+    assert table["peak_torque"][1] == "N·m" and table["final_error_deg"][1] == "deg"
+    assert set(table) <= set(METRIC_UNITS)
 
 
 def test_slew_json_summary_and_out_dir(capsys, tmp_path):
@@ -75,7 +102,7 @@ def run_cli_status(capsys, *argv):
         (["slew", "--angle", "10", "--initial-error", "5"], "not both"),
         (["slew", "--law", "warp-drive"], "available laws"),
         (["slew", "--law", "bang-bang", "--T1", "0.3"], "smooth laws only"),
-        (["slew", "--control-dt", "-1"], "control_dt"),
+        (["slew", "--control-dt", "-1"], "control-dt"),
         (["slew", "--n-segments", "0"], "integer >= 1"),
         (["slew", "--angle", "nan"], "finite"),
         (["slew", "--rerun"], "--out"),
@@ -91,6 +118,23 @@ def run_cli_status(capsys, *argv):
         (["tune", "--seed", "-1"], ">= 0"),
         (["robustness", "--laws", "zv", "zv", "--samples", "1"], "more than once"),
         (["r2p2", "--scenario", "sideways"], "invalid choice"),
+        # the same rule in every command: a zero slew, and --n-segments with no MuJoCo plant
+        (["slew", "--angle", "0"], "non-zero"),
+        (["tune", "--angle", "0"], "non-zero"),
+        (["robustness", "--angle", "0"], "non-zero"),
+        (["r2p2", "--scenario", "synchronized", "--angle", "0"], "nothing to do"),
+        (["slew", "--plant", "modal", "--n-segments", "10"], "MuJoCo's segments"),
+        (["compare", "--plant", "modal", "--n-segments", "10"], "MuJoCo's segments"),
+        (["robustness", "--n-segments", "10"], "MuJoCo's segments"),
+        (["tune", "--confirm-plant", "none", "--n-segments", "10"], "MuJoCo's segments"),
+        (
+            ["r2p2", "--scenario", "synchronized", "--plant", "rigid", "--n-segments", "4"],
+            "MuJoCo's segments",
+        ),
+        (
+            ["figures", "--out", "/tmp/x", "--plant", "modal", "--n-segments", "4"],
+            "MuJoCo's segments",
+        ),
     ],
 )
 def test_bad_input_exits_2_with_one_line(capsys, argv, fragment):

@@ -1,10 +1,9 @@
-"""Figures: the exact rigid-body references, the catalogue, `spaceslew figures`, and the
-progress bar it draws."""
+"""Figures: the exact rigid-body references, the catalogue, `spaceslew figures` and its
+report."""
 
 from __future__ import annotations
 
 import argparse
-import io
 import math
 
 import matplotlib
@@ -21,7 +20,6 @@ from spaceslew.control.intercept import RigidIntercept  # noqa: E402
 from spaceslew.control.rigid import rest_to_rest_time  # noqa: E402
 from spaceslew.control.tracking import parabolic_switching_function  # noqa: E402
 from spaceslew.errors import ParameterError  # noqa: E402
-from spaceslew.io.progress import ProgressBar  # noqa: E402
 from spaceslew.params import DEFAULT_SPACECRAFT  # noqa: E402
 from spaceslew.sim.results import load_result  # noqa: E402
 from spaceslew.sim.scenario import rest_to_rest  # noqa: E402
@@ -193,32 +191,3 @@ def test_cli_makes_the_analytic_figures(tmp_path, capsys):
     assert printed == [str(tmp_path / n) for n in ("fig2.png", "fig5.png", "report.md")]
     with pytest.raises(ParameterError, match="unknown figure"):
         _cli(["figures", "--out", str(tmp_path), "--only", "fig1"])
-
-
-# --- progress bar ---------------------------------------------------------------------------
-
-
-def test_progress_bar_counts_to_its_total_one_line_per_step_off_a_terminal():
-    stream = io.StringIO()
-    with ProgressBar(3, "runs", stream=stream) as bar:
-        for step in range(5):
-            bar.advance(f"step {step}")
-    lines = stream.getvalue().splitlines()
-    assert len(lines) == 6 and bar.done == 3
-    assert lines[0].startswith("runs [" + "-" * 24 + "] 0/3")
-    assert lines[-1].startswith("runs [" + "#" * 24 + "] 3/3 step 4")
-
-
-def test_progress_bar_redraws_in_place_on_a_terminal():
-    class Terminal(io.StringIO):
-        def isatty(self) -> bool:
-            return True
-
-    stream = Terminal()
-    with ProgressBar(2, stream=stream) as bar:
-        bar.advance()
-    text = stream.getvalue()
-    assert text.count("\r") == 2 and text.endswith("\n") and text.count("\n") == 1
-    silent = io.StringIO()
-    ProgressBar(2, stream=silent, enabled=False).advance()
-    assert silent.getvalue() == ""

@@ -2,6 +2,10 @@
 
 Each subcommand lives in its own module of this package and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` (args -> exit status).
+Building the parser imports every subcommand module, so each keeps its heavy imports
+(SciPy, MuJoCo, dm_control, Matplotlib, rerun) inside its ``run_command``: ``spaceslew
+--help`` and ``spaceslew COMMAND --help`` then start in about a tenth of a second
+(conventions: :mod:`spaceslew.cli.common`; timings: ``scripts/cli_startup.py``).
 Every :class:`~spaceslew.errors.ParameterError` becomes one line on stderr and exit
 status 2, as do argparse usage errors, unreadable or unwritable files, and inputs beyond
 what the numerics can handle; a diverging simulation exits 1.
@@ -16,8 +20,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
-import numpy as np
-
+import spaceslew
 from spaceslew.errors import ParameterError, SimulationError
 
 #: Subcommand modules, in the order ``spaceslew --help`` lists them.
@@ -44,8 +47,11 @@ class OneLineErrorParser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineErrorParser(
         prog="spaceslew",
-        description="Near-minimum-time, closed-loop slewing of flexible spacecraft.",
+        description="Near-minimum-time, closed-loop slewing of flexible spacecraft "
+        "(Byers, Vadali & Junkins, JGCD 13(1), 1990). `spaceslew COMMAND --help` "
+        "describes each command.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {spaceslew.__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in SUBCOMMANDS:
         importlib.import_module(f"spaceslew.cli.{name}").register(subparsers)
@@ -68,7 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:  # a file that cannot be read or written
         print(f"spaceslew {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+    except (ArithmeticError, ValueError) as exc:  # numpy's LinAlgError is a ValueError
         # Input that passed every check but is still outside what the numerics can do
         # (overflow, a singular design): one line, not a traceback. SPACESLEW_DEBUG=1
         # re-raises for a developer.

@@ -1,16 +1,59 @@
-"""Argument types and options shared by several subcommands."""
+"""Argument types, the options shared by several subcommands, and the help conventions.
+
+Help conventions (every subcommand follows them; ``tests/test_cli_help.py`` checks them):
+
+* every option has a help line that gives its unit and says its default exactly once,
+  written into the help text itself (``(default: %(default)s)`` or words for a computed
+  default); no ``ArgumentDefaultsHelpFormatter``;
+* the description is the module docstring as plain text (:func:`plain`);
+* a subcommand module imports at its top only the standard library, this module and
+  library modules that import no heavy package (no SciPy, MuJoCo, dm_control,
+  Matplotlib, rerun): its work's imports go inside its ``run_command``, so that
+  ``spaceslew --help`` and every ``spaceslew COMMAND --help`` start fast.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import re
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from spaceslew.control.base import DEFAULT_CONTROL_DT
 from spaceslew.errors import ParameterError
+from spaceslew.models.segments import DEFAULT_N_SEGMENTS, MAX_N_SEGMENTS
 from spaceslew.params import SpacecraftParams, load_spacecraft
+
+#: deg, the rest-to-rest slew of the paper's Figs 3 and 4: the commands' default angle.
+DEFAULT_ANGLE_DEG = 15.0
+
+
+# --- help text -------------------------------------------------------------------------------
+
+_ROLE = re.compile(r":[a-z]+:`~?(?:[\w.]+\.)?([^`]+)`")
+
+
+def plain(doc: str | None) -> str:
+    """A docstring as terminal text: reST roles and double backquotes removed."""
+    text = _ROLE.sub(r"\1", doc or "")
+    return text.replace("``", "").strip()
+
+
+def add_command(subparsers: Any, name: str, summary: str, doc: str | None) -> Any:
+    """The parser of subcommand ``name`` (one-line ``summary``, ``doc`` as description)."""
+    return subparsers.add_parser(
+        name,
+        help=summary,
+        description=plain(doc),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+
+
+# --- argument types --------------------------------------------------------------------------
 
 
 def finite_float(text: str) -> float:
@@ -24,16 +67,20 @@ def finite_float(text: str) -> float:
     return value
 
 
+def positive_float(text: str) -> float:
+    """argparse type: a finite float > 0 (periods, durations)."""
+    value = finite_float(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
+
+
 def slew_angle(text: str) -> float:
     """argparse type: a finite, non-zero slew angle in degrees."""
     value = finite_float(text)
     if value == 0.0:
         raise argparse.ArgumentTypeError("expected a non-zero slew angle in degrees, got 0")
     return value
-
-
-#: deg, the rest-to-rest slew of the paper's Figs 3 and 4: the commands' default angle.
-DEFAULT_ANGLE_DEG = 15.0
 
 
 def positive_int(text: str) -> int:
@@ -48,13 +95,21 @@ def positive_int(text: str) -> int:
 
 
 def non_negative_int(text: str) -> int:
-    """argparse type: an integer >= 0 (random seeds)."""
+    """argparse type: an integer >= 0 (random seeds, counts that may be zero)."""
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
+def segment_count(text: str) -> int:
+    """argparse type: MuJoCo segments per appendage, 1 to :data:`MAX_N_SEGMENTS`."""
+    value = positive_int(text)
+    if value > MAX_N_SEGMENTS:
+        raise argparse.ArgumentTypeError(f"expected an integer <= {MAX_N_SEGMENTS}, got {value}")
     return value
 
 
@@ -88,38 +143,126 @@ def output_file(text: str) -> Path:
     return path
 
 
+# --- shared options --------------------------------------------------------------------------
+
+
 def add_spacecraft_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--spacecraft",
         metavar="FILE.toml",
         default=None,
-        help="spacecraft parameters ([spacecraft] table); default: the project's default",
+        help="spacecraft parameters, SI units, in a [spacecraft] table (default: the "
+        "project's spacecraft, README 'What it does')",
+    )
+
+
+def add_angle_option(parser: Any, what: str = "rest-to-rest slew angle") -> None:
+    """``--angle DEG``: non-zero, as in every subcommand that slews rest to rest."""
+    parser.add_argument(
+        "--angle",
+        type=slew_angle,
+        default=DEFAULT_ANGLE_DEG,
+        metavar="DEG",
+        help=f"{what} in deg, non-zero (default: %(default)s)",
+    )
+
+
+def add_plant_option(
+    parser: Any, choices: Sequence[str], default: str, what: str = "plant to run on"
+) -> None:
+    parser.add_argument(
+        "--plant",
+        choices=choices,
+        default=default,
+        help=f"{what}: {', '.join(choices)} (default: %(default)s)",
+    )
+
+
+def add_n_segments_option(parser: Any, default: int = DEFAULT_N_SEGMENTS) -> None:
+    """``--n-segments N``: MuJoCo segments per appendage (None in args: the default)."""
+    parser.add_argument(
+        "--n-segments",
+        type=segment_count,
+        default=None,
+        metavar="N",
+        help=f"MuJoCo segments per appendage, 1 to {MAX_N_SEGMENTS}; MuJoCo plant only "
+        f"(default: {default}, the canonical model's)",
+    )
+
+
+def add_control_dt_option(parser: Any) -> None:
+    parser.add_argument(
+        "--control-dt",
+        type=positive_float,
+        default=DEFAULT_CONTROL_DT,
+        metavar="S",
+        help="control period in s, zero-order hold between samples (default: %(default)s)",
     )
 
 
 def add_discretisation_options(parser: argparse.ArgumentParser) -> None:
     """``--n-segments`` (MuJoCo segments per appendage) and ``--control-dt`` (s)."""
-    from spaceslew.control.base import DEFAULT_CONTROL_DT
+    add_n_segments_option(parser)
+    add_control_dt_option(parser)
 
+
+def add_duration_option(parser: Any, default: str = "2.5 t_rigid + 5 s") -> None:
     parser.add_argument(
-        "--n-segments",
-        type=positive_int,
+        "--duration",
+        type=positive_float,
         default=None,
-        help="MuJoCo segments per appendage (default: the model's)",
-    )
-    parser.add_argument(
-        "--control-dt",
-        type=finite_float,
-        default=DEFAULT_CONTROL_DT,
         metavar="S",
-        help="control period in s (zero-order hold)",
+        help=f"simulated run length in s (default: {default}, t_rigid the rigid-body "
+        "minimum time, eq 10)",
     )
 
 
 def add_parallel_options(parser: argparse.ArgumentParser) -> None:
     """``--workers`` (processes; default: the machine's cores) and ``--quiet``."""
-    parser.add_argument("--workers", type=positive_int, default=None, help="default: cores")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="worker processes (default: one per core, at most one per run)",
+    )
+    add_quiet_option(parser)
+
+
+def add_quiet_option(parser: Any) -> None:
+    parser.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no progress bar on stderr (a bar shows only for work longer than 2 s)",
+    )
+
+
+def add_json_option(parser: Any, what: str = "the summary") -> None:
+    parser.add_argument("--json", action="store_true", help=f"print {what} as one JSON document")
+
+
+def add_tuned_option(parser: Any) -> None:
+    parser.add_argument(
+        "--tuned",
+        metavar="FILE.toml",
+        default=None,
+        help="settings of the smooth-tuned row, from `spaceslew tune --out` (default: the "
+        "built-in tuned settings)",
+    )
+
+
+# --- checks shared by the subcommands --------------------------------------------------------
+
+
+def refuse_segments_without_mujoco(args: argparse.Namespace, *plants: str) -> None:
+    """``--n-segments`` sets the MuJoCo model: refused when no plant of the command is
+    MuJoCo (it would be ignored)."""
+    if getattr(args, "n_segments", None) is not None and "mujoco" not in plants:
+        raise ParameterError(
+            f"--n-segments {args.n_segments} sets MuJoCo's segments per appendage, but this "
+            f"run uses only the {' and '.join(sorted(set(plants)))} plant (drop the flag, or "
+            "choose the mujoco plant)"
+        )
 
 
 def spacecraft_from_args(args: argparse.Namespace) -> SpacecraftParams:

@@ -3,9 +3,10 @@
 Rows: bang-bang, the smooth law with the paper's Fig 3 and Fig 4 settings and with tuned
 settings (``--tuned FILE``, written by ``spaceslew tune``; default: the built-in tuned
 settings of spaceslew.studies.compare), the terminal LQR (privileged modal state), and the ZV and
-ZVD shaped bang-bang (two flexible modes). Columns: settle time and its ratio to
-t_rigid, residual elastic energy and its ratio to bang-bang's, peak torque, sign changes.
-The runs go in parallel over the machine's cores.
+ZVD shaped bang-bang (two flexible modes). Columns: settle time (s; "never" if the run
+has not settled by its end) and its ratio to t_rigid, residual elastic energy (J) and its
+ratio to bang-bang's, peak torque (N*m), torque sign changes, and whether the row meets
+the project's goal. The runs go in parallel over the machine's cores.
 """
 
 from __future__ import annotations
@@ -15,14 +16,18 @@ import sys
 from typing import Any
 
 from spaceslew.cli.common import (
-    DEFAULT_ANGLE_DEG,
+    add_angle_option,
+    add_command,
     add_discretisation_options,
+    add_duration_option,
+    add_json_option,
     add_parallel_options,
+    add_plant_option,
     add_spacecraft_option,
-    finite_float,
+    add_tuned_option,
     output_dir,
     print_json,
-    slew_angle,
+    refuse_segments_without_mujoco,
     spacecraft_from_args,
 )
 from spaceslew.errors import ParameterError
@@ -31,46 +36,31 @@ from spaceslew.sim.scenario import PLANTS, rest_to_rest
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
-        "compare",
-        help="run every law on the same slew and tabulate the metrics",
-        description=__doc__,
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    parser = add_command(
+        subparsers, "compare", "run every law on the same slew and tabulate the metrics", __doc__
     )
-    parser.add_argument(
-        "--angle",
-        type=slew_angle,
-        default=DEFAULT_ANGLE_DEG,
-        metavar="DEG",
-        help="rest-to-rest slew angle",
-    )
-    parser.add_argument("--plant", choices=PLANTS, default="mujoco")
+    add_angle_option(parser)
+    add_plant_option(parser, PLANTS, "mujoco")
     add_spacecraft_option(parser)
-    parser.add_argument(
-        "--tuned",
-        metavar="FILE.toml",
-        default=None,
-        help="smooth-law settings of the smooth-tuned row (default: the built-in ones)",
-    )
+    add_tuned_option(parser)
     parser.add_argument(
         "--laws",
         nargs="+",
         metavar="LABEL",
         default=None,
-        help="only these rows (bang-bang, the energy reference, always runs)",
+        help="only these rows, by the table's law column; bang-bang, the energy reference, "
+        "always runs; an unknown label lists the rows (default: every row)",
     )
     add_discretisation_options(parser)
-    parser.add_argument(
-        "--duration", type=finite_float, default=None, metavar="S", help="run length in s"
-    )
+    add_duration_option(parser)
     add_parallel_options(parser)
-    parser.add_argument("--json", action="store_true", help="print the rows as JSON")
+    add_json_option(parser, "the rows")
     parser.add_argument(
         "--out",
         type=output_dir,
         metavar="DIR",
         default=None,
-        help="save DIR/<law>/ per run and DIR/compare.json",
+        help="save DIR/<law>/ per run and DIR/compare.json (default: nothing written)",
     )
     parser.set_defaults(func=run_command)
 
@@ -92,6 +82,7 @@ def _entries(args: argparse.Namespace) -> list:
 def run_command(args: argparse.Namespace) -> int:
     from spaceslew.studies.compare import compare, format_table, save_comparison
 
+    refuse_segments_without_mujoco(args, args.plant)
     entries = _entries(args)
     base = rest_to_rest(
         args.angle,

@@ -1,8 +1,9 @@
 """``spaceslew figures``: the paper's figures on the default (or a given) spacecraft.
 
 Writes ``fig2.png`` ... into ``--out``, each figure's runs beside it (``fig3/result.npz``,
-``summary.json``, ``replay.rrd``) and ``report.md`` with the metrics of every run. A
-progress bar is drawn on stderr.
+``summary.json``, ``replay.rrd``) and ``report.md`` with the spacecraft and the metrics
+of every run. docs/reproducing.md maps each figure of the paper to its command. A
+progress bar is drawn on stderr. On MuJoCo the whole set takes several minutes.
 """
 
 from __future__ import annotations
@@ -11,40 +12,42 @@ import argparse
 from typing import Any
 
 from spaceslew.cli.common import (
+    add_command,
+    add_n_segments_option,
+    add_plant_option,
+    add_quiet_option,
     add_spacecraft_option,
     output_dir,
-    positive_int,
+    refuse_segments_without_mujoco,
     spacecraft_from_args,
 )
 from spaceslew.sim.scenario import PLANTS
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
-        "figures", help="reproduce the paper's figures", description=__doc__
-    )
+    parser = add_command(subparsers, "figures", "reproduce the paper's figures", __doc__)
     parser.add_argument(
-        "--out", type=output_dir, required=True, metavar="DIR", help="output directory"
+        "--out", type=output_dir, required=True, metavar="DIR", help="output directory (required)"
     )
-    parser.add_argument(
-        "--plant", choices=PLANTS, default="mujoco", help="plant of every run (default mujoco)"
-    )
+    add_plant_option(parser, PLANTS, "mujoco", "plant of every single-body run")
     parser.add_argument(
         "--quick",
         action="store_true",
         help="shorter runs at a coarser control period (a smoke test, not the figures)",
     )
     parser.add_argument(
-        "--only", nargs="+", metavar="NAME", default=None, help="make only these figures"
+        "--only",
+        nargs="+",
+        metavar="NAME",
+        default=None,
+        help="make only these figures, e.g. fig3 fig8; an unknown name lists them (default: all)",
     )
     add_spacecraft_option(parser)
-    parser.add_argument(
-        "--n-segments", type=positive_int, default=None, help="MuJoCo segments per appendage"
-    )
+    add_n_segments_option(parser)
     parser.add_argument(
         "--no-replay", action="store_true", help="do not write replay.rrd beside each run"
     )
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_quiet_option(parser)
     parser.set_defaults(func=run_command)
 
 
@@ -52,6 +55,7 @@ def run_command(args: argparse.Namespace) -> int:
     from spaceslew.viz.figures import FigureOptions, figure_spec, make_figures
 
     names = args.only
+    refuse_segments_without_mujoco(args, args.plant)
     for name in names or []:
         figure_spec(name)  # unknown names fail before anything runs
     options = FigureOptions(

@@ -1,7 +1,8 @@
 """``spaceslew modes``: total inertia and antisymmetric natural frequencies.
 
-Frequencies of the modal reference model (finite elements, eqs 1-3) and, with
-``--n-segments``, of the linearised MuJoCo model side by side.
+Frequencies of the modal reference model (finite elements, eqs 1-3) and of the
+linearised MuJoCo model side by side, with the MuJoCo model's error against the modal
+one. --json prints the same as one JSON object (modal_hz, mujoco_hz, n_segments).
 """
 
 from __future__ import annotations
@@ -11,47 +12,49 @@ import sys
 from typing import Any
 
 from spaceslew.cli.common import (
+    add_command,
+    add_json_option,
+    add_n_segments_option,
     add_spacecraft_option,
     positive_int,
     print_json,
     spacecraft_from_args,
 )
+from spaceslew.io.table import format_table
+from spaceslew.models.segments import DEFAULT_N_SEGMENTS
+from spaceslew.reference.modal import DEFAULT_N_MODES
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
-        "modes", help="natural frequencies of the spacecraft", description=__doc__
-    )
+    parser = add_command(subparsers, "modes", "natural frequencies of the spacecraft", __doc__)
     add_spacecraft_option(parser)
     parser.add_argument(
         "--n-modes",
         type=positive_int,
-        default=None,
-        help="modes to list, rigid mode included (default 7, as the paper)",
+        default=DEFAULT_N_MODES,
+        metavar="N",
+        help="modes to list, rigid mode included (default: %(default)s, as the paper)",
     )
-    parser.add_argument(
-        "--n-segments",
-        type=positive_int,
-        default=None,
-        help="also linearise the MuJoCo model with N segments per appendage",
-    )
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_n_segments_option(parser)
+    add_json_option(parser, "the inertia and frequencies")
     parser.set_defaults(func=run_command)
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.reference.modal import DEFAULT_N_MODES, build_modal_model
+    from spaceslew.models.mjcf import mujoco_frequencies_hz
+    from spaceslew.reference.modal import build_modal_model
 
     params = spacecraft_from_args(args)
-    n_modes = args.n_modes or DEFAULT_N_MODES
+    n_modes = args.n_modes
+    n_segments = args.n_segments or DEFAULT_N_SEGMENTS
     modal_hz = [float(f) for f in build_modal_model(params, n_modes=n_modes).frequencies_hz]
-    document: dict[str, Any] = {"total_inertia": params.total_inertia, "modal_hz": modal_hz}
-    if args.n_segments is not None:
-        from spaceslew.models.mjcf import mujoco_frequencies_hz
-
-        mujoco_hz = mujoco_frequencies_hz(params, args.n_segments, n_modes)
-        document["n_segments"] = args.n_segments
-        document["mujoco_hz"] = [float(f) for f in mujoco_hz]
+    mujoco_hz = [float(f) for f in mujoco_frequencies_hz(params, n_segments, n_modes)]
+    document: dict[str, Any] = {
+        "total_inertia": params.total_inertia,
+        "modal_hz": modal_hz,
+        "n_segments": n_segments,
+        "mujoco_hz": mujoco_hz,
+    }
     if args.json:
         print_json(document)
     else:
@@ -60,17 +63,20 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 def print_table(document: dict[str, Any]) -> None:
-    out = sys.stdout
-    out.write(f"total inertia (appendages rigid): {document['total_inertia']:.6g} kg*m^2\n")
-    mujoco_hz = document.get("mujoco_hz")
-    header = "mode   modal [Hz]" + (
-        f"   MuJoCo N={document['n_segments']} [Hz]   error" if mujoco_hz else ""
+    head = ["mode", "modal (Hz)", f"MuJoCo N={document['n_segments']} (Hz)", "MuJoCo error (%)"]
+    rows = [
+        [
+            str(i + 1),
+            f"{f_modal:.6f}",
+            f"{f_mj:.6f}",
+            "-" if f_modal == 0 else f"{100 * (f_mj - f_modal) / f_modal:+.4f}",
+        ]
+        for i, (f_modal, f_mj) in enumerate(
+            zip(document["modal_hz"], document["mujoco_hz"], strict=True)
+        )
+    ]
+    sys.stdout.write(
+        f"total inertia (appendages rigid): {document['total_inertia']:.6g} kg*m^2\n"
+        + format_table(head, rows)
+        + "\n"
     )
-    out.write(header + "\n")
-    for i, f_modal in enumerate(document["modal_hz"]):
-        line = f"{i + 1:>4}   {f_modal:10.6f}"
-        if mujoco_hz:
-            f_mj = mujoco_hz[i]
-            error = "" if f_modal == 0 else f"   {100 * (f_mj - f_modal) / f_modal:+.4f} %"
-            line += f"   {f_mj:18.6f}{error}"
-        out.write(line + "\n")

@@ -14,75 +14,95 @@ import argparse
 import math
 from typing import Any
 
-from spaceslew.cli.common import finite_float, output_dir, positive_int
+from spaceslew.cli.common import (
+    add_command,
+    add_control_dt_option,
+    add_duration_option,
+    add_json_option,
+    add_n_segments_option,
+    add_plant_option,
+    add_quiet_option,
+    finite_float,
+    output_dir,
+    refuse_segments_without_mujoco,
+)
 from spaceslew.cli.slew import SMOOTH_FLAGS, add_smooth_options, check_output_flags, finish
-from spaceslew.control.base import DEFAULT_CONTROL_DT
 from spaceslew.control.multibody import SCENARIOS
+from spaceslew.errors import ParameterError
+from spaceslew.models.segments import R2P2_DEFAULT_N_SEGMENTS
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
-from spaceslew.r2p2.scenario import DEFAULT_ANGLE_DEG, PLANTS, R2P2Scenario, default_settings
+from spaceslew.r2p2.scenario import (
+    DEFAULT_ANGLE_DEG,
+    PLANTS,
+    R2P2_SMOOTH_SETTINGS,
+    R2P2Scenario,
+    default_settings,
+)
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "r2p2",
-        help="slew the R2P2 two-body system (synchronised or flexible body only)",
-        description=__doc__,
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        "slew the R2P2 two-body system (synchronised or flexible body only)",
+        __doc__,
     )
-    parser.add_argument("--scenario", choices=SCENARIOS, required=True)
+    parser.add_argument(
+        "--scenario",
+        choices=SCENARIOS,
+        required=True,
+        help=f"which body turns: {' or '.join(SCENARIOS)} (required)",
+    )
     parser.add_argument(
         "--angle",
         type=finite_float,
         default=DEFAULT_ANGLE_DEG,
         metavar="DEG",
-        help="B's rest-to-rest slew",
+        help="B's rest-to-rest slew in deg; 0 only with a non-zero --offset "
+        "(default: %(default)s)",
     )
     parser.add_argument(
-        "--offset", type=finite_float, default=0.0, metavar="M", help="initial joint offset Y0"
+        "--offset",
+        type=finite_float,
+        default=0.0,
+        metavar="M",
+        help="initial lateral joint offset Y0 in m (default: %(default)s)",
     )
-    parser.add_argument(
-        "--plant",
-        choices=PLANTS,
-        default="mujoco",
-        help="mujoco: flexible B (MuJoCo); rigid: the nonlinear rigid two-body model",
+    add_plant_option(
+        parser, PLANTS, "mujoco", "mujoco (B flexible) or rigid (the nonlinear rigid model)"
     )
     parser.add_argument(
         "--params",
         metavar="FILE.toml",
         default=None,
-        help="R2P2 parameters ([r2p2] table); default: the project's default",
+        help="R2P2 parameters, SI units, in an [r2p2] table (default: the project's, "
+        "spaceslew.params.R2P2Params)",
     )
     parser.add_argument(
         "--omega-n",
         type=finite_float,
         default=None,
         metavar="RAD/S",
-        help="cutoff of the lateral damping, eq (57) (default: a decade below B's "
-        "clamped-appendage frequency)",
+        help="cutoff of the lateral damping, eq (57), in rad/s (default: a decade below "
+        "B's clamped-appendage frequency)",
     )
-    add_smooth_options(parser)
-    parser.add_argument(
-        "--n-segments", type=positive_int, default=None, help="MuJoCo segments per appendage"
-    )
-    parser.add_argument(
-        "--duration",
-        type=finite_float,
-        default=None,
-        metavar="S",
-        help="run length in s (default: 2.5 t_rigid + 5 s)",
-    )
-    parser.add_argument("--control-dt", type=finite_float, default=DEFAULT_CONTROL_DT, metavar="S")
+    add_smooth_options(parser, R2P2_SMOOTH_SETTINGS)
+    add_n_segments_option(parser, R2P2_DEFAULT_N_SEGMENTS)
+    add_duration_option(parser)
+    add_control_dt_option(parser)
     parser.add_argument(
         "--out",
         type=output_dir,
         metavar="DIR",
         default=None,
-        help="write result.npz and summary.json here",
+        help="write result.npz and summary.json here, only if the run completes "
+        "(default: nothing written)",
     )
-    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_json_option(parser)
     parser.add_argument(
         "--rerun", action="store_true", help="also write DIR/replay.rrd (needs --out)"
     )
+    add_quiet_option(parser)
     parser.set_defaults(func=run_command)
 
 
@@ -111,6 +131,9 @@ def run_command(args: argparse.Namespace) -> int:
     from spaceslew.r2p2.simulate import run
 
     check_output_flags(args)
-    result = run(scenario_from_args(args))
+    refuse_segments_without_mujoco(args, args.plant)
+    if args.angle == 0.0 and args.offset == 0.0:
+        raise ParameterError("--angle 0 with --offset 0 leaves nothing to do: give either")
+    result = run(scenario_from_args(args), progress=not args.quiet)
     finish(result, args)
     return 0

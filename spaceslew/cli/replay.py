@@ -11,14 +11,16 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from spaceslew.cli.common import finite_float, output_file
+from spaceslew.cli.common import add_command, finite_float, output_file
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
-        "replay", help="write a rerun replay (.rrd) of a saved result", description=__doc__
+    parser = add_command(
+        subparsers, "replay", "write a rerun replay (.rrd) of a saved result", __doc__
     )
-    parser.add_argument("result", metavar="RESULT", help="result directory or result.npz")
+    parser.add_argument(
+        "result", metavar="RESULT", help="result directory or its result.npz (required)"
+    )
     parser.add_argument(
         "-o",
         "--out",
@@ -32,7 +34,8 @@ def register(subparsers: Any) -> None:
         type=finite_float,
         default=1.0,
         metavar="X",
-        help="factor on the elastic deflection in the 3D view (default 1: true scale)",
+        help="factor on the elastic deflection in the 3D view, dimensionless "
+        "(default: %(default)s, true scale)",
     )
     parser.set_defaults(func=run_command)
 

@@ -1,9 +1,12 @@
 """``spaceslew robustness``: laws designed on the nominal spacecraft, flown on dispersed ones.
 
 Plants: EI +-20 %, hub inertia +-10 %, linear density +-10 %, by seeded Monte Carlo
-(``--samples N --seed S``) or on the 27-point grid of {-, 0, +} (``--grid``). Prints,
-per law, the median, 90th percentile and maximum of the settle time, of its ratio to
-t_rigid and of the residual elastic energy. The runs go in parallel over the cores.
+(--samples N --seed S) or on the 27-point grid of {-, 0, +} (--grid). Runs on the modal
+plant by default (about 1 s a run; `spaceslew slew` defaults to MuJoCo): --plant mujoco
+flies the same study on MuJoCo, about 15 times slower. Prints, per law, the median,
+90th percentile and maximum of the settle time (s), of its ratio to t_rigid, of the
+residual elastic energy (J) and of the final error (deg), and how many runs never
+settled. The runs go in parallel over the cores.
 """
 
 from __future__ import annotations
@@ -14,48 +17,73 @@ from pathlib import Path
 from typing import Any
 
 from spaceslew.cli.common import (
-    DEFAULT_ANGLE_DEG,
+    add_angle_option,
+    add_command,
     add_discretisation_options,
+    add_json_option,
     add_parallel_options,
+    add_plant_option,
     add_spacecraft_option,
+    add_tuned_option,
     non_negative_int,
     output_dir,
     positive_int,
     print_json,
-    slew_angle,
+    refuse_segments_without_mujoco,
     spacecraft_from_args,
 )
 from spaceslew.io.settings_file import load_settings
 from spaceslew.sim.scenario import PLANTS, rest_to_rest
+from spaceslew.studies.defaults import ROBUSTNESS_LAWS, ROBUSTNESS_SAMPLES
 
 RESULT_FILE = "robustness.json"
 
 
 def register(subparsers: Any) -> None:
-    from spaceslew.studies.robustness import DEFAULT_LAWS, DEFAULT_SAMPLES
-
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "robustness",
-        help="dispersed plants, nominal designs: settle-time and energy distributions",
-        description=__doc__,
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        "dispersed plants, nominal designs: settle-time and energy distributions",
+        __doc__,
     )
-    parser.add_argument("--angle", type=slew_angle, default=DEFAULT_ANGLE_DEG, metavar="DEG")
-    parser.add_argument("--plant", choices=PLANTS, default="modal")
+    add_angle_option(parser)
+    add_plant_option(parser, PLANTS, "modal", "plant of every run")
     add_spacecraft_option(parser)
     sampling = parser.add_mutually_exclusive_group()
-    sampling.add_argument("--samples", type=positive_int, default=DEFAULT_SAMPLES)
-    sampling.add_argument("--grid", action="store_true", help="the 27-plant grid instead")
-    parser.add_argument("--seed", type=non_negative_int, default=0, help="Monte Carlo seed")
-    parser.add_argument("--laws", nargs="+", default=list(DEFAULT_LAWS), metavar="LABEL")
-    parser.add_argument(
-        "--tuned", metavar="FILE.toml", default=None, help="smooth-tuned settings file"
+    sampling.add_argument(
+        "--samples",
+        type=positive_int,
+        default=ROBUSTNESS_SAMPLES,
+        metavar="N",
+        help="Monte Carlo plants (default: %(default)s)",
     )
+    sampling.add_argument(
+        "--grid", action="store_true", help="the 27-plant grid instead of Monte Carlo"
+    )
+    parser.add_argument(
+        "--seed",
+        type=non_negative_int,
+        default=0,
+        help="Monte Carlo seed, an integer >= 0 (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--laws",
+        nargs="+",
+        default=list(ROBUSTNESS_LAWS),
+        metavar="LABEL",
+        help="laws to fly, by their `spaceslew compare` label; an unknown label lists them "
+        f"(default: {' '.join(ROBUSTNESS_LAWS)})",
+    )
+    add_tuned_option(parser)
     add_discretisation_options(parser)
     add_parallel_options(parser)
-    parser.add_argument("--json", action="store_true", help="print the study as JSON")
+    add_json_option(parser, "the study")
     parser.add_argument(
-        "--out", type=output_dir, metavar="DIR", default=None, help=f"write DIR/{RESULT_FILE}"
+        "--out",
+        type=output_dir,
+        metavar="DIR",
+        default=None,
+        help=f"write DIR/{RESULT_FILE} (default: nothing written)",
     )
     parser.set_defaults(func=run_command)
 
@@ -70,6 +98,7 @@ def run_command(args: argparse.Namespace) -> int:
         study,
     )
 
+    refuse_segments_without_mujoco(args, args.plant)
     nominal = spacecraft_from_args(args)
     tuned = load_settings(args.tuned, "smooth") if args.tuned else None
     entries = robustness_entries(args.laws, tuned)

@@ -1,69 +1,86 @@
-"""``spaceslew slew``: one closed-loop slew on the MuJoCo or the modal plant."""
+"""``spaceslew slew``: one closed-loop slew on the MuJoCo or the modal plant.
+
+Rest to rest by --angle, or from --initial-error and --initial-error-rate towards a
+target moving with --target-accel, under any registered law; the smooth law starts
+from the paper's Fig 3 settings. Prints every metric with its unit (--json: the same as
+one JSON document); a run that has not settled by its end shows "never" as its settle
+time. --out DIR saves result.npz and summary.json (and, with --rerun, replay.rrd) once
+the run has completed. A progress bar of simulated time shows on stderr for runs
+longer than 2 s.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
 import sys
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from spaceslew.cli.common import (
     DEFAULT_ANGLE_DEG,
+    add_command,
     add_discretisation_options,
+    add_duration_option,
+    add_json_option,
+    add_plant_option,
+    add_quiet_option,
     add_spacecraft_option,
     finite_float,
     output_dir,
     print_json,
+    refuse_segments_without_mujoco,
+    slew_angle,
     spacecraft_from_args,
 )
 from spaceslew.control.registry import law_names
+from spaceslew.control.smooth import TANH_UNITS
 from spaceslew.errors import ParameterError
 from spaceslew.io.settings_file import load_settings
-from spaceslew.sim.results import SlewResult, save_result
 from spaceslew.sim.scenario import FIG3_SETTINGS, PLANTS, Scenario
+
+if TYPE_CHECKING:
+    from spaceslew.sim.results import SlewResult
 
 #: Smooth-law flags, named as the settings (units: T1 s, phi in the tanh unit's rate unit).
 SMOOTH_FLAGS = ("T1", "alpha", "beta", "phi", "tanh_unit")
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
-        "slew",
-        help="run one closed-loop slew",
-        description=__doc__,
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
+    parser = add_command(subparsers, "slew", "run one closed-loop slew", __doc__)
     add_spacecraft_option(parser)
-    parser.add_argument("--plant", choices=PLANTS, default="mujoco")
-    parser.add_argument("--law", default="smooth", help=f"control law: {', '.join(law_names())}")
+    add_plant_option(parser, PLANTS, "mujoco")
+    parser.add_argument(
+        "--law",
+        default="smooth",
+        metavar="LAW",
+        help=f"control law, one of: {', '.join(law_names())} (default: %(default)s)",
+    )
     add_motion_options(parser)
-    add_smooth_options(parser)
+    add_smooth_options(parser, FIG3_SETTINGS)
     parser.add_argument(
         "--settings",
         metavar="FILE.toml",
         default=None,
-        help="law settings from a TOML [settings] table (e.g. from `spaceslew tune`)",
+        help="law settings from a TOML [settings] table, e.g. from `spaceslew tune`; "
+        "flags given as well override them (default: none)",
     )
     add_discretisation_options(parser)
-    parser.add_argument(
-        "--duration",
-        type=finite_float,
-        default=None,
-        metavar="S",
-        help="run length in s (default: 2.5 t_rigid + 5 s)",
-    )
+    add_duration_option(parser)
     parser.add_argument(
         "--out",
         type=output_dir,
         metavar="DIR",
         default=None,
-        help="write result.npz and summary.json here (only if the run completes)",
+        help="write result.npz and summary.json here, only if the run completes "
+        "(default: nothing written)",
     )
-    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    add_json_option(parser)
     parser.add_argument(
         "--rerun", action="store_true", help="also write DIR/replay.rrd (needs --out)"
     )
+    add_quiet_option(parser)
     parser.set_defaults(func=run_command)
 
 
@@ -71,43 +88,72 @@ def add_motion_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("initial condition and target (degrees)")
     group.add_argument(
         "--angle",
-        type=finite_float,
+        type=slew_angle,
         default=None,
         metavar="DEG",
-        help=f"rest-to-rest slew by DEG (e0 = -DEG; default {DEFAULT_ANGLE_DEG})",
+        help=f"rest-to-rest slew in deg, non-zero, e0 = -DEG (default: {DEFAULT_ANGLE_DEG:g} "
+        "unless --initial-error is given)",
     )
     group.add_argument(
         "--initial-error",
         type=finite_float,
         default=None,
         metavar="DEG",
-        help="initial error e0 (tracking; excludes --angle)",
+        help="initial tracking error e0 = theta0 - target0 in deg; excludes --angle "
+        "(default: -angle)",
     )
-    group.add_argument("--initial-error-rate", type=finite_float, default=0.0, metavar="DEG/S")
+    group.add_argument(
+        "--initial-error-rate",
+        type=finite_float,
+        default=0.0,
+        metavar="DEG/S",
+        help="initial error rate e_dot0 in deg/s (default: %(default)s)",
+    )
     group.add_argument(
         "--target-accel",
         type=finite_float,
         default=0.0,
         metavar="DEG/S2",
-        help="constant target acceleration",
+        help="constant target acceleration in deg/s^2 (default: %(default)s, a fixed target)",
     )
 
 
-def add_smooth_options(parser: argparse.ArgumentParser) -> None:
+def add_smooth_options(parser: argparse.ArgumentParser, defaults: Mapping[str, Any]) -> None:
+    """The smooth law's flags; ``defaults`` are the settings used when a flag is absent."""
     group = parser.add_argument_group("smooth-law settings (paper eqs 11-22)")
-    group.add_argument("--T1", type=finite_float, default=None, metavar="S", help="rise time T1")
     group.add_argument(
-        "--alpha", type=finite_float, default=None, help="control smoothing, [0, 1)"
+        "--T1",
+        type=finite_float,
+        default=None,
+        metavar="S",
+        help=f"rise time T1 of m(t) in s (default: {defaults['T1']:g})",
     )
     group.add_argument(
-        "--beta", type=finite_float, default=None, help="switching-line smoothing, [0, 1)"
+        "--alpha",
+        type=finite_float,
+        default=None,
+        help=f"control smoothing in [0, 1), dimensionless (default: {defaults['alpha']:g})",
     )
-    group.add_argument("--phi", type=finite_float, default=None, help="switching-line deadband")
+    group.add_argument(
+        "--beta",
+        type=finite_float,
+        default=None,
+        help=f"switching-line smoothing in [0, 1), dimensionless (default: {defaults['beta']:g})",
+    )
+    group.add_argument(
+        "--phi",
+        type=finite_float,
+        default=None,
+        metavar="RATE",
+        help="switching-line deadband, >= 0, in rad/s (deg/s with --tanh-unit deg) "
+        f"(default: {defaults['phi']:g})",
+    )
     group.add_argument(
         "--tanh-unit",
-        choices=("rad", "deg"),
+        choices=tuple(TANH_UNITS),
         default=None,
-        help="unit of e, e_dot, s inside the tanh arguments (default rad)",
+        help="unit of e, e_dot and s inside the tanh arguments; deg is the paper's Fig 3 "
+        f"look (README 'The unit inside the tanh') (default: {defaults.get('tanh_unit', 'rad')})",
     )
 
 
@@ -162,7 +208,8 @@ def run_command(args: argparse.Namespace) -> int:
     from spaceslew.sim.simulate import run
 
     check_output_flags(args)
-    result = run(scenario_from_args(args))
+    refuse_segments_without_mujoco(args, args.plant)
+    result = run(scenario_from_args(args), progress=not args.quiet)
     finish(result, args)
     return 0
 
@@ -176,6 +223,7 @@ def check_output_flags(args: argparse.Namespace) -> None:
 def finish(result: SlewResult, args: argparse.Namespace) -> None:
     """Save the completed run to --out (with its replay if --rerun), then report it."""
     if args.out:
+        from spaceslew.sim.results import save_result
         from spaceslew.viz.replay import REPLAY_FILE, write_replay
 
         out = Path(args.out)
@@ -188,12 +236,12 @@ def finish(result: SlewResult, args: argparse.Namespace) -> None:
 
 
 def report(result: SlewResult, as_json: bool) -> None:
+    """The summary on stdout: JSON, or a table of every metric with its unit."""
+    from spaceslew.cli.summary import summary_table
+
     summary = result.summary()
     summary.pop("metadata")
     if as_json:
         print_json(summary)
         return
-    width = max(len(key) for key in summary)
-    for key, value in summary.items():
-        shown = f"{value:.6g}" if isinstance(value, float) else str(value)
-        sys.stdout.write(f"{key:<{width}}  {shown}\n")
+    sys.stdout.write(summary_table(summary, result.metadata) + "\n")

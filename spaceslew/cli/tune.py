@@ -1,9 +1,11 @@
 """``spaceslew tune``: the smooth law's (T1, alpha, beta, phi) for the shortest settle time
 with the residual elastic energy at most a bound (default 1e-3 x bang-bang's).
 
-Searched on the modal plant (a seeded Sobol sample, then Nelder-Mead from the best
-points, in parallel), confirmed on MuJoCo; the settings are printed and written to
-``--out FILE.toml``, which ``spaceslew slew --law smooth --settings FILE`` reads.
+Searched on the modal plant by default (a seeded Sobol sample, then Nelder-Mead from the
+best points, in parallel; about 1 s a run), then confirmed on MuJoCo against MuJoCo's own
+bang-bang; `spaceslew slew` defaults to MuJoCo. The settings are printed and written to
+--out FILE.toml, which `spaceslew slew --law smooth --settings FILE` reads. About 3
+minutes on 2 cores with the defaults.
 """
 
 from __future__ import annotations
@@ -14,8 +16,10 @@ from pathlib import Path
 from typing import Any
 
 from spaceslew.cli.common import (
-    DEFAULT_ANGLE_DEG,
+    add_angle_option,
+    add_command,
     add_discretisation_options,
+    add_json_option,
     add_parallel_options,
     add_spacecraft_option,
     finite_float,
@@ -23,50 +27,82 @@ from spaceslew.cli.common import (
     output_file,
     positive_int,
     print_json,
-    slew_angle,
+    refuse_segments_without_mujoco,
     spacecraft_from_args,
 )
-from spaceslew.errors import ParameterError
 from spaceslew.io.atomic import staged_file
 from spaceslew.sim.scenario import PLANTS, rest_to_rest
+from spaceslew.studies import defaults
 
 DEFAULT_OUT = "tuned_smooth.toml"
 
 
 def register(subparsers: Any) -> None:
-    from spaceslew.studies import tune
-
-    parser = subparsers.add_parser(
+    parser = add_command(
+        subparsers,
         "tune",
-        help="tune the smooth law: shortest settle time under an energy bound",
-        description=__doc__,
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        "tune the smooth law: shortest settle time under an energy bound",
+        __doc__,
     )
-    parser.add_argument("--angle", type=slew_angle, default=DEFAULT_ANGLE_DEG, metavar="DEG")
+    add_angle_option(parser)
     add_spacecraft_option(parser)
     parser.add_argument(
         "--bound-factor",
         type=finite_float,
-        default=tune.DEFAULT_BOUND_FACTOR,
-        help="residual energy bound as a fraction of bang-bang's",
+        default=defaults.TUNE_BOUND_FACTOR,
+        metavar="X",
+        help="residual-energy bound as a fraction of bang-bang's, dimensionless "
+        "(default: %(default)s)",
     )
-    parser.add_argument("--samples", type=positive_int, default=tune.DEFAULT_SAMPLES)
     parser.add_argument(
-        "--starts", type=int, default=tune.DEFAULT_STARTS, help="Nelder-Mead starts (0: none)"
+        "--samples",
+        type=positive_int,
+        default=defaults.TUNE_SAMPLES,
+        metavar="N",
+        help="Sobol points of the first stage, best a power of 2 (default: %(default)s)",
     )
-    parser.add_argument("--max-evals", type=positive_int, default=tune.DEFAULT_MAX_EVALS)
-    parser.add_argument("--seed", type=non_negative_int, default=0)
-    parser.add_argument("--search-plant", choices=PLANTS, default="modal")
+    parser.add_argument(
+        "--starts",
+        type=non_negative_int,
+        default=defaults.TUNE_STARTS,
+        metavar="N",
+        help="Nelder-Mead starts from the best points, 0 for none (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--max-evals",
+        type=positive_int,
+        default=defaults.TUNE_MAX_EVALS,
+        metavar="N",
+        help="runs per Nelder-Mead start at most (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--seed",
+        type=non_negative_int,
+        default=0,
+        help="seed of the Sobol sample, an integer >= 0 (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--search-plant",
+        choices=PLANTS,
+        default="modal",
+        help=f"plant the search runs on: {', '.join(PLANTS)} (default: %(default)s)",
+    )
     parser.add_argument(
         "--confirm-plant",
         choices=(*PLANTS, "none"),
         default="mujoco",
-        help="plant the winner is confirmed on",
+        help="plant the winner is confirmed on, none to skip (default: %(default)s)",
     )
     add_discretisation_options(parser)
     add_parallel_options(parser)
-    parser.add_argument("--out", type=output_file, metavar="FILE.toml", default=DEFAULT_OUT)
-    parser.add_argument("--json", action="store_true", help="print the outcome as JSON")
+    parser.add_argument(
+        "--out",
+        type=output_file,
+        metavar="FILE.toml",
+        default=DEFAULT_OUT,
+        help="settings file to write, read by `spaceslew slew --settings` (default: %(default)s)",
+    )
+    add_json_option(parser, "the outcome")
     parser.set_defaults(func=run_command)
 
 
@@ -74,8 +110,7 @@ def run_command(args: argparse.Namespace) -> int:
     from spaceslew.io.settings_file import settings_toml
     from spaceslew.studies.tune import tune
 
-    if args.starts < 0:
-        raise ParameterError(f"--starts must be >= 0, got {args.starts}")
+    refuse_segments_without_mujoco(args, args.search_plant, args.confirm_plant)
     base = rest_to_rest(
         args.angle,
         spacecraft=spacecraft_from_args(args),

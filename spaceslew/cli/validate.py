@@ -1,4 +1,10 @@
-"""``spaceslew validate``: the MuJoCo plant against the modal reference (exit 1 on failure)."""
+"""``spaceslew validate``: the MuJoCo plant against the modal reference (exit 1 on failure).
+
+Frequencies, then the paper's Fig 3, Fig 4 and Fig 6 slews on MuJoCo and on the modal
+references under the same controller: hub angle (deg), elastic energy (relative) and
+settle time (s) against their limits. Rows marked (info) are printed, not counted.
+About 45 s on 2 cores at the default 20 segments.
+"""
 
 from __future__ import annotations
 
@@ -7,25 +13,22 @@ import sys
 from typing import Any
 
 from spaceslew.cli.common import (
+    add_command,
+    add_json_option,
+    add_n_segments_option,
     add_spacecraft_option,
-    positive_int,
     print_json,
     spacecraft_from_args,
 )
 
 
 def register(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
-        "validate", help="cross-validate MuJoCo against the modal model", description=__doc__
+    parser = add_command(
+        subparsers, "validate", "cross-validate MuJoCo against the modal model", __doc__
     )
     add_spacecraft_option(parser)
-    parser.add_argument(
-        "--n-segments",
-        type=positive_int,
-        default=None,
-        help="MuJoCo segments per appendage (default: the model's)",
-    )
-    parser.add_argument("--json", action="store_true", help="print the report as JSON")
+    add_n_segments_option(parser)
+    add_json_option(parser, "the report")
     parser.set_defaults(func=run_command)
 
 

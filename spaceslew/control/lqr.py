@@ -102,7 +102,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from spaceslew.control.base import Measurement, ModalMeasurement, Target
@@ -336,6 +335,8 @@ class TerminalLQR:
 
     def steady_gain(self) -> FloatArray:
         """K (n,) of the infinite-horizon LQR of the same Q, r (``w = -K x``)."""
+        import scipy.linalg  # deferred: keeps `spaceslew --help` fast
+
         P = scipy.linalg.solve_continuous_are(self.A, self.B, self.Q, np.array([[self.r]]))
         return (self.B.T @ P)[0] / self.r
 
@@ -349,6 +350,8 @@ def expm(M: FloatArray) -> FloatArray:
     ``scipy.linalg.expm``.
     """
     if np.abs(M).sum(axis=0).max() > 0.5:
+        import scipy.linalg  # deferred: keeps `spaceslew --help` fast
+
         return scipy.linalg.expm(M)  # type: ignore[no-any-return]
     identity = np.eye(M.shape[0])
     result = identity

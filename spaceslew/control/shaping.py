@@ -71,7 +71,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from spaceslew.control.base import ErrorFeedback, Measurement, Target
@@ -292,6 +291,8 @@ def _ei_conditions(p: FloatArray, zeta: float, V: float) -> FloatArray:
 
 def _solve_ei(guess: FloatArray, zeta: float, V: float, requested: float) -> FloatArray:
     """Newton (MINPACK hybrid) on the EI conditions at damping ``zeta`` of the continuation."""
+    import scipy.optimize  # deferred: keeps `spaceslew --help` fast
+
     with np.errstate(over="ignore", invalid="ignore"):
         solution = scipy.optimize.root(
             _ei_conditions, guess, args=(zeta, V), method="hybr", options={"xtol": 1e-15}

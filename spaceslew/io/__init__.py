@@ -1,5 +1,5 @@
 """Input and output that every layer may use: atomic file writes, the settings TOML
-file, progress bars.
+file, progress bars (tqdm), the text and markdown table formatter.
 """
 
 from spaceslew._exports import lazy_exports
@@ -8,7 +8,9 @@ _EXPORTS = {
     "staged_file": "spaceslew.io.atomic",
     "load_settings": "spaceslew.io.settings_file",
     "settings_toml": "spaceslew.io.settings_file",
-    "ProgressBar": "spaceslew.io.progress",
+    "format_table": "spaceslew.io.table",
+    "progress_bar": "spaceslew.io.progress",
+    "simulated_time_bar": "spaceslew.io.progress",
 }
 
 __all__ = sorted(_EXPORTS)

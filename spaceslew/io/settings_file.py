@@ -14,6 +14,8 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+import tomli_w
+
 from spaceslew.errors import ParameterError
 
 TABLE = "settings"
@@ -38,17 +40,12 @@ def load_settings(path: str | Path, law: str) -> dict[str, Any]:
 
 
 def settings_toml(law: str, settings: dict[str, Any]) -> str:
-    """The TOML text of a settings file (floats written with ``repr``: exact)."""
-    lines = [f"[{TABLE}]", f"law = {_toml_value(law)}"]
-    lines += [f"{key} = {_toml_value(value)}" for key, value in settings.items()]
-    return "\n".join(lines) + "\n"
+    """The TOML text of a settings file (tomli-w: floats written exactly).
 
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, (int, float)):
-        return repr(value)
-    raise ParameterError(f"setting value {value!r} cannot be written to TOML")
+    Raises:
+        ParameterError: a setting TOML cannot hold (e.g. None or an object).
+    """
+    try:
+        return tomli_w.dumps({TABLE: {"law": law, **settings}})
+    except TypeError as exc:
+        raise ParameterError(f"settings {settings!r} cannot be written to TOML: {exc}") from None

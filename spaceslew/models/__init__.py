@@ -6,11 +6,12 @@ projection of the chain, and the dm_control Physics classes.
 from spaceslew._exports import lazy_exports
 
 _EXPORTS = {
-    "DEFAULT_N_SEGMENTS": "spaceslew.models.mjcf",
+    "DEFAULT_N_SEGMENTS": "spaceslew.models.segments",
+    "MAX_N_SEGMENTS": "spaceslew.models.segments",
     "spacecraft_spec": "spaceslew.models.mjcf",
     "spacecraft_model": "spaceslew.models.mjcf",
     "mujoco_frequencies_hz": "spaceslew.models.mjcf",
-    "R2P2_DEFAULT_N_SEGMENTS": "spaceslew.models.two_body",
+    "R2P2_DEFAULT_N_SEGMENTS": "spaceslew.models.segments",
     "r2p2_spec": "spaceslew.models.two_body",
     "r2p2_model": "spaceslew.models.two_body",
     "canonical_xml": "spaceslew.models.canonical",

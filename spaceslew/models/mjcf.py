@@ -40,6 +40,7 @@ from spaceslew.models.linearize import (
     antisymmetric_modes,
     highest_frequency,
 )
+from spaceslew.models.segments import DEFAULT_N_SEGMENTS, MAX_N_SEGMENTS
 from spaceslew.models.timestep import (
     DEFAULT_INTEGRATOR,
     INTEGRATORS,
@@ -50,10 +51,6 @@ from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 from spaceslew.reference.frequency_equation import (
     antisymmetric_frequencies_hz as exact_frequencies_hz,
 )
-
-#: Segments per appendage of the canonical spacecraft model (chosen by measurement:
-#: models/README.md, "Convergence table"; scripts/integrator_study.py).
-DEFAULT_N_SEGMENTS = 20
 
 #: Reaction wheel spin inertia as a fraction of the carrying body's inertia (project
 #: choice; a wheel's spin inertia is ~0.1-1 % of a small spacecraft's). It does not enter
@@ -111,11 +108,6 @@ class RigidPiece:
     @property
     def length(self) -> float:
         return self.end - self.start
-
-
-#: Most segments per appendage a model may have: stepping cost grows about as N^3 and
-#: the timestep as 1/N^2 (N = 40 already runs ~2.3 s per simulated second).
-MAX_N_SEGMENTS = 200
 
 
 def checked_segments(n_segments: object) -> int:

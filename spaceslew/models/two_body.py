@@ -34,6 +34,7 @@ from spaceslew.models.mjcf import (
     polar,
     set_inertial,
 )
+from spaceslew.models.segments import R2P2_DEFAULT_N_SEGMENTS
 from spaceslew.models.timestep import DEFAULT_INTEGRATOR
 from spaceslew.params import DEFAULT_R2P2, R2P2Params
 
@@ -46,9 +47,6 @@ __all__ = [
     "r2p2_spec",
 ]
 
-#: Segments per appendage of the canonical R2P2 model (stiffer, shorter beams: flexible
-#: frequencies within 0.23-0.8 % of the N -> infinity extrapolation, models/README.md).
-R2P2_DEFAULT_N_SEGMENTS = 10
 #: kg, mass of R2P2's gimbal carriage (the body between the lateral slide and the
 #: hinge). MuJoCo refuses massless moving bodies. ``r2p2_dynamics`` takes it into account
 #: (``carriage_mass``); ignoring it changes the rigid acceleration map by 5.7e-8 relative.

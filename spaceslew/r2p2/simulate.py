@@ -15,6 +15,7 @@ loop, the control-step count and the recorded discretisation are those of
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -25,7 +26,13 @@ from spaceslew.errors import SimulationError
 from spaceslew.r2p2.plants import TwoBodyPlant, build_plant
 from spaceslew.r2p2.results import COMMAND_SERIES, EXTRA_SERIES, R2P2Result
 from spaceslew.r2p2.scenario import R2P2Scenario
-from spaceslew.sim.loop import closed_loop, control_steps, discretisation, package_versions
+from spaceslew.sim.loop import (
+    closed_loop,
+    control_steps,
+    discretisation,
+    package_versions,
+    progress_reporter,
+)
 from spaceslew.sim.plants import PlantSample
 from spaceslew.sim.results import SERIES
 from spaceslew.sim.scenario import DURATION_FACTOR, DURATION_MARGIN_S
@@ -34,9 +41,14 @@ __all__ = ["default_duration", "rigid_time", "run", "slew"]
 
 
 def slew(
-    plant: TwoBodyPlant, controller: TwoBodySlew, target_angle: float, duration: float
+    plant: TwoBodyPlant,
+    controller: TwoBodySlew,
+    target_angle: float,
+    duration: float,
+    on_progress: Callable[[float], None] | None = None,
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """Run the closed loop for ``duration`` s; return the series and the coordinates."""
+    """Run the closed loop for ``duration`` s; return the series and the coordinates
+    (``on_progress``: told the fraction done, :func:`~spaceslew.sim.loop.closed_loop`)."""
     n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in (*SERIES, *EXTRA_SERIES)}
 
@@ -54,7 +66,7 @@ def slew(
     ) -> None:
         _record(series, k, t, m, command, target_angle, sample)
 
-    return series, closed_loop(plant, n_steps, begin, decide, record)
+    return series, closed_loop(plant, n_steps, begin, decide, record, on_progress=on_progress)
 
 
 def _record(
@@ -99,12 +111,17 @@ def default_duration(scenario: R2P2Scenario, controller: TwoBodySlew | None = No
     return DURATION_FACTOR * rigid_time(scenario, controller) + DURATION_MARGIN_S
 
 
-def run(scenario: R2P2Scenario) -> R2P2Result:
-    """Run one two-body scenario end to end and return its result."""
+def run(scenario: R2P2Scenario, progress: bool | Callable[[float], None] = False) -> R2P2Result:
+    """Run one two-body scenario end to end and return its result (``progress`` as for
+    :func:`spaceslew.sim.simulate.run`)."""
     controller = scenario.controller()
     plant = build_plant(scenario)
     duration = scenario.duration or default_duration(scenario, controller)
-    series, coordinates = slew(plant, controller, scenario.angle, duration)
+    on_progress, close = progress_reporter(progress, duration, f"r2p2 ({plant.name})")
+    try:
+        series, coordinates = slew(plant, controller, scenario.angle, duration, on_progress)
+    finally:
+        close()
     return R2P2Result(
         series, "qpos", coordinates, _metadata(scenario, plant, controller, duration)
     )

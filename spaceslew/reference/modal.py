@@ -54,7 +54,6 @@ from dataclasses import dataclass, fields
 from typing import ClassVar
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from spaceslew.errors import ParameterError, require_finite, require_int, require_positive
@@ -251,6 +250,8 @@ def _flexible_modes(
     Solved as ``schur psi = (1 / lambda) K_ww psi``: the low modes are then the dominant
     eigenvalues, accurate to ~1e-9 relative instead of ~1e-8 (K's condition ~ N^4).
     """
+    import scipy.linalg  # deferred: keeps `spaceslew --help` fast
+
     n_w = schur.shape[0]
     if n_flexible == 0:
         return np.zeros(0), np.zeros((n_w, 0))

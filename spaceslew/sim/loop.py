@@ -16,6 +16,7 @@ import numpy as np
 
 import spaceslew
 from spaceslew.errors import ParameterError
+from spaceslew.io.progress import simulated_time_bar
 from spaceslew.sim.plants import PlantSample
 
 __all__ = [
@@ -24,7 +25,12 @@ __all__ = [
     "control_steps",
     "discretisation",
     "package_versions",
+    "progress_reporter",
 ]
+
+#: Control steps between two progress reports of a run (a report costs ~1 us; a MuJoCo
+#: control step ~50 us, a modal one ~1.5 us).
+PROGRESS_EVERY = 500
 
 #: Most control steps one run may take (a result holds every sample in memory:
 #: 2e6 steps at 1 kHz is 2000 s of simulated time, ~1.4 GB of qpos at 20 segments).
@@ -53,6 +59,7 @@ def closed_loop(
     decide: Callable[[float, Any], Any],
     record: Callable[[int, float, Any, Any, PlantSample], None],
     observe: Callable[[Any], Any] = lambda measurement: measurement,
+    on_progress: Callable[[float], None] | None = None,
 ) -> np.ndarray:
     """The sampled loop shared by every slew (one body or two).
 
@@ -60,8 +67,9 @@ def closed_loop(
     ``n_steps + 1`` samples ``decide(t, measurement)`` gives the command held over the
     next control period, ``record(k, t, measurement, command, sample)`` stores the
     sample, and the plant steps (not after the last sample). ``observe`` turns what the
-    plant reports into what the controller sees. Returns the generalised coordinates,
-    one row per sample.
+    plant reports into what the controller sees. ``on_progress(fraction)`` is told the
+    fraction of the steps done every :data:`PROGRESS_EVERY` steps and at the end.
+    Returns the generalised coordinates, one row per sample.
     """
     measurement = observe(plant.reset())
     begin(plant.time(), measurement)
@@ -74,7 +82,27 @@ def closed_loop(
         rows.append(sample.coordinates)
         if k < n_steps:
             measurement = observe(plant.step(command))
+        if on_progress is not None and (k % PROGRESS_EVERY == 0 or k == n_steps):
+            on_progress(k / n_steps)
     return np.asarray(rows)
+
+
+def progress_reporter(
+    progress: bool | Callable[[float], None], duration_s: float, desc: str
+) -> tuple[Callable[[float], None] | None, Callable[[], None]]:
+    """``(on_progress, close)`` for :func:`closed_loop` from a run's ``progress`` argument:
+    ``True`` draws a bar of simulated time on stderr (:mod:`spaceslew.io.progress`), a
+    callable is passed the fraction done, ``False`` reports nothing."""
+    if callable(progress):
+        return progress, lambda: None
+    if not progress:
+        return None, lambda: None
+    bar = simulated_time_bar(duration_s, desc)
+
+    def on_progress(fraction: float) -> None:
+        bar.update(fraction * duration_s - bar.n)
+
+    return on_progress, bar.close
 
 
 def package_versions() -> dict[str, str]:

@@ -12,6 +12,7 @@ controller's design model (:mod:`spaceslew.models.projection`,
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -21,7 +22,13 @@ from spaceslew.control.registry import build_controller
 from spaceslew.control.rigid import minimum_time
 from spaceslew.errors import SimulationError
 from spaceslew.reference.modal import ModalModel, build_modal_model
-from spaceslew.sim.loop import closed_loop, control_steps, discretisation, package_versions
+from spaceslew.sim.loop import (
+    closed_loop,
+    control_steps,
+    discretisation,
+    package_versions,
+    progress_reporter,
+)
 from spaceslew.sim.plants import (
     ModalReferencePlant,
     MujocoPlant,
@@ -39,11 +46,13 @@ def slew(
     target: Target,
     duration: float,
     modal_basis: ModalModel | None = None,
+    on_progress: Callable[[float], None] | None = None,
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Run the closed loop for ``duration`` s; return the series and coordinates.
 
     ``modal_basis``: the modes in which a controller that ``needs_modal_state`` gets the
     plant's modal coordinates (default: the plant's own spacecraft's modal model).
+    ``on_progress``: told the fraction of the run done (:func:`~spaceslew.sim.loop.closed_loop`).
     """
     n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in SERIES}
@@ -79,7 +88,7 @@ def slew(
     def begin(t0: float, measurement: Measurement) -> None:
         controller.plan(t0, measurement, target)
 
-    return series, closed_loop(plant, n_steps, begin, decide, record, observe)
+    return series, closed_loop(plant, n_steps, begin, decide, record, observe, on_progress)
 
 
 def default_duration(scenario: Scenario) -> float:
@@ -109,8 +118,13 @@ def build_plant(scenario: Scenario, target: Target) -> Plant:
     return ModalReferencePlant(*args, method=scenario.modal_method)
 
 
-def run(scenario: Scenario) -> SlewResult:
-    """Run one scenario end to end and return its result."""
+def run(scenario: Scenario, progress: bool | Callable[[float], None] = False) -> SlewResult:
+    """Run one scenario end to end and return its result.
+
+    ``progress``: ``True`` draws a bar of simulated time on stderr once the run has
+    lasted 2 s; a callable is told the fraction done
+    (:func:`~spaceslew.sim.loop.progress_reporter`).
+    """
     target = Target(acceleration=scenario.target_acceleration)
     controller = build_controller(
         scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
@@ -120,7 +134,11 @@ def run(scenario: Scenario) -> SlewResult:
     basis = None
     if controller.needs_modal_state:
         basis = build_modal_model(scenario.design_params)  # the design model's modes
-    series, coordinates = slew(plant, controller, target, duration, basis)
+    on_progress, close = progress_reporter(progress, duration, f"slew ({plant.name})")
+    try:
+        series, coordinates = slew(plant, controller, target, duration, basis, on_progress)
+    finally:
+        close()
     return SlewResult(
         series,
         plant.coordinate_name,

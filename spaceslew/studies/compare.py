@@ -29,6 +29,7 @@ from typing import Any
 
 from spaceslew.errors import ParameterError
 from spaceslew.io.atomic import staged_file
+from spaceslew.io.table import format_table as text_table
 from spaceslew.sim.results import SETTLE_RULE, SlewResult, format_metric, save_result
 from spaceslew.sim.scenario import FIG3_SETTINGS, FIG4_SETTINGS, Scenario
 from spaceslew.studies.parallel import run_parallel, simulate
@@ -202,29 +203,20 @@ def write_json(document: Any, path: Path) -> Path:
 _COLUMNS = (
     ("law", "law", "{}"),
     ("settle_time", "settle (s)", "{:.3f}"),
-    ("settle_time_ratio", "/t_rigid", "{:.2f}"),
+    ("settle_time_ratio", "settle / t_rigid", "{:.2f}"),
     ("residual_elastic_energy", "residual E (J)", "{:.2e}"),
-    ("residual_energy_ratio", "/bang-bang", "{:.1e}"),
+    ("residual_energy_ratio", "E / bang-bang's", "{:.1e}"),
     ("peak_torque", "peak |u| (N*m)", "{:.3f}"),
     ("torque_sign_changes", "sign changes", "{:d}"),
     ("meets_goal", "goal", "{}"),
 )
 
 
-def _aligned(cells: Sequence[str], widths: Sequence[int]) -> str:
-    """The first cell left-aligned, the others right-aligned."""
-    padded = [cells[0].ljust(widths[0])]
-    padded += [c.rjust(w) for c, w in zip(cells[1:], widths[1:], strict=True)]
-    return "  ".join(padded)
-
-
 def format_table(rows: Sequence[CompareRow]) -> str:
     """An aligned text table of the rows, with t_rigid and the goal underneath."""
     head = [title for _, title, _ in _COLUMNS]
     body = [[format_metric(row.as_dict()[key], fmt) for key, _, fmt in _COLUMNS] for row in rows]
-    widths = [max(len(r[i]) for r in [head, *body]) for i in range(len(head))]
-    lines = [_aligned(cells, widths) for cells in [head, *body]]
-    lines.insert(1, "  ".join("-" * w for w in widths))
+    lines = [text_table(head, body)]
     t_rigid = rows[0].metrics["t_rigid"] if rows else math.nan
     lines.append(
         f"t_rigid = {t_rigid:.3f} s (eq 10); goal: settle <= {GOAL_SETTLE_RATIO} t_rigid with "

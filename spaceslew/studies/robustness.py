@@ -39,10 +39,12 @@ from typing import Any
 import numpy as np
 
 from spaceslew.errors import ParameterError, require_int
+from spaceslew.io.table import format_table
 from spaceslew.params import SpacecraftParams
 from spaceslew.sim.results import format_metric
 from spaceslew.sim.scenario import Scenario
 from spaceslew.studies.compare import Entry, default_entries
+from spaceslew.studies.defaults import ROBUSTNESS_LAWS, ROBUSTNESS_SAMPLES
 from spaceslew.studies.parallel import run_parallel, simulate_metrics
 
 #: Relative half-widths of the dispersion (EI +-20 %, inertia and density +-10 %).
@@ -51,9 +53,10 @@ DISPERSION: Mapping[str, float] = {
     "hub_inertia": 0.10,
     "linear_density": 0.10,
 }
-#: Laws studied by default (labels of :func:`spaceslew.studies.compare.default_entries`).
-DEFAULT_LAWS = ("smooth-tuned", "zvd", "lqr-modal")
-DEFAULT_SAMPLES = 32
+#: Laws studied by default (labels of :func:`spaceslew.studies.compare.default_entries`)
+#: and the Monte Carlo sample count (:mod:`spaceslew.studies.defaults`).
+DEFAULT_LAWS = ROBUSTNESS_LAWS
+DEFAULT_SAMPLES = ROBUSTNESS_SAMPLES
 #: Quantiles reported, as (name, q).
 QUANTILES = (("median", 0.5), ("p90", 0.9), ("max", 1.0))
 
@@ -246,9 +249,4 @@ def format_summary(result: RobustnessStudy) -> str:
             cells = [format_metric(dist[key][name], fmt) for name, _ in QUANTILES]
             body.append([law, title, *cells])
         body.append([law, "never settled", f"{dist['never_settled']}/{dist['runs']}", "", ""])
-    widths = [max(len(row[i]) for row in [head, *body]) for i in range(len(head))]
-    lines = [
-        "  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) for row in [head, *body]
-    ]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(line.rstrip() for line in lines)
+    return format_table(head, body, left=2)

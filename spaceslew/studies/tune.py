@@ -53,11 +53,21 @@ from spaceslew.control.smooth import TANH_UNITS, SmoothSlew
 from spaceslew.errors import ParameterError, require_int, require_positive
 from spaceslew.sim.scenario import Scenario
 from spaceslew.sim.simulate import default_duration
-from spaceslew.studies.parallel import run_parallel, simulate_metrics
+from spaceslew.studies.defaults import (
+    TUNE_BOUND_FACTOR,
+    TUNE_MAX_EVALS,
+    TUNE_SAMPLES,
+    TUNE_STARTS,
+)
+from spaceslew.studies.parallel import RUN_TICKS, run_parallel, simulate_metrics, tick
 
-#: Default energy bound as a fraction of bang-bang's residual elastic energy (the
-#: project's goal, :data:`spaceslew.studies.compare.GOAL_ENERGY_RATIO`).
-DEFAULT_BOUND_FACTOR = 1e-3
+#: Default energy bound as a fraction of bang-bang's residual elastic energy, and the
+#: search's defaults (Sobol points, Nelder-Mead starts, evaluations per start): in
+#: :mod:`spaceslew.studies.defaults`, which the CLI's --help reads without SciPy.
+DEFAULT_BOUND_FACTOR = TUNE_BOUND_FACTOR
+DEFAULT_SAMPLES = TUNE_SAMPLES
+DEFAULT_STARTS = TUNE_STARTS
+DEFAULT_MAX_EVALS = TUNE_MAX_EVALS
 #: Search box: T1 in s; widths 1 - alpha and 1 - beta (dimensionless, rad reading);
 #: phi as a fraction of the rigid peak rate sqrt(u0 |e0| / I).
 T1_RANGE_S = (0.0, 1.5)
@@ -66,11 +76,6 @@ PHI_RANGE = (0.0, 0.5)
 #: s of settle time charged per decade of residual energy above the bound: more than
 #: any settle-time difference within a run, so the bound dominates.
 ENERGY_PENALTY_S = 10.0
-#: Defaults of the search: Sobol points (a power of 2), Nelder-Mead starts and
-#: evaluations per start. About 3 minutes on 2 cores for the default spacecraft.
-DEFAULT_SAMPLES = 128
-DEFAULT_STARTS = 2
-DEFAULT_MAX_EVALS = 60
 #: Nelder-Mead's initial simplex edge in unit-cube coordinates, and its tolerances.
 SIMPLEX_EDGE = 0.08
 SIMPLEX_XATOL = 2e-3
@@ -245,7 +250,9 @@ def _refine(job: _Refinement) -> list[Candidate]:
         settings = job.space.settings(u)
         key = tuple(sorted(settings.items()))
         if key not in seen:
-            seen[key] = evaluate(job.base, settings, "refine")
+            seen[key] = evaluate(job.base, settings, "refine")  # a run ticks as it goes
+            if seen[key].metrics is None:
+                tick(RUN_TICKS)  # refused unstable: counted as one evaluation, not run
         return seen[key].objective(job.bound, duration)
 
     start = np.asarray(job.start, dtype=float)
@@ -347,7 +354,9 @@ def tune(
         for i in order[:starts]
         if candidates[i].stable
     ]
-    for found in run_parallel(jobs, _refine, workers, "tune: refine", progress, _job_note):
+    for found in run_parallel(
+        jobs, _refine, workers, "tune: refine", progress, _job_note, max_evals * RUN_TICKS, "start"
+    ):
         candidates.extend(found)
     best = _best(candidates, bound, duration)
     winner = replace(best, stage="winner")

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from spaceslew.io.table import format_table
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 from spaceslew.sim.results import SlewResult
 from spaceslew.sim.scenario import (
@@ -211,15 +212,17 @@ def validate(
 
 
 def format_report(report: ValidationReport) -> str:
-    lines = [
-        "case   reference       check                                    value      limit"
-        "          result"
+    """The checks as a text table (value and limit with their unit), then PASSED/FAILED."""
+    head = ["case", "reference", "check", "value", "limit", "result"]
+    rows = [
+        [
+            c.case,
+            c.reference,
+            c.quantity,
+            f"{c.value:.4g} {c.unit}".rstrip(),
+            f"{c.threshold:.3g} {c.unit}".rstrip(),
+            ("PASS" if c.passed else "FAIL") if c.counted else "(info)",
+        ]
+        for c in report.checks
     ]
-    for c in report.checks:
-        verdict = ("PASS" if c.passed else "FAIL") if c.counted else "(info)"
-        lines.append(
-            f"{c.case:<6} {c.reference:<15} {c.quantity:<36} {c.value:11.4g} {c.threshold:9.3g}"
-            f" {c.unit:<4} {verdict}"
-        )
-    lines.append("PASSED" if report.passed else "FAILED")
-    return "\n".join(lines)
+    return format_table(head, rows, left=3) + "\n" + ("PASSED" if report.passed else "FAILED")

@@ -109,7 +109,8 @@ Draw = Callable[[Mapping[str, SlewResult], FigureOptions], "Figure"]
 Runs = Callable[[FigureOptions], Mapping[str, Scenario]]
 
 
-Runner = Callable[[Scenario], SlewResult]
+#: Runs one scenario, called as ``runner(scenario, progress=bool)`` (progress: a bar on stderr).
+Runner = Callable[..., SlewResult]
 
 
 @dataclass(frozen=True)

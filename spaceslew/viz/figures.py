@@ -24,7 +24,9 @@ from typing import TYPE_CHECKING
 
 from spaceslew.errors import ParameterError
 from spaceslew.io.atomic import staged_file
-from spaceslew.io.progress import ProgressBar
+from spaceslew.io.progress import progress_bar
+from spaceslew.io.table import format_table
+from spaceslew.params import SpacecraftParams
 from spaceslew.sim.results import SETTLE_RULE, SlewResult, format_metric, save_result
 from spaceslew.sim.scenario import Scenario
 from spaceslew.viz import paper_figures, two_body_figures
@@ -33,6 +35,7 @@ from spaceslew.viz.replay import REPLAY_FILE, write_replay
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+    from tqdm import tqdm
 
 __all__ = [
     "CATALOGUE",
@@ -160,12 +163,12 @@ def make_figures(
     plans = [(spec, catalogue.planned_runs(spec, options)) for spec in specs]
     report = FiguresReport(out)
     total = sum(len(runs) + 1 for _, runs in plans)
-    with ProgressBar(total, "figures", enabled=progress) as bar:
+    with progress_bar(total, "figures", progress, unit="step", leave=True) as bar:
         for spec, runs in plans:
-            results = _run_figure(spec, runs, options, out, report, bar)
-            bar.show(f"{spec.name}: drawing")
+            results = _run_figure(spec, runs, options, out, report, bar, progress)
+            bar.set_postfix_str(f"{spec.name}: drawing")
             report.pngs.append(_save_png(spec.draw(results, options), out / f"{spec.name}.png"))
-            bar.advance(f"{spec.name}.png written")
+            bar.update()
     report.report = write_report(report, options, catalogue)
     return report
 
@@ -176,20 +179,21 @@ def _run_figure(
     options: FigureOptions,
     out: Path,
     report: FiguresReport,
-    bar: ProgressBar,
+    bar: tqdm,
+    progress: bool,
 ) -> dict[str, SlewResult]:
     runner = spec.runner or _default_runner()
     results: dict[str, SlewResult] = {}
     for index, (label, scenario) in enumerate(runs.items()):
-        bar.show(f"{spec.name}: running {label}")
-        result = runner(scenario)
+        bar.set_postfix_str(f"{spec.name}: running {label}")
+        result = runner(scenario, progress=progress)
         directory = out / spec.name if index == 0 else out / spec.name / slug(label)
         save_result(result, directory)
         if options.replays:
             write_replay(result, directory / REPLAY_FILE)
         results[label] = result
         report.runs.append(RunRecord(spec.name, label, directory, result))
-        bar.advance(f"{spec.name}: {label} done")
+        bar.update()
     return results
 
 
@@ -221,14 +225,20 @@ _REPORT_COLUMNS = (
 def report_table(runs: Sequence[RunRecord]) -> str:
     """The metrics of every run as a markdown table."""
     head = ["figure", "run", "plant", "law", *(title for _, title, _ in _REPORT_COLUMNS)]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    rows = []
     for record in runs:
         metrics = record.result.metrics()
         meta = record.result.metadata
         cells = [record.figure, record.label, str(meta.get("plant")), str(meta.get("law"))]
         cells += [format_metric(metrics[key], fmt) for key, _, fmt in _REPORT_COLUMNS]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        rows.append(cells)
+    return format_table(head, rows, markdown=True)
+
+
+def spacecraft_table(params: SpacecraftParams) -> str:
+    """The spacecraft's parameters as a markdown table (value and SI unit)."""
+    rows = [[f"`{key}`", f"{value:g}", unit] for key, value, unit in params.unit_rows()]
+    return format_table(["parameter", "value", "unit"], rows, markdown=True)
 
 
 def write_report(
@@ -238,8 +248,12 @@ def write_report(
     lines = [
         "# spaceslew figures",
         "",
-        f"Plant: {options.plant}; quick: {options.quick}; spacecraft: "
-        f"{options.spacecraft.to_dict()}.",
+        f"Plant: {options.plant}"
+        + (" (quick: shorter runs, coarser control period; a smoke test)" if options.quick else "")
+        + ". The spacecraft of the single-body figures (Figs 2-6; Fig 8 is the two-body "
+        "system of `spaceslew.params.R2P2Params`):",
+        "",
+        spacecraft_table(options.spacecraft),
         "",
         "## Figures",
         "",

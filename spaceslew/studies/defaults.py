@@ -1,0 +1,31 @@
+"""Defaults of the studies that the command line states in its ``--help``.
+
+Constants only, importing nothing: ``spaceslew tune --help`` and ``spaceslew robustness
+--help`` read them without loading SciPy or the simulator. The studies take them from
+here (:mod:`spaceslew.studies.tune`, :mod:`spaceslew.studies.robustness`).
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ROBUSTNESS_LAWS",
+    "ROBUSTNESS_SAMPLES",
+    "TUNE_BOUND_FACTOR",
+    "TUNE_MAX_EVALS",
+    "TUNE_SAMPLES",
+    "TUNE_STARTS",
+]
+
+#: Default energy bound as a fraction of bang-bang's residual elastic energy (the
+#: project's goal, :data:`spaceslew.studies.compare.GOAL_ENERGY_RATIO`).
+TUNE_BOUND_FACTOR = 1e-3
+#: Defaults of the tuner's search: Sobol points (a power of 2), Nelder-Mead starts and
+#: evaluations per start. About 3 minutes on 2 cores for the default spacecraft.
+TUNE_SAMPLES = 128
+TUNE_STARTS = 2
+TUNE_MAX_EVALS = 60
+
+#: Laws the robustness study flies by default (labels of
+#: :func:`spaceslew.studies.compare.default_entries`) and its Monte Carlo sample count.
+ROBUSTNESS_LAWS = ("smooth-tuned", "zvd", "lqr-modal")
+ROBUSTNESS_SAMPLES = 32
