@@ -312,3 +312,18 @@ def test_bad_inputs_are_refused(model: ModalModel) -> None:
         model.initial_state(float("nan"), 0.0)
     with pytest.raises(ParameterError, match="hub_inertia"):
         HubBeamSystem(-1.0, 0.5, 4, 2.0, 1.0, 20.0)
+
+
+def test_tracking_an_accelerating_target_leaves_the_static_bending_energy():
+    """Fig 6's plateau: once the slew tracks a target accelerating at a, the hub torque is
+    I a for good and the appendages stay bent under it, E = 1/2 sum (V'_i I a / omega_i)^2
+    (the paper: "potential strain energy ... to sustain tracking"). The modal plant's
+    energy at the end of the 40 s Fig 6 run is that static value."""
+    from spaceslew.sim.scenario import fig6_tracking
+    from spaceslew.sim.simulate import run
+
+    result = run(fig6_tracking(plant="modal"))
+    params = result.metadata["total_inertia"], result.metadata["target"]["acceleration"]
+    static = build_modal_model(DEFAULT_SPACECRAFT).static_elastic_energy(math.prod(params))
+    assert result.series["elastic_energy"][-1] == pytest.approx(static, rel=1e-3)
+    assert result.series["torque"][-1] == pytest.approx(math.prod(params), rel=1e-3)

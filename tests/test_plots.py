@@ -166,3 +166,25 @@ def test_mismatched_labels_are_refused(smooth_result):
 
     with pytest.raises(ParameterError, match="labels"):
         plots.plot_control([smooth_result], ["a", "b"])
+
+
+def test_smooth_phase_plane_names_eq_21_and_notes_its_vertical_branch(smooth_result):
+    """The vertical part of the smooth law's switching line is eq (21)'s tanh terms
+    saturating, not a parabola: the figure says so beside it."""
+    label, note = plots.switching_label_of(smooth_result)
+    fig = plots.plot_overview(
+        smooth_result,
+        switching=plots.result_switching_function(smooth_result),
+        switching_label=(label, note),
+    )
+    phase = fig.axes[2]
+    assert "eq (21)" in phase.get_legend_handles_labels()[1][-1]
+    assert [t.get_text() for t in phase.texts] == [note] and "vertical" in note
+
+
+def test_energy_level_is_drawn_dotted_with_its_label(smooth_result):
+    fig = plots.plot_overview(smooth_result, energy_level=(1e-3, "static bending: 1e-3 J"))
+    handles, labels = fig.axes[1].get_legend_handles_labels()
+    assert "static bending: 1e-3 J" in labels
+    level = handles[labels.index("static bending: 1e-3 J")]
+    assert level.get_linestyle() == ":" and set(level.get_ydata()) == {1e-3}

@@ -3,7 +3,7 @@
 Writes ``fig2.png`` ... into ``--out``, each figure's runs beside it (``fig3/result.npz``,
 ``summary.json``, ``replay.rrd``) and ``report.md`` with the spacecraft and the metrics
 of every run. docs/reproducing.md maps each figure of the paper to its command. A
-progress bar is drawn on stderr. On MuJoCo the whole set takes several minutes.
+progress bar is drawn on stderr. On MuJoCo the whole set takes about 1.5 minutes on 2 cores.
 """
 
 from __future__ import annotations

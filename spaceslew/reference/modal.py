@@ -310,6 +310,18 @@ class ModalModel:
         """V' = Phi^T V of eq (3), (n_modes,), 1/(kg^0.5*m)."""
         return self.mode_shapes.T @ self.input_vector
 
+    def static_elastic_energy(self, torque: float) -> float:
+        """J, the elastic energy of the flexible modes held deflected by a constant hub
+        ``torque`` (N*m): in the frame accelerating with the rigid mode each flexible mode
+        settles at ``eta_i = V'_i u / omega_i^2``, so ``E = 1/2 sum_i (V'_i u / omega_i)^2``.
+
+        This is the plateau of a slew that keeps tracking an accelerating target (the
+        paper's Fig 6: "manifest as potential strain energy as a result of continued
+        control input to sustain tracking").
+        """
+        flexible = self.modal_input[1:] * torque / self.omega[1:]
+        return 0.5 * float(flexible @ flexible)
+
     @property
     def frequencies_hz(self) -> FloatArray:
         """Hz, omega / (2 pi); entry 0 is the rigid mode (0)."""

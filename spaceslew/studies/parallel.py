@@ -113,7 +113,7 @@ def run_parallel(
     if steps_per_item is None:
         steps_per_item = RUN_TICKS if job in (simulate, simulate_metrics) else 1
     describe = note or (lambda item: str(getattr(item, "law", "")))
-    bar_format = "{desc}: {percentage:3.0f}%|{bar}| {postfix} [{elapsed}<{remaining}]"
+    bar_format = "{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}{postfix}]"
     total = len(items) * steps_per_item
     with progress_bar(total, label, progress, bar_format=bar_format) as bar:
         counter = _Counter(bar, steps_per_item, len(items), unit)

@@ -214,13 +214,14 @@ def validate(
 def format_report(report: ValidationReport) -> str:
     """The checks as a text table (value and limit with their unit), then PASSED/FAILED."""
     head = ["case", "reference", "check", "value", "limit", "result"]
+    unit = {c: "" if c.unit == "-" else f" {c.unit}" for c in report.checks}  # "-": a ratio
     rows = [
         [
             c.case,
             c.reference,
             c.quantity,
-            f"{c.value:.4g} {c.unit}".rstrip(),
-            f"{c.threshold:.3g} {c.unit}".rstrip(),
+            f"{c.value:.4g}{unit[c]}",
+            f"{c.threshold:.3g}{unit[c]}",
             ("PASS" if c.passed else "FAIL") if c.counted else "(info)",
         ]
         for c in report.checks

@@ -71,7 +71,12 @@ def _fig6_runs(options: FigureOptions) -> dict[str, Scenario]:
     return {"smooth tracking": options.scenario(fig6_tracking())}
 
 
-def _overview(results: Mapping[str, SlewResult], title: str, with_reference: bool) -> Figure:
+def _overview(
+    results: Mapping[str, SlewResult],
+    title: str,
+    with_reference: bool,
+    energy_level: tuple[float, str] | None = None,
+) -> Figure:
     main = next(iter(results.values()))
     reference = None
     if with_reference:
@@ -82,32 +87,63 @@ def _overview(results: Mapping[str, SlewResult], title: str, with_reference: boo
         reference=reference,
         switching=plots.result_switching_function(main),
         title=title,
+        switching_label=plots.switching_label_of(main),
+        energy_level=energy_level,
     )
 
 
 def _draw_fig3(results: Mapping[str, SlewResult], options: FigureOptions) -> Figure:
-    return _overview(results, f"Fig 3: {_fig34_title(FIG3_SETTINGS)}", with_reference=True)
+    title = f"Fig 3: {_fig34_title(FIG3_SETTINGS, _main(results))}"
+    return _overview(results, title, with_reference=True)
 
 
 def _draw_fig4(results: Mapping[str, SlewResult], options: FigureOptions) -> Figure:
-    return _overview(results, f"Fig 4: {_fig34_title(FIG4_SETTINGS)}", with_reference=False)
+    title = f"Fig 4: {_fig34_title(FIG4_SETTINGS, _main(results))}"
+    return _overview(results, title, with_reference=False)
 
 
-def _fig34_title(settings: Mapping[str, float]) -> str:
+def _main(results: Mapping[str, SlewResult]) -> SlewResult:
+    return next(iter(results.values()))
+
+
+def tanh_unit_of(result: SlewResult) -> str:
+    """The unit the run's smooth law fed its tanh arguments in (``rad`` or ``deg``)."""
+    settings = result.metadata.get("controller_settings") or {}
+    return str(settings.get("tanh_unit", "rad"))
+
+
+def _fig34_title(settings: Mapping[str, float], result: SlewResult) -> str:
     return (
         f"{FIG34_ANGLE_DEG:g} deg rest-to-rest, T1 = {settings['T1']:g} s, "
-        f"α = {settings['alpha']:g}, β = {settings['beta']:g}"
+        f"α = {settings['alpha']:g}, β = {settings['beta']:g} "
+        f"(tanh in {tanh_unit_of(result)}), {result.metadata['plant']} plant"
     )
 
 
 def _draw_fig6(results: Mapping[str, SlewResult], options: FigureOptions) -> Figure:
     scenario = fig6_tracking()
+    main = _main(results)
     title = (
         f"Fig 6: accelerating target, e0 = {math.degrees(scenario.initial_error):.1f} deg, "
         f"ė0 = {math.degrees(scenario.initial_error_rate):g} deg/s, "
-        f"target acceleration {math.degrees(scenario.target_acceleration):g} deg/s²"
+        f"target acceleration {math.degrees(scenario.target_acceleration):g} deg/s² "
+        f"(tanh in {tanh_unit_of(main)}), {main.metadata['plant']} plant"
     )
-    return _overview(results, title, with_reference=True)
+    return _overview(results, title, with_reference=True, energy_level=_tracking_level(main))
+
+
+def _tracking_level(result: SlewResult) -> tuple[float, str]:
+    """The static bending under the torque that keeps the whole spacecraft on the
+    accelerating target, ``u = I theta_ddot_target`` (J, and its legend label)."""
+    from spaceslew.params import SpacecraftParams
+    from spaceslew.reference.modal import build_modal_model
+
+    spacecraft = SpacecraftParams.from_dict(result.metadata["spacecraft"])
+    torque = spacecraft.total_inertia * float(result.metadata["target"]["acceleration"])
+    energy = build_modal_model(spacecraft).static_elastic_energy(torque)
+    return energy, (
+        f"static bending under the tracking\ntorque I·θ̈_target = {torque:.2f} N·m: {energy:.2g} J"
+    )
 
 
 def _draw_fig5(results: Mapping[str, SlewResult], options: FigureOptions) -> Figure:
@@ -131,15 +167,16 @@ FIGURES: tuple[FigureSpec, ...] = (
     ),
     FigureSpec(
         "fig3",
-        f"{FIG34_ANGLE_DEG:g} deg rest-to-rest, T1 = 0.35 s, α = 0.93, β = 0.97: control "
-        "(rigid bang-bang of equal inertia dashed), elastic energy, phase plane",
+        f"{FIG34_ANGLE_DEG:g} deg rest-to-rest, T1 = 0.35 s, α = 0.93, β = 0.97, tanh in rad "
+        "(docs/reproducing.md): control (rigid bang-bang of equal inertia dashed), elastic "
+        "energy, phase plane with the switching line of eq (21)",
         _fig3_runs,
         _draw_fig3,
     ),
     FigureSpec(
         "fig4",
         f"{FIG34_ANGLE_DEG:g} deg rest-to-rest, T1 = 1.0 s, α = β = 0.92 (relaxed "
-        "smoothing); overlays (e.g. the LQR) drawn with it",
+        "smoothing), tanh in rad; overlays (e.g. the LQR) drawn with it",
         _fig4_runs,
         _draw_fig4,
     ),
@@ -153,7 +190,8 @@ FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec(
         "fig6",
         "accelerating target intercept, e0 = -57.3 deg, ė0 = 2 deg/s, target acceleration "
-        "5 deg/s²: control (exact rigid intercept dashed), elastic energy, phase plane",
+        "5 deg/s², tanh in rad: control (exact rigid intercept dashed), elastic energy with "
+        "the static bending under the tracking torque dotted, phase plane",
         _fig6_runs,
         _draw_fig6,
     ),

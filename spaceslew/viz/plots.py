@@ -127,10 +127,18 @@ def draw_control(
     _finish(ax, TIME_LABEL, TORQUE_LABEL, "control torque")
 
 
-def draw_elastic_energy(ax: Axes, results: Any, labels: Sequence[str] | None = None) -> None:
+def draw_elastic_energy(
+    ax: Axes,
+    results: Any,
+    labels: Sequence[str] | None = None,
+    level: tuple[float, str] | None = None,
+) -> None:
     """Elastic energies (J) on a log axis spanning ENERGY_DECADES below the peak; values
-    <= ENERGY_FLOOR_J (the rigid start) are left out."""
+    <= ENERGY_FLOOR_J (the rigid start) are left out. ``level = (J, label)`` draws a
+    dotted horizontal line (e.g. the static bending under a tracking torque)."""
     runs = _as_list(results)
+    if level is not None:
+        ax.axhline(level[0], label=level[1], **_LIMIT_STYLE)
     peak = 0.0
     for run, label in zip(runs, _labels_for(runs, labels), strict=True):
         energy = np.where(run.elastic_energy > ENERGY_FLOOR_J, run.elastic_energy, np.nan)
@@ -149,8 +157,10 @@ def draw_phase_plane(
     reference: Trace | None = None,
     switching: SwitchingFunction | None = None,
     switching_label: str = "switching curve s = 0",
+    switching_note: str | None = None,
 ) -> None:
-    """Trajectories e (deg) vs e_dot (deg/s), start marked, with the curve s(e, e_dot) = 0."""
+    """Trajectories e (deg) vs e_dot (deg/s), start marked, with the curve s(e, e_dot) = 0
+    (``switching_note`` written beside its highest point, if given)."""
     runs = _as_list(results)
     traces = runs + ([reference] if reference is not None else [])
     for run, label in zip(runs, _labels_for(runs, labels), strict=True):
@@ -167,13 +177,32 @@ def draw_phase_plane(
         )
     e_lim, rate_lim = phase_limits(traces)
     if switching is not None:
-        for k, curve in enumerate(switching_curve(switching, e_lim, rate_lim)):
+        curves = switching_curve(switching, e_lim, rate_lim)
+        for k, curve in enumerate(curves):
             ax.plot(*curve.T, label=switching_label if k == 0 else None, **_SWITCHING_STYLE)
+        if switching_note and curves:
+            _note_highest_point(ax, np.concatenate(curves), switching_note)
     ax.axhline(0.0, color="0.6", linewidth=0.6)
     ax.axvline(0.0, color="0.6", linewidth=0.6)
     ax.set_xlim(*e_lim)
     ax.set_ylim(*rate_lim)
     _finish(ax, ERROR_LABEL, ERROR_RATE_LABEL, "phase plane")
+
+
+def _note_highest_point(ax: Axes, curve: np.ndarray, note: str) -> None:
+    """``note`` to the right of the curve's steep part: beside it at 60 % of its largest
+    |rate| (deg, deg/s), on a white box so it stays readable over the trajectories."""
+    e, rate = curve[np.argmax(np.abs(curve[:, 1]))]
+    ax.annotate(
+        note,
+        xy=(e, 0.6 * rate),
+        xytext=(6, 0),
+        textcoords="offset points",
+        fontsize="x-small",
+        color=_SWITCHING_STYLE["color"],
+        va="center",
+        bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none", "pad": 1.5},
+    )
 
 
 def _default_ref_label(reference: Any) -> str:
@@ -254,13 +283,17 @@ def plot_overview(
     reference: Trace | None = None,
     switching: SwitchingFunction | None = None,
     title: str | None = None,
+    switching_label: tuple[str, str | None] = ("switching curve s = 0", None),
+    energy_level: tuple[float, str] | None = None,
 ) -> Figure:
-    """The paper's three panels: (a) control, (b) elastic energy, (c) phase plane."""
+    """The paper's three panels: (a) control, (b) elastic energy (with ``energy_level``
+    dotted, if given), (c) phase plane (the switching curve labelled and annotated by
+    ``switching_label``, as :func:`switching_label_of` gives it)."""
     fig = _new_figure(15.0, 4.2)
     ax_u, ax_energy, ax_phase = fig.subplots(1, 3)
     draw_control(ax_u, results, labels, reference)
-    draw_elastic_energy(ax_energy, results, labels)
-    draw_phase_plane(ax_phase, results, labels, reference, switching)
+    draw_elastic_energy(ax_energy, results, labels, energy_level)
+    draw_phase_plane(ax_phase, results, labels, reference, switching, *switching_label)
     for ax, letter in zip((ax_u, ax_energy, ax_phase), "abc", strict=True):
         ax.set_title(f"({letter}) {ax.get_title()}")
     if title:
@@ -382,6 +415,24 @@ def _draw_intercept(
 def math_degrees(value: float) -> float:
     """deg from rad, for scalar markers."""
     return float(np.degrees(value))
+
+
+#: How each law's switching curve is labelled in a phase plane, and the note written
+#: beside its steepest point (None: no note).
+SWITCHING_LABELS = {
+    "bang-bang": ("switching parabola s = 0, eq (8)", None),
+    "smooth": (
+        "switching line s = 0, eq (21)",
+        "vertical, e = −|e_switch| sgn(ė):\nthe tanh terms saturate for\n"
+        "|ė| ≫ 1 − β (not a parabola)",
+    ),
+}
+
+
+def switching_label_of(result: Any) -> tuple[str, str | None]:
+    """The phase-plane label and note of a result's switching curve (:data:`SWITCHING_LABELS`)."""
+    law = (getattr(result, "metadata", None) or {}).get("law")
+    return SWITCHING_LABELS.get(str(law), ("switching curve s = 0", None))
 
 
 def result_switching_function(result: Any) -> SwitchingFunction | None:

@@ -7,8 +7,10 @@ drawn in two rows. The first is the paper's Fig 8, for body B: (a) the control o
 equivalent inertia dashed; (b) B's elastic energy; (c) B's phase plane with the
 switching line of the smooth law. The second shows what the two-body design keeps in
 check: (d) the three commands divided by their derived limits (one profile in constant
-ratios, plus the lateral damping of eq 57); (e) the angle the scenario holds still
-(``phi`` synchronised, A's attitude flexible-only), deg; (f) the joint offset ``Y``, mm.
+ratios, plus the lateral damping of eq 57: the three curves coincide, so each is drawn
+in its own style); (e) the angle the scenario keeps still (``phi`` synchronised, A's
+attitude flexible-only), deg, which no loop acts on (the ratios alone keep it), with its
+drift rate over the last quarter of the run in the title; (f) the joint offset ``Y``, mm.
 
 :data:`FIGURES` holds both (catalogued by :mod:`spaceslew.viz.figures`). The figures'
 ``plant`` option maps ``"mujoco"`` to the
@@ -45,6 +47,15 @@ if TYPE_CHECKING:
 #: figures' plant option -> R2P2 plant.
 PLANT_OF_OPTION = {"mujoco": "mujoco", "modal": "rigid"}
 _COMMANDS = ("U_A", "U_B", "F_y")
+#: Line styles of panel (d): the three ratios coincide (one profile), so each is drawn
+#: differently (wide and pale, dashed, dotted) to stay visible on top of the others.
+_COMMAND_STYLES: dict[str, dict[str, Any]] = {
+    "U_A": {"linewidth": 5.0, "alpha": 0.35},
+    "U_B": {"linewidth": 2.0, "linestyle": "--"},
+    "F_y": {"linewidth": 1.2, "linestyle": ":", "color": "black"},
+}
+#: Fraction of the run, at its end, over which the held angle's drift rate is fitted.
+DRIFT_WINDOW = 0.25
 
 
 def r2p2_scenario(options: FigureOptions, scenario: str) -> R2P2Scenario:
@@ -69,20 +80,38 @@ def _reference(result: SlewResult) -> Any:
 def _draw_commands(ax: Axes, result: SlewResult) -> None:
     limits = result.metadata["limits"]
     for name in _COMMANDS:
-        ax.plot(result.t, result.series[name] / abs(float(limits[name])), label=name)
+        ratio = result.series[name] / abs(float(limits[name]))
+        ax.plot(result.t, ratio, label=f"{name} / its limit", **_COMMAND_STYLES[name])
     for sign in (1.0, -1.0):
         ax.axhline(sign, color="0.45", linestyle=":", linewidth=1.0)
     ax.set_ylim(-1.25, 1.25)
-    _finish(ax, "command / derived limit (dimensionless)", "(d) the three actuators")
+    _finish(
+        ax,
+        "command / derived limit (dimensionless)",
+        "(d) the three actuators: one profile, the ratios coincide",
+    )
+
+
+def held_angle(result: SlewResult) -> tuple[np.ndarray, str]:
+    """rad, the angle the scenario keeps still (phi synchronised, A's attitude change
+    flexible-only), and its name."""
+    if result.metadata["scenario"] == SCENARIOS[0]:
+        return result.series["phi"], "φ"
+    return result.series["theta_a"] - result.series["theta_a"][0], "θ_A"
+
+
+def drift_rate(t: np.ndarray, angle: np.ndarray, window: float = DRIFT_WINDOW) -> float:
+    """rad/s, the least-squares slope of ``angle`` over the last ``window`` of the run."""
+    tail = t >= t[-1] - window * (t[-1] - t[0])
+    return float(np.polyfit(t[tail], angle[tail], 1)[0])
 
 
 def _draw_held_angle(ax: Axes, result: SlewResult) -> None:
-    if result.metadata["scenario"] == SCENARIOS[0]:
-        values, label = result.series["phi"], "φ, angle between the bodies"
-    else:
-        values, label = result.series["theta_a"] - result.series["theta_a"][0], "θ_A, A attitude"
+    values, name = held_angle(result)
+    label = "φ, angle between the bodies" if name == "φ" else "θ_A, A's attitude change"
     ax.plot(result.t, np.degrees(values), label=label, color="tab:purple")
-    _finish(ax, "angle (deg)", f"(e) {label.split(',')[0]} held still")
+    rate_deg_s = np.degrees(drift_rate(result.t, values))
+    _finish(ax, "angle (deg)", f"(e) {name}: ratios alone, no loop; drift {rate_deg_s:.1e} deg/s")
 
 
 def _draw_offset(ax: Axes, result: SlewResult) -> None:
@@ -110,7 +139,9 @@ def plot_r2p2(result: SlewResult, title: str) -> Figure:
     plots.draw_control(ax_u, b, [f"U_B, {label}"], reference)
     plots.draw_elastic_energy(ax_energy, b, [label])
     switching = plots.result_switching_function(b)
-    plots.draw_phase_plane(ax_phase, b, [label], reference, switching)
+    plots.draw_phase_plane(
+        ax_phase, b, [label], reference, switching, *plots.switching_label_of(b)
+    )
     for ax, head in zip((ax_u, ax_energy, ax_phase), ("(a) B:", "(b) B:", "(c) B:"), strict=True):
         ax.set_title(f"{head} {ax.get_title()}")
     _draw_commands(ax_cmd, result)
@@ -124,11 +155,12 @@ def _title(result: SlewResult) -> str:
     meta, s = result.metadata, result.series
     settings = meta["controller_settings"]
     angle = float(np.degrees(meta["target"]["angle"]))
+    held, name = held_angle(result)
     return (
         f"R2P2 {meta['scenario']}: {angle:g} deg rest-to-rest of body B on {meta['plant']}, "
         f"T1 = {settings['smooth_T1']:g} s, α = {settings['smooth_alpha']:g}, "
-        f"β = {settings['smooth_beta']:g} ({settings['smooth_tanh_unit']}); "
-        f"max |φ| = {np.degrees(np.max(np.abs(s['phi']))):.3g} deg, "
+        f"β = {settings['smooth_beta']:g} (tanh in {settings['smooth_tanh_unit']}); "
+        f"max |{name}| = {np.degrees(np.max(np.abs(held))):.3g} deg, "
         f"max |Y| = {1e3 * np.max(np.abs(s['lateral_y'])):.3g} mm"
     )
 
