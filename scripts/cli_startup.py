@@ -2,9 +2,10 @@
 
 Runs each command ``--repeat`` times in a fresh interpreter (``python -m spaceslew``, the
 interpreter running this script, with this checkout first on the path) and prints the
-minimum, median and maximum wall time, next to two baselines measured the same way in
-the same run: the bare interpreter (``-c pass``) and ``import numpy``. On a shared
-machine compare the rows with the baselines rather than with absolute numbers.
+minimum, median and maximum wall time and the median CPU time (user + system of the
+child), next to two baselines measured the same way in the same run: the bare
+interpreter (``-c pass``) and ``import numpy``. On a shared, loaded machine the wall
+times stretch with the load; the CPU times and the ratios to the baselines do less.
 
     python scripts/cli_startup.py [--repeat 7]
 
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -32,15 +34,18 @@ from spaceslew.io.table import format_table  # noqa: E402
 LIMIT_S = 0.3
 
 
-def wall_times(argv: list[str], repeat: int) -> list[float]:
-    """s, the wall time of ``argv`` run ``repeat`` times (its output discarded)."""
+def run_times(argv: list[str], repeat: int) -> tuple[list[float], list[float]]:
+    """s, the wall and CPU times of ``argv`` run ``repeat`` times (its output discarded)."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    times = []
+    walls, cpus = [], []
     for _ in range(repeat):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, env=env, cwd=ROOT)
-        times.append(time.perf_counter() - start)
-    return times
+        walls.append(time.perf_counter() - start)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    return walls, cpus
 
 
 def main() -> int:
@@ -63,13 +68,15 @@ def main() -> int:
     ]
     table, over = [], []
     for label, argv in rows:
-        times = wall_times(argv, args.repeat)
+        times, cpu = run_times(argv, args.repeat)
         median = statistics.median(times)
-        table.append([label, *(f"{t:.3f}" for t in (min(times), median, max(times)))])
+        spread = (min(times), median, max(times), statistics.median(cpu))
+        table.append([label, *(f"{t:.3f}" for t in spread)])
         if label.startswith("spaceslew") and median > args.limit:
             over.append(label)
-    print(f"wall time of {args.repeat} runs each, {python}")
-    print(format_table(["command", "min (s)", "median (s)", "max (s)"], table))
+    print(f"{args.repeat} runs each, {python}, load average {os.getloadavg()[0]:.1f}")
+    head = ["command", "wall min (s)", "wall median (s)", "wall max (s)", "CPU median (s)"]
+    print(format_table(head, table))
     if over:
         print(f"over the {args.limit} s budget: {', '.join(over)}")
         return 1

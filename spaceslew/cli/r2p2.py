@@ -69,7 +69,7 @@ def register(subparsers: Any) -> None:
         help="initial lateral joint offset Y0 in m (default: %(default)s)",
     )
     add_plant_option(
-        parser, PLANTS, "mujoco", "mujoco (B flexible) or rigid (the nonlinear rigid model)"
+        parser, PLANTS, "mujoco", "plant (mujoco: B flexible; rigid: the nonlinear rigid model)"
     )
     parser.add_argument(
         "--params",

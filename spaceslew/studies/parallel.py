@@ -54,6 +54,8 @@ def tick(steps: int = 1) -> None:
 def _init_worker(ticks: Any) -> None:
     global _ticks
     _ticks = ticks
+    if ticks is not None:
+        ticks.cancel_join_thread()  # a worker exits without waiting for unread ticks
 
 
 def _indexed_job(job: Callable[[X], T], index: int, item: X) -> T:
