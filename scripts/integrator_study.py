@@ -30,6 +30,7 @@ import time
 import mujoco
 import numpy as np
 
+from spaceslew.io.table import format_table
 from spaceslew.models import mjcf
 from spaceslew.models.linearize import antisymmetric_modes, highest_frequency, mode_qpos
 from spaceslew.models.physics import SpacecraftPhysics
@@ -204,11 +205,11 @@ def segment_rows(params: SpacecraftParams, counts: list[int], integrator: str) -
 def markdown(rows: list[dict]) -> str:
     """A markdown table of ``rows`` (floats to 3 significant digits)."""
     keys = list(rows[0])
-    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-    for row in rows:
-        cells = [f"{row[k]:.3g}" if isinstance(row[k], float) else str(row[k]) for k in keys]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    cells = [
+        [f"{row[k]:.3g}" if isinstance(row[k], float) else str(row[k]) for k in keys]
+        for row in rows
+    ]
+    return format_table(keys, cells, markdown=True)
 
 
 def main() -> None:

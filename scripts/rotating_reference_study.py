@@ -22,6 +22,7 @@ import numpy as np
 
 from spaceslew.control.base import Target
 from spaceslew.control.registry import build_controller
+from spaceslew.io.table import format_table
 from spaceslew.params import SpacecraftParams
 from spaceslew.sim.plants import RotatingReferencePlant
 from spaceslew.sim.results import SlewResult
@@ -78,7 +79,8 @@ def main() -> None:
     args = parser.parse_args()
     params = SpacecraftParams() if args.ei is None else SpacecraftParams(flexural_rigidity=args.ei)
     print(f"EI = {params.flexural_rigidity} N*m^2, MuJoCo n_segments = {args.n_segments}")
-    print(f"{'case':<6}{'reference':<18}{'dtheta deg':>12}{'dE rel':>9}{'dsettle s':>11}  pass")
+    head = ["case", "reference", "max |d theta| (deg)", "dE (relative)", "d settle (s)", ""]
+    rows = []
     for name, scenario in validation_cases(args.duration).items():
         if args.cases and name not in args.cases:
             continue
@@ -94,12 +96,11 @@ def main() -> None:
         for label, reference in references:
             angle, energy, settle = compare_runs(name, mj, reference, Thresholds())
             ok = all(check.passed for check in (angle, energy, settle))
-            print(
-                f"{name:<6}{label:<18}{angle.value:12.5f}{energy.value:9.4f}{settle.value:11.4g}"
-                f"  {'PASS' if ok else 'FAIL'}"
-            )
+            values = (f"{angle.value:.5f}", f"{energy.value:.4f}", f"{settle.value:.4g}")
+            rows.append([name, label, *values, "PASS" if ok else "FAIL"])
         peak = float(np.max(np.abs(mj.hub_rate)))
-        print(f"{'':<6}peak |hub rate| {peak:.3f} rad/s")
+        print(f"{name}: peak |hub rate| {peak:.3f} rad/s")
+    print(format_table(head, rows, left=2))
 
 
 if __name__ == "__main__":
