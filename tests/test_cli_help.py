@@ -31,6 +31,27 @@ def test_building_the_parser_imports_no_heavy_package():
     assert json.loads(done.stdout) == []
 
 
+def test_top_level_help_imports_no_subcommand_module():
+    """`spaceslew --help` and `--version` list the commands from their table alone."""
+    code = (
+        "import sys; from spaceslew.cli import build_parser, command_of; "
+        "build_parser(command_of(['--help'])); "
+        "print(sorted(m for m in sys.modules if m.startswith(('spaceslew.cli.', 'numpy'))))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, check=True
+    )
+    assert done.stdout.strip() == "['spaceslew.cli.commands']"
+
+
+def test_the_command_is_found_among_the_options():
+    from spaceslew.cli import command_of
+
+    assert command_of(["--help"]) == "" and command_of(["teleport"]) == ""
+    assert command_of(["slew", "--angle", "5"]) == "slew"
+    assert command_of(["-h", "compare"]) == "compare"
+
+
 def _subparsers() -> dict[str, argparse.ArgumentParser]:
     parser = build_parser()
     action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))

@@ -2,10 +2,12 @@
 
 Each subcommand lives in its own module of this package and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` (args -> exit status).
-Building the parser imports every subcommand module, so each keeps its heavy imports
-(SciPy, MuJoCo, dm_control, Matplotlib, rerun) inside its ``run_command``: ``spaceslew
---help`` and ``spaceslew COMMAND --help`` then start in about a tenth of a second
-(conventions: :mod:`spaceslew.cli.common`; timings: ``scripts/cli_startup.py``).
+:func:`main` imports only the module of the command it was given (``spaceslew --help``
+lists the others from :data:`~spaceslew.cli.commands.COMMANDS` without importing them),
+and each module keeps its heavy imports (SciPy, MuJoCo, dm_control, Matplotlib, rerun)
+inside its ``run_command``: ``spaceslew --help`` and ``spaceslew COMMAND --help`` start
+in about a tenth of a second (conventions: :mod:`spaceslew.cli.common`; timings:
+``scripts/cli_startup.py``).
 Every :class:`~spaceslew.errors.ParameterError` becomes one line on stderr and exit
 status 2, as do argparse usage errors, unreadable or unwritable files, and inputs beyond
 what the numerics can handle; a diverging simulation exits 1.
@@ -21,20 +23,11 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 import spaceslew
+from spaceslew.cli.commands import COMMANDS
 from spaceslew.errors import ParameterError, SimulationError
 
 #: Subcommand modules, in the order ``spaceslew --help`` lists them.
-SUBCOMMANDS = (
-    "modes",
-    "slew",
-    "validate",
-    "replay",
-    "figures",
-    "r2p2",
-    "compare",
-    "tune",
-    "robustness",
-)
+SUBCOMMANDS = tuple(COMMANDS)
 
 
 class OneLineErrorParser(argparse.ArgumentParser):
@@ -44,7 +37,10 @@ class OneLineErrorParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``spaceslew`` parser. With ``command`` (a name of :data:`SUBCOMMANDS`) only that
+    subcommand's module is imported and registered in full, the others listed by their
+    summary; without it, every subcommand in full."""
     parser = OneLineErrorParser(
         prog="spaceslew",
         description="Near-minimum-time, closed-loop slewing of flexible spacecraft "
@@ -53,13 +49,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {spaceslew.__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in SUBCOMMANDS:
-        importlib.import_module(f"spaceslew.cli.{name}").register(subparsers)
+    for name, summary in COMMANDS.items():
+        if command is None or name == command:
+            importlib.import_module(f"spaceslew.cli.{name}").register(subparsers)
+        else:
+            subparsers.add_parser(name, help=summary, add_help=False)
     return parser
 
 
+def command_of(argv: Sequence[str]) -> str:
+    """The subcommand named in ``argv`` (its first word that is not an option), or ``""``
+    when there is none (``spaceslew --help``, ``--version``, or a misspelt command)."""
+    words = [word for word in argv if not word.startswith("-")]
+    return words[0] if words and words[0] in COMMANDS else ""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(command_of(argv))
     args = parser.parse_args(argv)
     try:
         status: int = args.func(args)

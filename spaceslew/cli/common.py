@@ -6,6 +6,9 @@ Help conventions (every subcommand follows them; ``tests/test_cli_help.py`` chec
   written into the help text itself (``(default: %(default)s)`` or words for a computed
   default); no ``ArgumentDefaultsHelpFormatter``;
 * the description is the module docstring as plain text (:func:`plain`);
+* a subcommand is an entry of :data:`spaceslew.cli.commands.COMMANDS` (name, summary)
+  and a module ``spaceslew/cli/NAME.py`` whose ``register(subparsers)`` calls
+  :func:`add_command`; only the module of the command given is imported;
 * a subcommand module imports at its top only the standard library, this module and
   library modules that import no heavy package (no SciPy, MuJoCo, dm_control,
   Matplotlib, rerun): its work's imports go inside its ``run_command``, so that
@@ -23,6 +26,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from spaceslew.cli.commands import COMMANDS
 from spaceslew.control.base import DEFAULT_CONTROL_DT
 from spaceslew.errors import ParameterError
 from spaceslew.models.segments import DEFAULT_N_SEGMENTS, MAX_N_SEGMENTS
@@ -43,11 +47,12 @@ def plain(doc: str | None) -> str:
     return text.replace("``", "").strip()
 
 
-def add_command(subparsers: Any, name: str, summary: str, doc: str | None) -> Any:
-    """The parser of subcommand ``name`` (one-line ``summary``, ``doc`` as description)."""
+def add_command(subparsers: Any, name: str, doc: str | None) -> Any:
+    """The parser of subcommand ``name``: its summary from
+    :data:`~spaceslew.cli.commands.COMMANDS`, ``doc`` (the module docstring) as plain text."""
     return subparsers.add_parser(
         name,
-        help=summary,
+        help=COMMANDS[name],
         description=plain(doc),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -36,9 +36,7 @@ from spaceslew.sim.scenario import PLANTS, rest_to_rest
 
 
 def register(subparsers: Any) -> None:
-    parser = add_command(
-        subparsers, "compare", "run every law on the same slew and tabulate the metrics", __doc__
-    )
+    parser = add_command(subparsers, "compare", __doc__)
     add_angle_option(parser)
     add_plant_option(parser, PLANTS, "mujoco")
     add_spacecraft_option(parser)

@@ -25,7 +25,7 @@ from spaceslew.sim.scenario import PLANTS
 
 
 def register(subparsers: Any) -> None:
-    parser = add_command(subparsers, "figures", "reproduce the paper's figures", __doc__)
+    parser = add_command(subparsers, "figures", __doc__)
     parser.add_argument(
         "--out", type=output_dir, required=True, metavar="DIR", help="output directory (required)"
     )

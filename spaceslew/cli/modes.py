@@ -26,7 +26,7 @@ from spaceslew.reference.modal import DEFAULT_N_MODES
 
 
 def register(subparsers: Any) -> None:
-    parser = add_command(subparsers, "modes", "natural frequencies of the spacecraft", __doc__)
+    parser = add_command(subparsers, "modes", __doc__)
     add_spacecraft_option(parser)
     parser.add_argument(
         "--n-modes",

@@ -41,12 +41,7 @@ from spaceslew.r2p2.scenario import (
 
 
 def register(subparsers: Any) -> None:
-    parser = add_command(
-        subparsers,
-        "r2p2",
-        "slew the R2P2 two-body system (synchronised or flexible body only)",
-        __doc__,
-    )
+    parser = add_command(subparsers, "r2p2", __doc__)
     parser.add_argument(
         "--scenario",
         choices=SCENARIOS,

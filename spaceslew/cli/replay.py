@@ -15,9 +15,7 @@ from spaceslew.cli.common import add_command, finite_float, output_file
 
 
 def register(subparsers: Any) -> None:
-    parser = add_command(
-        subparsers, "replay", "write a rerun replay (.rrd) of a saved result", __doc__
-    )
+    parser = add_command(subparsers, "replay", __doc__)
     parser.add_argument(
         "result", metavar="RESULT", help="result directory or its result.npz (required)"
     )

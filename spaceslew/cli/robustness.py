@@ -40,12 +40,7 @@ RESULT_FILE = "robustness.json"
 
 
 def register(subparsers: Any) -> None:
-    parser = add_command(
-        subparsers,
-        "robustness",
-        "dispersed plants, nominal designs: settle-time and energy distributions",
-        __doc__,
-    )
+    parser = add_command(subparsers, "robustness", __doc__)
     add_angle_option(parser)
     add_plant_option(parser, PLANTS, "modal", "plant of every run")
     add_spacecraft_option(parser)

@@ -48,7 +48,7 @@ SMOOTH_FLAGS = ("T1", "alpha", "beta", "phi", "tanh_unit")
 
 
 def register(subparsers: Any) -> None:
-    parser = add_command(subparsers, "slew", "run one closed-loop slew", __doc__)
+    parser = add_command(subparsers, "slew", __doc__)
     add_spacecraft_option(parser)
     add_plant_option(parser, PLANTS, "mujoco")
     parser.add_argument(

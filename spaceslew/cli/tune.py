@@ -38,12 +38,7 @@ DEFAULT_OUT = "tuned_smooth.toml"
 
 
 def register(subparsers: Any) -> None:
-    parser = add_command(
-        subparsers,
-        "tune",
-        "tune the smooth law: shortest settle time under an energy bound",
-        __doc__,
-    )
+    parser = add_command(subparsers, "tune", __doc__)
     add_angle_option(parser)
     add_spacecraft_option(parser)
     parser.add_argument(

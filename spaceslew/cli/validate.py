@@ -3,7 +3,7 @@
 Frequencies, then the paper's Fig 3, Fig 4 and Fig 6 slews on MuJoCo and on the modal
 references under the same controller: hub angle (deg), elastic energy (relative) and
 settle time (s) against their limits. Rows marked (info) are printed, not counted.
-About 45 s on 2 cores at the default 20 segments.
+About a minute on 2 cores at the default 20 segments (56-65 s measured).
 """
 
 from __future__ import annotations
@@ -23,9 +23,7 @@ from spaceslew.cli.common import (
 
 
 def register(subparsers: Any) -> None:
-    parser = add_command(
-        subparsers, "validate", "cross-validate MuJoCo against the modal model", __doc__
-    )
+    parser = add_command(subparsers, "validate", __doc__)
     add_spacecraft_option(parser)
     add_n_segments_option(parser)
     add_json_option(parser, "the report")
