@@ -38,9 +38,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from spaceslew.control.base import ErrorFeedback, Measurement, Target
@@ -224,6 +224,14 @@ def _odd_basis(d: FloatArray, nus: FloatArray, robust: bool) -> FloatArray:
     return np.hstack(columns)
 
 
+def _optimize() -> Any:
+    """``scipy.optimize``, imported on first use: importing this module (and so the law
+    registry, and ``spaceslew slew --help``) stays free of SciPy."""
+    import scipy.optimize
+
+    return scipy.optimize
+
+
 def _max_angle(
     half: float, nus: FloatArray, robust: bool, n_intervals: int
 ) -> tuple[float, FloatArray]:
@@ -236,7 +244,7 @@ def _max_angle(
         primitives.append(edges * np.sin(phase) / w + np.cos(phase) / w**2)  # of d cos(nu d)
     moments = np.diff(np.vstack(primitives), axis=1)
     scale = np.max(np.abs(moments[1:]), axis=1)
-    fit = scipy.optimize.linprog(
+    fit = _optimize().linprog(
         moments[0],
         A_eq=moments[1:] / scale[:, None],
         b_eq=np.zeros(scale.size),
@@ -260,7 +268,7 @@ def _lp_half(
         high *= 1.2
     else:
         return None
-    half = scipy.optimize.brentq(
+    half = _optimize().brentq(
         lambda h: _max_angle(h, nus, robust, n_intervals)[0] - 0.125, 0.5, high, xtol=1e-12
     )
     coefficients = _max_angle(half, nus, robust, n_intervals)[1]
@@ -271,7 +279,7 @@ def _lp_half(
     grid = np.linspace(0.0, half, 8 * n_intervals + 1)
     values = sigma(grid)
     changes = np.nonzero(values[1:-1] * values[2:] < 0.0)[0] + 1
-    zeros = [scipy.optimize.brentq(lambda d: sigma(d)[0], grid[i], grid[i + 1]) for i in changes]
+    zeros = [_optimize().brentq(lambda d: sigma(d)[0], grid[i], grid[i + 1]) for i in changes]
     d = np.concatenate([[half], np.sort(zeros)[::-1], [0.0]])
     return -np.diff(d), coefficients / np.linalg.norm(coefficients), float(np.sign(values[-1]))
 
@@ -288,7 +296,7 @@ def _polish(
         return np.concatenate([_residual(z[:n], first, nus, robust), sigma, [z[n:] @ z[n:] - 1]])
 
     start = np.concatenate([gaps, coefficients])
-    fit = scipy.optimize.least_squares(equations, start, method="lm", **_TIGHT)
+    fit = _optimize().least_squares(equations, start, method="lm", **_TIGHT)
     g = fit.x[:n]
     converged = np.max(np.abs(equations(fit.x))) < 1e-11
     return g if converged and np.min(g) > _MIN_GAP * g.sum() else None
@@ -464,7 +472,7 @@ def robustness_width(
         ends.append(
             grid[-1]
             if above.size == 0
-            else scipy.optimize.brentq(excess, grid[above[0] - 1], grid[above[0]], xtol=1e-12)
+            else _optimize().brentq(excess, grid[above[0] - 1], grid[above[0]], xtol=1e-12)
         )
     return 100.0 * float(ends[0]), 100.0 * float(ends[1])
 
