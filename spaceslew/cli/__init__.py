@@ -2,6 +2,12 @@
 
 Each subcommand lives in its own module of this package and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` (args -> exit status).
+:func:`main` imports only the module of the command it was given (``spaceslew --help``
+lists the others from :data:`~spaceslew.cli.commands.COMMANDS` without importing them),
+and each module keeps its heavy imports (SciPy, MuJoCo, dm_control, Matplotlib, rerun)
+inside its ``run_command``: ``spaceslew --help`` and ``spaceslew COMMAND --help`` start
+in about a tenth of a second (conventions: :mod:`spaceslew.cli.common`; timings:
+``scripts/cli_startup.py``).
 Every :class:`~spaceslew.errors.ParameterError` becomes one line on stderr and exit
 status 2, as do argparse usage errors, unreadable or unwritable files, and inputs beyond
 what the numerics can handle; a diverging simulation exits 1, and so does any other
@@ -23,23 +29,12 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any, NoReturn
 
-import numpy as np
-
+import spaceslew
+from spaceslew.cli.commands import COMMANDS
 from spaceslew.errors import ParameterError, SimulationError
 
 #: Subcommand modules, in the order ``spaceslew --help`` lists them.
-SUBCOMMANDS = (
-    "modes",
-    "slew",
-    "validate",
-    "replay",
-    "figures",
-    "r2p2",
-    "compare",
-    "tune",
-    "robustness",
-    "limits",
-)
+SUBCOMMANDS = tuple(COMMANDS)
 
 
 class OneLineErrorParser(argparse.ArgumentParser):
@@ -49,14 +44,23 @@ class OneLineErrorParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``spaceslew`` parser. With ``command`` (a name of :data:`SUBCOMMANDS`) only that
+    subcommand's module is imported and registered in full, the others listed by their
+    summary; without it, every subcommand in full."""
     parser = OneLineErrorParser(
         prog="spaceslew",
-        description="Near-minimum-time, closed-loop slewing of flexible spacecraft.",
+        description="Near-minimum-time, closed-loop slewing of flexible spacecraft "
+        "(Byers, Vadali & Junkins, JGCD 13(1), 1990). `spaceslew COMMAND --help` "
+        "describes each command.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {spaceslew.__version__}")
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in SUBCOMMANDS:
-        importlib.import_module(f"spaceslew.cli.{name}").register(subparsers)
+    for name, summary in COMMANDS.items():
+        if command is None or name == command:
+            importlib.import_module(f"spaceslew.cli.{name}").register(subparsers)
+        else:
+            subparsers.add_parser(name, help=summary, add_help=False)
     return parser
 
 
@@ -102,9 +106,17 @@ def _stops_cleanly() -> Iterator[None]:
             signal.signal(sig, handler)
 
 
+def command_of(argv: Sequence[str]) -> str:
+    """The subcommand named in ``argv`` (its first word that is not an option), or ``""``
+    when there is none (``spaceslew --help``, ``--version``, or a misspelt command)."""
+    words = [word for word in argv if not word.startswith("-")]
+    return words[0] if words and words[0] in COMMANDS else ""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     with _stops_cleanly():
-        parser = build_parser()
+        parser = build_parser(command_of(argv))
         args = parser.parse_args(argv)
         _COMMAND[0] = f"spaceslew {args.command}"
         return _run(_COMMAND[0], args)
@@ -125,7 +137,7 @@ def _run(command: str, args: argparse.Namespace) -> int:
     except OSError as exc:  # a file that cannot be read or written
         print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
-    except (ArithmeticError, ValueError, np.linalg.LinAlgError) as exc:
+    except (ArithmeticError, ValueError) as exc:  # numpy's LinAlgError is a ValueError
         # Input that passed every check but is still outside what the numerics can do
         # (overflow, a singular design): one line, not a traceback. SPACESLEW_DEBUG=1
         # re-raises for a developer.

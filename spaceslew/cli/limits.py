@@ -2,8 +2,8 @@
 
 Rows: the rigid minimum time, the time-optimal profiles of 1, 2 and 3 flexible modes, the
 robust time-optimal one, the ZV, ZVD and EI shaped bang-bang, the terminal LQR, the
-paper's smooth law (Fig 3, Fig 4 and tuned settings: ``--tuned FILE`` from ``spaceslew
-tune``, default the built-in tuned settings) and the tracked time-optimal law. Columns:
+paper's smooth law (Fig 3, Fig 4 and tuned settings: --tuned FILE from `spaceslew
+tune`, default the built-in tuned settings) and the tracked time-optimal law. Columns:
 the planned manoeuvre time, settle time and residual elastic energy on the modal and the
 MuJoCo plants (ratios to t_rigid and to the rigid bang-bang's energy), and the robustness
 width: the first-mode frequency-error band (%) keeping the residual energy on the modal
@@ -18,53 +18,55 @@ from pathlib import Path
 from typing import Any
 
 from spaceslew.cli.common import (
-    DEFAULT_ANGLE_DEG,
+    add_angle_option,
+    add_command,
     add_discretisation_options,
+    add_json_option,
     add_parallel_options,
     add_spacecraft_option,
+    add_tuned_option,
     finite_float,
     output_dir,
     print_json,
-    slew_angle,
     spacecraft_from_args,
+    staged_output,
 )
 from spaceslew.io.settings_file import load_settings
 from spaceslew.sim.scenario import rest_to_rest
+from spaceslew.studies.defaults import LIMITS_MAX_ERROR_PCT, LIMITS_STEP_PCT
 
 RESULT_FILE = "limits.json"
 
 
 def register(subparsers: Any) -> None:
-    from spaceslew.studies.limits import DEFAULT_MAX_ERROR_PCT, DEFAULT_STEP_PCT
-
-    parser = subparsers.add_parser(
-        "limits",
-        help="time-optimal limit and every law against it: times, energies, robustness",
-        description=__doc__,
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
-    parser.add_argument(
-        "--angle", type=slew_angle, default=DEFAULT_ANGLE_DEG, metavar="DEG", help="slew angle"
-    )
+    parser = add_command(subparsers, "limits", __doc__)
+    add_angle_option(parser)
     add_spacecraft_option(parser)
-    parser.add_argument(
-        "--tuned", metavar="FILE.toml", default=None, help="smooth-tuned settings file"
-    )
+    add_tuned_option(parser)
     parser.add_argument(
         "--max-error",
         type=finite_float,
-        default=DEFAULT_MAX_ERROR_PCT,
+        default=LIMITS_MAX_ERROR_PCT,
         metavar="PCT",
-        help="frequency-error sweep from -PCT to +PCT %%",
+        help="first-mode frequency-error sweep from -PCT to +PCT, in %% (default: %(default)s)",
     )
     parser.add_argument(
-        "--step", type=finite_float, default=DEFAULT_STEP_PCT, metavar="PCT", help="sweep step %%"
+        "--step",
+        type=finite_float,
+        default=LIMITS_STEP_PCT,
+        metavar="PCT",
+        help="step of the sweep, in %% (default: %(default)s)",
     )
     add_discretisation_options(parser)
     add_parallel_options(parser)
-    parser.add_argument("--json", action="store_true", help="print the study as JSON")
+    add_json_option(parser, "the study")
     parser.add_argument(
-        "--out", type=output_dir, metavar="DIR", default=None, help=f"write DIR/{RESULT_FILE}"
+        "--out",
+        type=output_dir,
+        metavar="DIR",
+        default=None,
+        help=f"the study's directory: {RESULT_FILE} and manifest.json, replaced whole once "
+        "the study completes (default: nothing written)",
     )
     parser.set_defaults(func=run_command)
 
@@ -81,12 +83,13 @@ def run_command(args: argparse.Namespace) -> int:
         n_segments=args.n_segments,
         control_dt=args.control_dt,
     )
-    study = limits(
-        base, limit_entries(tuned), errors, workers=args.workers, progress=not args.quiet
-    )
-    document = study.as_dict()
-    if args.out:
-        write_json(document, Path(args.out) / RESULT_FILE)
+    with staged_output(args.out, [RESULT_FILE]) as staging:
+        study = limits(
+            base, limit_entries(tuned), errors, workers=args.workers, progress=not args.quiet
+        )
+        document = study.as_dict()
+        if staging is not None:
+            write_json(document, Path(staging) / RESULT_FILE)
     if args.json:
         print_json(document)
         return 0

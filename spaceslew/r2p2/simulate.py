@@ -15,6 +15,7 @@ loop, the control-step count and the recorded discretisation are those of
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -25,7 +26,7 @@ from spaceslew.errors import SimulationError
 from spaceslew.r2p2.plants import TwoBodyPlant, build_plant
 from spaceslew.r2p2.results import COMMAND_SERIES, EXTRA_SERIES, R2P2Result
 from spaceslew.r2p2.scenario import R2P2Scenario
-from spaceslew.models.two_body import R2P2_DEFAULT_N_SEGMENTS
+from spaceslew.models.segments import R2P2_DEFAULT_N_SEGMENTS
 from spaceslew.sim.cost import RunCost, chain_cost, check_cost, plant_cost, wall_limit_s
 from spaceslew.sim.loop import (
     check_control_period,
@@ -34,6 +35,7 @@ from spaceslew.sim.loop import (
     control_steps,
     discretisation,
     package_versions,
+    progress_reporter,
 )
 from spaceslew.sim.plants import PlantSample
 from spaceslew.sim.results import SERIES
@@ -48,9 +50,11 @@ def slew(
     target_angle: float,
     duration: float,
     allow_unstable: bool = False,
+    on_progress: Callable[[float], None] | None = None,
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Run the closed loop for ``duration`` s; return the series and the coordinates
-    (a profile unstable at the control period refused unless ``allow_unstable``)."""
+    (a profile unstable at the control period refused unless ``allow_unstable``;
+    ``on_progress``: told the fraction done, :func:`~spaceslew.sim.loop.closed_loop`)."""
     n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in (*SERIES, *EXTRA_SERIES)}
 
@@ -69,7 +73,7 @@ def slew(
     ) -> None:
         _record(series, k, t, m, command, target_angle, sample)
 
-    return series, closed_loop(plant, n_steps, begin, decide, record)
+    return series, closed_loop(plant, n_steps, begin, decide, record, on_progress=on_progress)
 
 
 def _record(
@@ -114,8 +118,9 @@ def default_duration(scenario: R2P2Scenario, controller: TwoBodySlew | None = No
     return DURATION_FACTOR * rigid_time(scenario, controller) + DURATION_MARGIN_S
 
 
-def run(scenario: R2P2Scenario) -> R2P2Result:
-    """Run one two-body scenario end to end and return its result.
+def run(scenario: R2P2Scenario, progress: bool | Callable[[float], None] = False) -> R2P2Result:
+    """Run one two-body scenario end to end and return its result (``progress`` as for
+    :func:`spaceslew.sim.simulate.run`).
 
     Refused before the first step if the control period cannot resolve the manoeuvre or
     the run is too costly (:mod:`spaceslew.sim.cost`; ``scenario.force`` lifts the
@@ -130,9 +135,13 @@ def run(scenario: R2P2Scenario) -> R2P2Result:
         check_cost(_chain_cost(scenario, n_steps), wall_limit)  # before a costly build
     plant = build_plant(scenario)
     check_cost(plant_cost(plant, n_steps), wall_limit)
-    series, coordinates = slew(
-        plant, controller, scenario.angle, duration, scenario.allow_unstable
-    )
+    on_progress, close = progress_reporter(progress, duration, f"r2p2 ({plant.name})")
+    try:
+        series, coordinates = slew(
+            plant, controller, scenario.angle, duration, scenario.allow_unstable, on_progress
+        )
+    finally:
+        close()
     return R2P2Result(
         series, "qpos", coordinates, _metadata(scenario, plant, controller, duration)
     )

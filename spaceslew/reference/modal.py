@@ -54,7 +54,6 @@ from dataclasses import dataclass, fields
 from typing import ClassVar
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from spaceslew.errors import ParameterError, require_finite, require_int, require_positive
@@ -251,6 +250,8 @@ def _flexible_modes(
     Solved as ``schur psi = (1 / lambda) K_ww psi``: the low modes are then the dominant
     eigenvalues, accurate to ~1e-9 relative instead of ~1e-8 (K's condition ~ N^4).
     """
+    import scipy.linalg  # deferred: keeps `spaceslew --help` fast
+
     n_w = schur.shape[0]
     if n_flexible == 0:
         return np.zeros(0), np.zeros((n_w, 0))
@@ -308,6 +309,18 @@ class ModalModel:
     def modal_input(self) -> FloatArray:
         """V' = Phi^T V of eq (3), (n_modes,), 1/(kg^0.5*m)."""
         return self.mode_shapes.T @ self.input_vector
+
+    def static_elastic_energy(self, torque: float) -> float:
+        """J, the elastic energy of the flexible modes held deflected by a constant hub
+        ``torque`` (N*m): in the frame accelerating with the rigid mode each flexible mode
+        settles at ``eta_i = V'_i u / omega_i^2``, so ``E = 1/2 sum_i (V'_i u / omega_i)^2``.
+
+        This is the plateau of a slew that keeps tracking an accelerating target (the
+        paper's Fig 6: "manifest as potential strain energy as a result of continued
+        control input to sustain tracking").
+        """
+        flexible = self.modal_input[1:] * torque / self.omega[1:]
+        return 0.5 * float(flexible @ flexible)
 
     @property
     def frequencies_hz(self) -> FloatArray:

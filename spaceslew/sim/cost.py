@@ -24,11 +24,6 @@ from dataclasses import dataclass
 from typing import Any
 
 from spaceslew.errors import ParameterError
-from spaceslew.models.timestep import (
-    DEFAULT_INTEGRATOR,
-    chain_frequency_estimate,
-    substeps_for_period,
-)
 
 __all__ = [
     "MAX_ESTIMATED_WALL_S",
@@ -111,6 +106,12 @@ def chain_cost(
 ) -> RunCost:
     """A lower bound of the cost of a MuJoCo model of ``n_chains`` appendages of
     ``n_segments`` each (length m, EI N*m^2, density kg/m), before building it."""
+    from spaceslew.models.timestep import (  # MuJoCo: not at import (the CLI's --help)
+        DEFAULT_INTEGRATOR,
+        chain_frequency_estimate,
+        substeps_for_period,
+    )
+
     omega = CHAIN_ESTIMATE_MARGIN * chain_frequency_estimate(
         length, flexural_rigidity, linear_density, n_segments
     )

@@ -12,6 +12,7 @@ controller's design model (:mod:`spaceslew.models.projection`,
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -21,7 +22,7 @@ from spaceslew.control.registry import build_controller
 from spaceslew.control.rigid import minimum_time
 from spaceslew.errors import SimulationError
 from spaceslew.reference.modal import ModalModel, build_modal_model
-from spaceslew.models.mjcf import DEFAULT_N_SEGMENTS
+from spaceslew.models.segments import DEFAULT_N_SEGMENTS
 from spaceslew.sim.cost import RunCost, chain_cost, check_cost, plant_cost, wall_limit_s
 from spaceslew.sim.loop import (
     check_control_period,
@@ -30,6 +31,7 @@ from spaceslew.sim.loop import (
     control_steps,
     discretisation,
     package_versions,
+    progress_reporter,
 )
 from spaceslew.sim.plants import (
     ModalReferencePlant,
@@ -49,6 +51,7 @@ def slew(
     duration: float,
     modal_basis: ModalModel | None = None,
     allow_unstable: bool = False,
+    on_progress: Callable[[float], None] | None = None,
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Run the closed loop for ``duration`` s; return the series and coordinates.
 
@@ -56,6 +59,7 @@ def slew(
     plant's modal coordinates (default: the plant's own spacecraft's modal model).
     A law whose sampled form is unstable at the plant's control period is refused once
     planned, unless ``allow_unstable`` (:func:`spaceslew.sim.loop.check_sampled_stability`).
+    ``on_progress``: told the fraction of the run done (:func:`~spaceslew.sim.loop.closed_loop`).
     """
     n_steps = control_steps(duration, plant.control_dt)
     series = {name: np.empty(n_steps + 1) for name in SERIES}
@@ -92,7 +96,7 @@ def slew(
         controller.plan(t0, measurement, target)
         check_sampled_stability(controller, plant.control_dt, allow_unstable)
 
-    return series, closed_loop(plant, n_steps, begin, decide, record, observe)
+    return series, closed_loop(plant, n_steps, begin, decide, record, observe, on_progress)
 
 
 def rigid_time(scenario: Scenario) -> float:
@@ -126,8 +130,12 @@ def build_plant(scenario: Scenario, target: Target) -> Plant:
     return ModalReferencePlant(*args, method=scenario.modal_method)
 
 
-def run(scenario: Scenario) -> SlewResult:
+def run(scenario: Scenario, progress: bool | Callable[[float], None] = False) -> SlewResult:
     """Run one scenario end to end and return its result.
+
+    ``progress``: ``True`` draws a bar of simulated time on stderr once the run has
+    lasted 2 s; a callable is told the fraction done
+    (:func:`~spaceslew.sim.loop.progress_reporter`).
 
     Raises:
         ParameterError: before the first step, if the run would take more physics steps
@@ -146,9 +154,13 @@ def run(scenario: Scenario) -> SlewResult:
     basis = None
     if controller.needs_modal_state:
         basis = build_modal_model(scenario.design_params)  # the design model's modes
-    series, coordinates = slew(
-        plant, controller, target, duration, basis, allow_unstable=scenario.allow_unstable
-    )
+    on_progress, close = progress_reporter(progress, duration, f"slew ({plant.name})")
+    try:
+        series, coordinates = slew(
+            plant, controller, target, duration, basis, scenario.allow_unstable, on_progress
+        )
+    finally:
+        close()
     return SlewResult(
         series,
         plant.coordinate_name,

@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from spaceslew.studies.defaults import LIMITS_MAX_ERROR_PCT, LIMITS_STEP_PCT
 from spaceslew.control.base import Measurement, Target
 from spaceslew.control.registry import build_controller
 from spaceslew.errors import ParameterError
@@ -48,8 +49,8 @@ REFERENCE = "rigid"
 #: Residual energy that bounds the robustness width, relative to the reference's.
 THRESHOLD = 0.05
 #: %, the sensitivity sweep: frequency errors from -MAX to +MAX in steps of STEP.
-DEFAULT_MAX_ERROR_PCT = 30.0
-DEFAULT_STEP_PCT = 2.5
+DEFAULT_MAX_ERROR_PCT = LIMITS_MAX_ERROR_PCT
+DEFAULT_STEP_PCT = LIMITS_STEP_PCT
 PLANTS = ("modal", "mujoco")
 
 
