@@ -39,9 +39,9 @@ def _reference_hz(params: SpacecraftParams) -> np.ndarray:
     return build_modal_model(params, n_modes=1 + N_FLEX).frequencies_hz
 
 
-def _errors(params: SpacecraftParams, n: int, calibrated: bool = True) -> np.ndarray:
+def _errors(params: SpacecraftParams, n: int, calibration: str = "single-factor") -> np.ndarray:
     """Relative error of the first three flexible frequencies at N segments."""
-    mujoco_hz = mujoco_frequencies_hz(params, n, n_modes=1 + N_FLEX, calibrated=calibrated)
+    mujoco_hz = mujoco_frequencies_hz(params, n, n_modes=1 + N_FLEX, calibration=calibration)
     return mujoco_hz[1:] / _reference_hz(params)[1:] - 1.0
 
 
@@ -78,9 +78,12 @@ def test_mass_properties_match_the_parameters(name: str) -> None:
     ]
     k_expected = params.flexural_rigidity * n / params.appendage_length
     assert mjcf.spring_stiffness(mjcf.spacecraft_beam(params), n) == k_expected
+    per_hinge = np.tile(mjcf.hinge_stiffness(params, n), params.n_appendages)
+    assert np.array_equal(model.jnt_stiffness[springs], per_hinge)  # default: per-hinge
+    single = mjcf.spacecraft_model(params, n, calibration="single-factor")
     k_expected *= mjcf.stiffness_calibration(params, n)
-    assert np.all(model.jnt_stiffness[springs] == pytest.approx(k_expected, rel=1e-15))
-    assert model.jnt_stiffness.sum() == pytest.approx(k_expected * len(springs))
+    assert np.all(single.jnt_stiffness[springs] == pytest.approx(k_expected, rel=1e-15))
+    assert single.jnt_stiffness.sum() == pytest.approx(k_expected * len(springs))
 
 
 def test_options_actuator_sensors_and_names() -> None:
@@ -129,21 +132,30 @@ def test_appendages_equally_spaced_from_the_rim() -> None:
 # ----------------------------------------------------------------------------- frequencies
 
 
-@pytest.mark.parametrize("calibrated", [True, False])
+@pytest.mark.parametrize("calibration", ["single-factor", "none"])
 @pytest.mark.parametrize("name", SPACECRAFTS)
-def test_first_three_flexible_modes_within_half_a_percent(name: str, calibrated: bool) -> None:
-    errors = _errors(SPACECRAFTS[name], mjcf.DEFAULT_N_SEGMENTS, calibrated)
+def test_uniform_springs_within_half_a_percent_at_n_20(name: str, calibration: str) -> None:
+    """The calibrations of before issue 17 at their default N = 20 (models/README.md)."""
+    errors = _errors(SPACECRAFTS[name], 20, calibration)
     assert np.all(np.abs(errors) < 5e-3), errors
+
+
+@pytest.mark.parametrize("name", SPACECRAFTS)
+def test_default_model_within_the_frequency_budget(name: str) -> None:
+    """The default model (per-hinge springs, default N) puts modes 1-3 on the modal FEM
+    (itself within 1e-6 of the frequency equation) well inside the 0.1 % budget."""
+    errors = _errors(SPACECRAFTS[name], mjcf.DEFAULT_N_SEGMENTS, mjcf.DEFAULT_CALIBRATION)
+    assert np.all(np.abs(errors) < 1e-5), errors
 
 
 @pytest.mark.parametrize("name", SPACECRAFTS)
 def test_frequency_error_is_second_order(name: str) -> None:
     """Uncalibrated (k = EI/h): all three modes; calibrated: modes 2 and 3 (mode 1 is
     put on the exact value), each error ratio N = 5 -> 10 -> 20 close to 4."""
-    for calibrated, modes in [(False, slice(0, 3)), (True, slice(1, 3))]:
-        errors = np.array([_errors(SPACECRAFTS[name], n, calibrated)[modes] for n in (5, 10, 20)])
+    for calibration, modes in [("none", slice(0, 3)), ("single-factor", slice(1, 3))]:
+        errors = np.array([_errors(SPACECRAFTS[name], n, calibration)[modes] for n in (5, 10, 20)])
         orders = np.log2(np.abs(errors[:-1] / errors[1:]))
-        assert np.all(np.abs(orders - 2.0) < 0.15), (calibrated, orders)
+        assert np.all(np.abs(orders - 2.0) < 0.15), (calibration, orders)
 
 
 @pytest.mark.parametrize("name", SPACECRAFTS)
@@ -151,7 +163,7 @@ def test_calibration_fixes_mode_one_and_vanishes_as_n_squared(name: str) -> None
     """The calibrated first frequency agrees with the (independent) modal FEM to 1e-8,
     the other two improve, and the factor is 1 - O(1/N^2)."""
     params = SPACECRAFTS[name]
-    calibrated, raw = _errors(params, 10), _errors(params, 10, calibrated=False)
+    calibrated, raw = _errors(params, 10), _errors(params, 10, "none")
     assert abs(calibrated[0]) < 1e-8 and abs(raw[0]) > 1e-4
     assert np.all(np.abs(calibrated[1:]) < np.abs(raw[1:]))
     defects = [(1.0 - mjcf.stiffness_calibration(params, n)) * n**2 for n in (10, 20, 40)]
@@ -197,7 +209,8 @@ def test_default_timestep_from_the_highest_frequency() -> None:
 
 def test_highest_frequency_grows_as_n_squared() -> None:
     """The stiffest mode of the chain scales as (EI/rho)^0.5 / h^2."""
-    omegas = [highest_frequency(mjcf.spacecraft_model(DEFAULT_SPACECRAFT, n)) for n in (10, 20)]
+    models = [mjcf.spacecraft_model(DEFAULT_SPACECRAFT, n, calibration="none") for n in (10, 20)]
+    omegas = [highest_frequency(model) for model in models]
     assert omegas[1] / omegas[0] == pytest.approx(4.0, rel=0.02)
 
 

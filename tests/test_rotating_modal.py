@@ -15,6 +15,7 @@ from numpy.polynomial import Polynomial
 
 from spaceslew.control.base import Target
 from spaceslew.errors import ParameterError, TimestepError
+from spaceslew.models.mjcf import DEFAULT_CALIBRATION, DEFAULT_N_SEGMENTS
 from spaceslew.models.physics import SpacecraftPhysics
 from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.reference.modal import HubBeamSystem, assemble_matrices, build_modal_model
@@ -237,10 +238,14 @@ def test_elastic_energy_expansion(rotating_model) -> None:
 # ----------------------------------------------------------------------------- MuJoCo
 
 
-def _mujoco_spin_frequencies(n_segments: int, rate: float, eps: float = 1e-6) -> np.ndarray:
+def _mujoco_spin_frequencies(
+    n_segments: int, rate: float, calibration: str, eps: float = 1e-6
+) -> np.ndarray:
     """rad/s, frequencies of the MuJoCo chain linearised (central differences of
     ``qacc``) about a steady rigid spin at ``rate`` rad/s."""
-    physics = SpacecraftPhysics.from_params(DEFAULT_SPACECRAFT, n_segments)
+    physics = SpacecraftPhysics.from_params(
+        DEFAULT_SPACECRAFT, n_segments, calibration=calibration
+    )
     physics.set_rigid_state(0.0, rate)
     model, nv = physics.model.ptr, physics.model.ptr.nv
     data = mujoco.MjData(model)
@@ -258,22 +263,31 @@ def _mujoco_spin_frequencies(n_segments: int, rate: float, eps: float = 1e-6) ->
     return np.sort(lam.imag[lam.imag > 1e-3])
 
 
-def _mujoco_shift_error(model: RotatingModalModel, n_segments: int, rate: float) -> np.ndarray:
+def _mujoco_shift_error(
+    model: RotatingModalModel, n_segments: int, rate: float, calibration: str = "single-factor"
+) -> np.ndarray:
     """Relative error of MuJoCo's omega^2 shift for the first two antisymmetric modes."""
     shifts = []
     for spin, modal in ((0.0, model.base.omega[1:3]), (rate, model.frequencies_at(rate)[:2])):
-        w = _mujoco_spin_frequencies(n_segments, spin)
+        w = _mujoco_spin_frequencies(n_segments, spin, calibration)
         shifts.append(np.array([w[np.argmin(np.abs(w - f))] for f in modal]) ** 2)
     modal_shift = model.frequencies_at(rate)[:2] ** 2 - model.base.omega[1:3] ** 2
     return (shifts[1] - shifts[0]) / modal_shift - 1.0
 
 
 def test_mujoco_rate_stiffening_converges_to_the_rotating_model(rotating_model) -> None:
-    """The nonlinear chain's rate-induced frequency shift converges to Gamma's as 1/N^2."""
+    """The nonlinear chain's rate-induced frequency shift converges to Gamma's as 1/N^2
+    (uniform springs: the single factor; the per-hinge fit changes the springs with N, so
+    its error has no clean order). The shift is geometric (centrifugal stiffening of the
+    chain), so the default model's per-hinge springs leave it no worse than the single
+    factor's at the same N (2.4 % against 2.7 % for mode 2 at N = 14, 3 rad/s)."""
     coarse = _mujoco_shift_error(rotating_model, 10, 3.0)
     fine = _mujoco_shift_error(rotating_model, 20, 3.0)
     assert np.all(np.abs(fine) < 0.02)
     np.testing.assert_allclose(coarse / fine, 4.0, rtol=0.1)
+    default = _mujoco_shift_error(rotating_model, DEFAULT_N_SEGMENTS, 3.0, DEFAULT_CALIBRATION)
+    single = _mujoco_shift_error(rotating_model, DEFAULT_N_SEGMENTS, 3.0)
+    assert np.all(np.abs(default) <= np.abs(single)), (default, single)
 
 
 # ----------------------------------------------------------------------------- adapter

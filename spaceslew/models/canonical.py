@@ -97,12 +97,17 @@ def full_precision_xml(spec: mujoco.MjSpec, comment: str | None = None) -> str:
     MuJoCo 4.0.1's XML writer prints 6 significant digits (a stiffness 199.87705916
     becomes 199.877, the timestep loses its last digits), so a saved model would not
     compile to the spec's values. Every element here is named, so each numeric attribute
-    the builders set is rewritten from the spec element of the same name. ``comment``,
-    if given, becomes the model's first child.
+    the builders set is rewritten from the spec element of the same name. Custom texts
+    (the spacecraft's ``calibration``) go into the ``data`` attribute. ``comment``, if
+    given, becomes the model's first child.
     """
     root = ElementTree.fromstring(spec.to_xml())
     if comment is not None:
         root.insert(0, ElementTree.Comment(f" {comment} "))
+    for text in root.iter("text"):  # MuJoCo writes CDATA, which ElementTree cannot keep
+        if text.text:
+            text.set("data", text.text)
+            text.text = None
     timestep = root.find("option")
     if timestep is not None:
         timestep.set("timestep", _number(spec.option.timestep))

@@ -18,15 +18,20 @@ each ``app{k}_seg{j}`` hinged to its predecessor by ``app{k}_j{j}`` at ``(j+1/2)
 Frequencies converge to the Euler-Bernoulli beam as ``O(1/N^2)``; placing the springs
 at the element roots instead converges only as ``O(1/N)``.
 
-Calibration (spacecraft only, on by default): every spring is scaled by one factor
-``c_N = (f_1 / f_1^RFE)^2`` that puts the first antisymmetric frequency on the exact
-continuum value of :mod:`spaceslew.reference.frequency_equation` (the frequencies scale as
-``sqrt(c)`` when all springs do). The other modes keep an ``O(1/N^2)`` error, smaller
-than uncalibrated (derivation step 6, convergence table).
+Calibration (spacecraft only): the springs are corrected against the exact continuum
+frequencies of :mod:`spaceslew.reference.frequency_equation` by
+:mod:`spaceslew.models.hinge_fit` (``calibration=``): ``"per-hinge"`` (default) fits one
+stiffness per spring so that modes 1-3 are exact with the hub participation factors
+within 1 % of the modal model's, falling back to the single factor if the fit fails;
+``"single-factor"`` scales every spring by one ``c_N`` that makes mode 1 exact (the
+project's calibration before issue 17); ``"none"`` keeps ``EI/h``. The model carries
+what was used as a custom text ``calibration`` (JSON, :func:`calibration_of`).
 """
 
 from __future__ import annotations
 
+import functools
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -35,11 +40,8 @@ import mujoco
 import numpy as np
 
 from spaceslew.errors import ParameterError, require_int, require_positive
-from spaceslew.models.linearize import (
-    antisymmetric_frequencies_hz,
-    antisymmetric_modes,
-    highest_frequency,
-)
+from spaceslew.models import hinge_fit
+from spaceslew.models.linearize import antisymmetric_frequencies_hz, highest_frequency
 from spaceslew.models.timestep import (
     DEFAULT_INTEGRATOR,
     INTEGRATORS,
@@ -47,13 +49,15 @@ from spaceslew.models.timestep import (
     resolve_timestep,
 )
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
-from spaceslew.reference.frequency_equation import (
-    antisymmetric_frequencies_hz as exact_frequencies_hz,
-)
 
-#: Segments per appendage of the canonical spacecraft model (chosen by measurement:
-#: models/README.md, "Convergence table"; scripts/integrator_study.py).
-DEFAULT_N_SEGMENTS = 20
+#: Segments per appendage of the canonical spacecraft model: the smallest count whose
+#: default (per-hinge) springs meet the error budget on both test spacecraft (modes 1-3
+#: within 0.1 %, |V'| within 1 %, every ``validate`` check): models/README.md, "Segment
+#: count"; scripts/segment_study.py --validate. Was 20 with the single factor.
+DEFAULT_N_SEGMENTS = 14
+#: The spring calibrations (:mod:`spaceslew.models.hinge_fit`) and the default one.
+CALIBRATIONS = hinge_fit.CALIBRATIONS
+DEFAULT_CALIBRATION = "per-hinge"
 
 #: Reaction wheel spin inertia as a fraction of the carrying body's inertia (project
 #: choice; a wheel's spin inertia is ~0.1-1 % of a small spacecraft's). It does not enter
@@ -220,7 +224,7 @@ def add_appendage(
     angle: float,
     beam: Beam,
     n_segments: int,
-    stiffness_factor: float = 1.0,
+    hinge_stiffness: Sequence[float] | None = None,
 ) -> mujoco.MjsBody:
     """Attach one rigid-finite-element appendage to ``parent``; return its last segment.
 
@@ -231,12 +235,12 @@ def add_appendage(
         angle: rad, direction of the undeformed appendage in the parent's frame (about z).
         beam: the appendage's properties.
         n_segments: number of elements N (= springs = jointed segments).
-        stiffness_factor: calibration factor applied to every spring (1: ``EI/h``).
+        hinge_stiffness: N*m/rad, one per spring, root first; None: ``EI/h`` for all.
 
     The tip site ``{prefix}_tip`` sits at the tip (the last segment's outer end).
     """
     pieces = element_layout(beam.length, n_segments)
-    stiffness = stiffness_factor * spring_stiffness(beam, n_segments)
+    stiffness = _hinge_stiffnesses(beam, n_segments, hinge_stiffness)
     body = parent.add_body(name=f"{prefix}_root", pos=list(root), quat=yaw_quat(angle))
     for index, piece in enumerate(pieces):
         is_tip = index == len(pieces) - 1
@@ -245,7 +249,7 @@ def add_appendage(
             offset = piece.start - pieces[index - 1].start
             body = body.add_body(name=f"{prefix}_seg{j}", pos=[offset, 0.0, 0.0])
             body.add_joint(
-                name=f"{prefix}_j{j}", type=HINGE, axis=list(Z_AXIS), stiffness=stiffness
+                name=f"{prefix}_j{j}", type=HINGE, axis=list(Z_AXIS), stiffness=stiffness[j]
             )
         mass, com, izz = _piece_inertial(beam, piece, with_tip=is_tip)
         set_inertial(body, mass, [com, 0.0, 0.0], rod_inertia(izz))
@@ -259,6 +263,20 @@ def add_appendage(
         )
     body.add_site(name=f"{prefix}_tip", pos=[pieces[-1].length, 0.0, 0.0])
     return body
+
+
+def _hinge_stiffnesses(
+    beam: Beam, n_segments: int, hinge_stiffness: Sequence[float] | None
+) -> list[float]:
+    """N*m/rad per spring: ``EI/h`` for all, or ``hinge_stiffness`` checked."""
+    if hinge_stiffness is None:
+        return [spring_stiffness(beam, n_segments)] * n_segments
+    values = [require_positive("hinge_stiffness", k) for k in hinge_stiffness]
+    if len(values) != n_segments:
+        raise ParameterError(
+            f"hinge_stiffness needs one value per spring ({n_segments}), got {len(values)}"
+        )
+    return values
 
 
 def new_spec(name: str, integrator: str) -> mujoco.MjSpec:
@@ -367,15 +385,62 @@ def hub_mass(params: SpacecraftParams) -> float:
     return 2.0 * params.hub_inertia / params.hub_radius**2
 
 
-def stiffness_calibration(params: SpacecraftParams, n_segments: int) -> float:
-    """The factor ``c_N = (f_1 / f_1^RFE)^2`` that makes the first antisymmetric frequency
-    of the chain model exact (module docstring)."""
+@functools.lru_cache(maxsize=128)
+def spring_calibration(
+    params: SpacecraftParams = DEFAULT_SPACECRAFT,
+    n_segments: int = DEFAULT_N_SEGMENTS,
+    calibration: str = DEFAULT_CALIBRATION,
+) -> hinge_fit.SpringCalibration:
+    """The springs of the spacecraft's chain and their provenance (module docstring):
+    ``calibration`` (one of :data:`CALIBRATIONS`) of the compiled ``EI/h`` chain.
+    Deterministic; cached on the (frozen) arguments.
+
+    Raises:
+        ParameterError: bad ``params``, ``n_segments`` or ``calibration``.
+    """
     check_params(params, SpacecraftParams)
     checked_segments(n_segments)
-    model = _spacecraft_spec(params, n_segments, None, DEFAULT_INTEGRATOR, 1.0).compile()
-    omega, _ = antisymmetric_modes(model, params.n_appendages, n_segments)
-    exact = 2.0 * math.pi * float(exact_frequencies_hz(params, 1)[0])
-    return (exact / float(omega[1])) ** 2
+    check_calibration(calibration)
+    model = _spacecraft_spec(params, n_segments, None, DEFAULT_INTEGRATOR, None).compile()
+    return hinge_fit.calibrate(model, params, n_segments, calibration)
+
+
+def hinge_stiffness(
+    params: SpacecraftParams = DEFAULT_SPACECRAFT,
+    n_segments: int = DEFAULT_N_SEGMENTS,
+    calibration: str = DEFAULT_CALIBRATION,
+) -> np.ndarray:
+    """N*m/rad, the stiffness of each of the ``n_segments`` springs of every appendage,
+    root first, as the spacecraft model uses them (:func:`spring_calibration`)."""
+    return np.array(spring_calibration(params, n_segments, calibration).stiffness)
+
+
+def stiffness_calibration(params: SpacecraftParams, n_segments: int) -> float:
+    """The factor ``c_N = (f_1^RFE / f_1)^2`` on every ``EI/h`` spring that makes the
+    first antisymmetric frequency exact (the ``"single-factor"`` calibration)."""
+    check_params(params, SpacecraftParams)
+    checked_segments(n_segments)
+    model = _spacecraft_spec(params, n_segments, None, DEFAULT_INTEGRATOR, None).compile()
+    return hinge_fit.single_factor(model, params, n_segments)
+
+
+def check_calibration(calibration: object) -> str:
+    """``calibration`` if it is one of :data:`CALIBRATIONS`, else ParameterError."""
+    if calibration not in CALIBRATIONS:
+        raise ParameterError(f"calibration must be one of {CALIBRATIONS}, got {calibration!r}")
+    return str(calibration)
+
+
+def calibration_of(model: mujoco.MjModel) -> dict | None:
+    """The calibration provenance a spacecraft model carries (its custom text
+    ``calibration``, :meth:`SpringCalibration.provenance` plus ``n_segments``), or None
+    for a model without one."""
+    for i in range(model.ntext):
+        if mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_TEXT, i) == "calibration":
+            start = int(model.text_adr[i])
+            data = bytes(model.text_data[start : start + int(model.text_size[i]) - 1])
+            return dict(json.loads(data.decode("utf-8")))
+    return None
 
 
 def spacecraft_spec(
@@ -383,7 +448,7 @@ def spacecraft_spec(
     n_segments: int = DEFAULT_N_SEGMENTS,
     timestep: float | None = None,
     integrator: str = DEFAULT_INTEGRATOR,
-    calibrated: bool = True,
+    calibration: str = DEFAULT_CALIBRATION,
 ) -> mujoco.MjSpec:
     """The flexible spacecraft: hub on ``hub_hinge``, reaction wheel, segmented appendages.
 
@@ -393,18 +458,20 @@ def spacecraft_spec(
         timestep: s; None picks :func:`spaceslew.models.timestep.default_timestep` of the
             model's highest natural frequency, a value is validated against the limit.
         integrator: one of :data:`spaceslew.models.timestep.INTEGRATORS`.
-        calibrated: scale the springs by :func:`stiffness_calibration` (default) or
-            use ``k = EI/h`` as derived.
+        calibration: the springs, one of :data:`CALIBRATIONS` (module docstring).
 
     Raises:
-        ParameterError: bad ``params``, ``n_segments`` or ``integrator``.
+        ParameterError: bad ``params``, ``n_segments``, ``integrator`` or ``calibration``.
         TimestepError: ``timestep`` above the integrator's stability limit.
     """
     check_params(params, SpacecraftParams)
     checked_segments(n_segments)
     check_integrator(integrator)
-    factor = stiffness_calibration(params, n_segments) if calibrated else 1.0
-    return _spacecraft_spec(params, n_segments, timestep, integrator, factor)
+    record = spring_calibration(params, n_segments, check_calibration(calibration))
+    spec = _spacecraft_spec(params, n_segments, timestep, integrator, record.stiffness)
+    provenance = {**record.provenance(), "n_segments": n_segments}
+    spec.add_text(name="calibration", data=json.dumps(provenance, sort_keys=True))
+    return spec
 
 
 def _spacecraft_spec(
@@ -412,8 +479,10 @@ def _spacecraft_spec(
     n_segments: int,
     timestep: float | None,
     integrator: str,
-    stiffness_factor: float,
+    hinge_stiffness: Sequence[float] | None,
 ) -> mujoco.MjSpec:
+    """The spacecraft with springs ``hinge_stiffness`` (N*m/rad per spring, root first,
+    the same on every appendage; None: ``EI/h``)."""
     spec = new_spec("spacecraft", integrator)
     hub = spec.worldbody.add_body(name="hub", pos=[0.0, 0.0, 0.0])
     hub.add_joint(name="hub_hinge", type=HINGE, axis=list(Z_AXIS))
@@ -436,7 +505,7 @@ def _spacecraft_spec(
     for k in range(params.n_appendages):
         angle = 2.0 * math.pi * k / params.n_appendages
         root = polar(params.hub_radius, angle)
-        add_appendage(hub, f"app{k}", root, angle, beam, n_segments, stiffness_factor)
+        add_appendage(hub, f"app{k}", root, angle, beam, n_segments, hinge_stiffness)
     add_sensor(
         spec, "hub_angle", mujoco.mjtSensor.mjSENS_JOINTPOS, mujoco.mjtObj.mjOBJ_JOINT, "hub_hinge"
     )
@@ -458,23 +527,23 @@ def spacecraft_model(
     n_segments: int = DEFAULT_N_SEGMENTS,
     timestep: float | None = None,
     integrator: str = DEFAULT_INTEGRATOR,
-    calibrated: bool = True,
+    calibration: str = DEFAULT_CALIBRATION,
 ) -> mujoco.MjModel:
     """The compiled :func:`spacecraft_spec`."""
-    return spacecraft_spec(params, n_segments, timestep, integrator, calibrated).compile()
+    return spacecraft_spec(params, n_segments, timestep, integrator, calibration).compile()
 
 
 def mujoco_frequencies_hz(
     params: SpacecraftParams,
     n_segments: int | None = None,
     n_modes: int = 7,
-    calibrated: bool = True,
+    calibration: str = DEFAULT_CALIBRATION,
 ) -> np.ndarray:
     """Hz, antisymmetric frequencies of the linearised MuJoCo spacecraft (entry 0 = 0 Hz).
 
     Same length and ordering as the modal model's ``frequencies_hz`` for ``n_modes``;
-    ``calibrated`` as in :func:`spacecraft_spec`.
+    ``calibration`` as in :func:`spacecraft_spec`.
     """
     n = DEFAULT_N_SEGMENTS if n_segments is None else n_segments
-    model = spacecraft_model(params, n_segments=n, calibrated=calibrated)
+    model = spacecraft_model(params, n_segments=n, calibration=calibration)
     return antisymmetric_frequencies_hz(model, params.n_appendages, n, n_modes)

@@ -200,11 +200,13 @@ class SpacecraftPhysics(_PlanarPhysics):
         n_segments: int | None = None,
         timestep: float | None = None,
         integrator: str = DEFAULT_INTEGRATOR,
+        calibration: str | None = None,
     ) -> SpacecraftPhysics:
         """Build from parameters (defaults: :data:`spaceslew.models.mjcf.DEFAULT_N_SEGMENTS`, the
-        model's default timestep)."""
+        model's default timestep, :data:`spaceslew.models.mjcf.DEFAULT_CALIBRATION`)."""
         n = mjcf.DEFAULT_N_SEGMENTS if n_segments is None else n_segments
-        return cls.from_mj_model(mjcf.spacecraft_model(params, n, timestep, integrator))
+        springs = mjcf.DEFAULT_CALIBRATION if calibration is None else calibration
+        return cls.from_mj_model(mjcf.spacecraft_model(params, n, timestep, integrator, springs))
 
     @classmethod
     def for_control_period(
@@ -213,18 +215,26 @@ class SpacecraftPhysics(_PlanarPhysics):
         control_period: float,
         n_segments: int | None = None,
         integrator: str = DEFAULT_INTEGRATOR,
+        calibration: str | None = None,
     ) -> SpacecraftPhysics:
         """As :meth:`from_params`, the timestep the largest one at or below the default
         that divides ``control_period`` (s) into an integer number of steps."""
         n = mjcf.DEFAULT_N_SEGMENTS if n_segments is None else n_segments
-        omega_max = highest_frequency(mjcf.spacecraft_model(params, n, integrator=integrator))
-        steps = substeps_for_period(omega_max, integrator, control_period)
-        return cls.from_params(params, n, control_period / steps, integrator)
+        springs = mjcf.DEFAULT_CALIBRATION if calibration is None else calibration
+        model = mjcf.spacecraft_model(params, n, integrator=integrator, calibration=springs)
+        steps = substeps_for_period(highest_frequency(model), integrator, control_period)
+        return cls.from_params(params, n, control_period / steps, integrator, springs)
 
     @property
     def n_segments(self) -> int:
         """Rigid finite elements per appendage."""
         return self._n_segments
+
+    @property
+    def calibration(self) -> dict | None:
+        """The springs' calibration provenance the model carries (or None), from
+        :func:`spaceslew.models.mjcf.calibration_of`."""
+        return mjcf.calibration_of(self.model.ptr)
 
     @property
     def total_inertia(self) -> float:

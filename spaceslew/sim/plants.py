@@ -52,6 +52,7 @@ class Plant(Protocol):
     control_dt: float  # s
     timestep: float  # s, the integrator's own step
     n_segments: int | None
+    calibration: dict | None  # the MuJoCo springs' calibration provenance, or None
 
     def reset(self) -> Measurement: ...
     def step(self, torque: float) -> Measurement: ...
@@ -107,17 +108,24 @@ class MujocoPlant:
         initial_error_rate: float,
         control_dt: float,
         n_segments: int | None = None,
+        calibration: str | None = None,
     ) -> None:
         task = SlewTask(target, initial_error, initial_error_rate)
         # The episode length is the simulate loop's business: an infinite time limit
         # keeps dm_control from silently resetting the episode mid-run.
         self.env = make_environment(
-            task, params, n_segments, time_limit=math.inf, control_timestep=control_dt
+            task,
+            params,
+            n_segments,
+            time_limit=math.inf,
+            control_timestep=control_dt,
+            calibration=calibration,
         )
         self.physics = self.env.physics
         self.control_dt = control_dt
         self.timestep = float(self.physics.timestep())
         self.n_segments = self.physics.n_segments
+        self.calibration = self.physics.calibration
         self._params = params
         self._projection: MujocoModalProjection | None = None
 
@@ -162,6 +170,7 @@ class ModalAdapter:
 
     coordinate_name = "eta"
     n_segments: int | None = None  # no segments: a modal model
+    calibration: dict | None = None  # no springs to calibrate
 
     def __init__(
         self,

@@ -48,6 +48,8 @@ class Scenario:
         initial_error_rate: rad/s, e_dot0.
         target_acceleration: rad/s^2, constant target acceleration (0: fixed/constant rate).
         n_segments: MuJoCo segments per appendage (None: the model default).
+        calibration: the MuJoCo springs' calibration, one of
+            :data:`spaceslew.models.mjcf.CALIBRATIONS` (None: the model default).
         duration: s (None: DURATION_FACTOR * t_rigid + DURATION_MARGIN_S).
         control_dt: s, control period (zero-order hold between control steps).
         design: parameters the controller is designed on (None: ``spacecraft``); the
@@ -63,6 +65,7 @@ class Scenario:
     initial_error_rate: float = 0.0
     target_acceleration: float = 0.0
     n_segments: int | None = None
+    calibration: str | None = None
     duration: float | None = None
     control_dt: float = DEFAULT_CONTROL_DT
     design: SpacecraftParams | None = None

@@ -103,7 +103,7 @@ def build_plant(scenario: Scenario, target: Target) -> Plant:
         scenario.control_dt,
     )
     if scenario.plant == "mujoco":
-        return MujocoPlant(*args, n_segments=scenario.n_segments)
+        return MujocoPlant(*args, n_segments=scenario.n_segments, calibration=scenario.calibration)
     if scenario.plant == "modal-rotating":
         return RotatingReferencePlant(*args)
     return ModalReferencePlant(*args, method=scenario.modal_method)
@@ -139,6 +139,7 @@ def _metadata(
         "spacecraft": scenario.spacecraft.to_dict(),
         "design_spacecraft": scenario.design_params.to_dict(),
         **discretisation(plant, duration),
+        "calibration": plant.calibration,
         "modal_method": scenario.modal_method if plant.name == "modal" else None,
         "target": {"angle": 0.0, "rate": 0.0, "acceleration": scenario.target_acceleration},
         "initial": {"error": scenario.initial_error, "error_rate": scenario.initial_error_rate},

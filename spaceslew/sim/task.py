@@ -129,16 +129,21 @@ def make_environment(
     n_segments: int | None = None,
     time_limit: float = _DEFAULT_TIME_LIMIT_S,
     control_timestep: float = _DEFAULT_CONTROL_TIMESTEP_S,
+    calibration: str | None = None,
 ) -> control.Environment:
     """A dm_control Environment of ``task`` on the spacecraft's MuJoCo model.
 
     The physics timestep is the largest stable one that divides ``control_timestep``
     into an integer number of physics steps (see :mod:`spaceslew.models.timestep`).
+    ``calibration`` names the springs (:data:`spaceslew.models.mjcf.CALIBRATIONS`; None:
+    the default).
     """
     require_positive("control_timestep", control_timestep)
     if not time_limit > 0:  # math.inf allowed: the caller ends the run
         raise ParameterError(f"time_limit must be > 0 s, got {time_limit!r}")
-    physics = SpacecraftPhysics.for_control_period(params, control_timestep, n_segments)
+    physics = SpacecraftPhysics.for_control_period(
+        params, control_timestep, n_segments, calibration=calibration
+    )
     return control.Environment(
         physics, task, time_limit=time_limit, control_timestep=control_timestep
     )

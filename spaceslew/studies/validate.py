@@ -88,8 +88,13 @@ class Check:
 
 @dataclass
 class ValidationReport:
+    """The checks, the frequency table, and the MuJoCo model they were made on
+    (``n_segments``; ``calibration``: the springs' provenance the model carries)."""
+
     checks: list[Check] = field(default_factory=list)
     frequencies: dict[str, list[float]] = field(default_factory=dict)
+    n_segments: int | None = None
+    calibration: dict | None = None
 
     @property
     def passed(self) -> bool:
@@ -98,6 +103,8 @@ class ValidationReport:
     def to_dict(self) -> dict:
         return {
             "passed": self.passed,
+            "n_segments": self.n_segments,
+            "calibration": self.calibration,
             "frequencies": self.frequencies,
             "checks": [
                 {
@@ -162,14 +169,15 @@ def settle_time_gap(first: SlewResult, second: SlewResult) -> float:
 
 
 def frequency_checks(
-    params: SpacecraftParams, n_segments: int, limits: Thresholds
+    params: SpacecraftParams, n_segments: int, limits: Thresholds, calibration: str | None = None
 ) -> tuple[list[Check], dict[str, list[float]]]:
-    from spaceslew.models.mjcf import mujoco_frequencies_hz
+    from spaceslew.models.mjcf import DEFAULT_CALIBRATION, mujoco_frequencies_hz
     from spaceslew.reference.modal import build_modal_model
 
     n_modes = N_FREQUENCIES_COMPARED + 1
     modal_hz = build_modal_model(params, n_modes=n_modes).frequencies_hz
-    mujoco_hz = mujoco_frequencies_hz(params, n_segments, n_modes)
+    springs = calibration or DEFAULT_CALIBRATION
+    mujoco_hz = mujoco_frequencies_hz(params, n_segments, n_modes, calibration=springs)
     checks = [
         Check(
             "modes",
@@ -191,18 +199,25 @@ def validate(
     limits: Thresholds = Thresholds(),
     progress: Callable[[str], None] | None = None,
     references: tuple[str, ...] = REFERENCES,
+    calibration: str | None = None,
 ) -> ValidationReport:
-    """Run every case on MuJoCo and on each reference; the first reference counts."""
-    from spaceslew.models.mjcf import DEFAULT_N_SEGMENTS
+    """Run every case on MuJoCo and on each reference; the first reference counts.
+
+    ``n_segments`` and ``calibration`` (the MuJoCo springs,
+    :data:`spaceslew.models.mjcf.CALIBRATIONS`) default to the model's defaults.
+    """
+    from spaceslew.models.mjcf import DEFAULT_CALIBRATION, DEFAULT_N_SEGMENTS, spring_calibration
     from spaceslew.sim.simulate import run
 
     n_segments = n_segments or DEFAULT_N_SEGMENTS
-    checks, table = frequency_checks(params, n_segments, limits)
-    report = ValidationReport(checks=checks, frequencies=table)
+    springs = calibration or DEFAULT_CALIBRATION
+    checks, table = frequency_checks(params, n_segments, limits, springs)
+    provenance = spring_calibration(params, n_segments, springs).provenance()
+    report = ValidationReport(checks, table, n_segments, provenance)
     for name, scenario in (cases or validation_cases()).items():
         if progress:
             progress(name)
-        base = scenario.with_(spacecraft=params, n_segments=n_segments)
+        base = scenario.with_(spacecraft=params, n_segments=n_segments, calibration=springs)
         mujoco = run(base.with_(plant="mujoco"))
         for index, reference in enumerate(references):
             result = run(base.with_(plant=reference))
@@ -211,9 +226,12 @@ def validate(
 
 
 def format_report(report: ValidationReport) -> str:
+    springs = report.calibration or {}
     lines = [
+        f"MuJoCo model: N = {report.n_segments} segments per appendage, springs "
+        f"{springs.get('method', '?')} ({springs.get('reason', '')})",
         "case   reference       check                                    value      limit"
-        "          result"
+        "          result",
     ]
     for c in report.checks:
         verdict = ("PASS" if c.passed else "FAIL") if c.counted else "(info)"

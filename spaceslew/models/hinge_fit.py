@@ -1,0 +1,505 @@
+"""Spring calibration of the rigid-finite-element appendages against the frequency equation.
+
+The chain of :mod:`spaceslew.models.mjcf` lumps each element's flexibility into one spring
+``EI/h``; its antisymmetric frequencies then err by ``O(1/N^2)`` (``models/README.md``,
+derivation step 5). Two calibrations correct the springs of a compiled ``EI/h`` model
+(passed in: this module builds no model, so :mod:`~spaceslew.models.mjcf` can call it):
+
+* ``"single-factor"``: every spring times ``c_N = (omega_1^RFE / omega_1)^2``: mode 1 is
+  exact (frequencies scale as ``sqrt(c)`` when all springs do), modes 2, 3 keep
+  ``O(1/N^2)`` errors (+0.16 %, +0.29 % at N = 20);
+* ``"per-hinge"``: each of the ``N`` springs of an appendage gets its own stiffness
+  ``k_j`` (the same on every appendage, so the antisymmetric family stays invariant),
+  fitted so that modes ``1..k`` equal the roots of the closed-form frequency equation
+  (:mod:`spaceslew.reference.frequency_equation`) while the hub participation factors
+  ``|V'|`` stay close to the modal model's (:mod:`spaceslew.reference.modal`).
+
+Per-hinge method
+----------------
+1. **Linear problem from one compile.** ``M(q0)`` (``mj_fullM``) does not depend on the
+   springs; spring ``j`` of every appendage sits on known degrees of freedom ``S_j``, so
+   ``K(k) = sum_j k_j diag(S_j)`` and the family's modes are those of
+   ``(T^T K T, T^T M T)`` (``T``: :func:`~spaceslew.models.linearize.antisymmetric_basis`),
+   solved in numpy for every trial ``k`` without recompiling.
+2. **Parametrisation.** ``log(k_j / k_j^0) = sum_p a_p P_p(x_j)``: ``k^0 = EI/h``,
+   ``P_p`` Legendre polynomials, ``x_j = 2 s_j / L - 1 = (2 j + 1)/N - 1`` the spring
+   position. Positive by construction, smooth along the beam; ``a = (log c_N,)`` is the
+   single factor. ``k + 1`` coefficients (``N > k``): the ``k`` frequencies fixed, the
+   extra freedom minimises the ``|V'|`` errors (a tiny ridge on the shape coefficients
+   keeps the answer unique); if that fails, ``k`` coefficients (a square system). Measured
+   (``scripts/segment_study.py``): ``k + 1`` gives ``|V'|`` errors 3-5 times smaller than
+   the square system and than the single factor for N = 8 ... 30 (0.48 % against 1.5 %
+   at N = 10) and smaller errors in modes 4-5; ``k + 2`` lowers ``|V'|`` by only ~10 %
+   more and worsens modes 4-5.
+3. **Solver.** Gauss-Newton with the ``k`` frequency equations as equality constraints
+   (the KKT system of the linearised problem each step). Analytic derivatives, with
+   ``phi_i = T v_i`` M-normalised: ``d lambda_i / d k_j = phi_i^T S_j phi_i`` and
+   ``d phi_i / d k_j = sum_{m != i} phi_m (phi_m^T S_j phi_i) / (lambda_i - lambda_m)``
+   (``M`` does not depend on ``k``), chained through ``d k_j / d a_p = k_j P_p(x_j)``.
+4. **Verification and fallback.** The fitted springs are put into a copy of the compiled
+   model and its modes recomputed by :func:`~spaceslew.models.linearize.antisymmetric_modes`.
+   If a matched frequency misses :data:`FREQUENCY_TOLERANCE`, a ``|V'|``
+   :data:`PARTICIPATION_TOLERANCE`, or the iteration does not converge, the result is the
+   single factor, and :class:`SpringCalibration` says why.
+
+Hub participation factors
+-------------------------
+The modal model's ``V' = Phi^T e_theta`` is the hub entry of each M-normalised mode. In
+the chain the hub torque enters through the wheel motor (gear -1 on ``wheel_spin``);
+column 0 of ``T`` turns the hub by 1 rad with the wheel joint at -1 rad, so the torque's
+reduced input is ``e_0`` and column 0's mass is ``I_total`` (tested): the same ``V`` and
+rigid inertia as the modal model. The chain's ``V'_i`` is thus the ``hub_hinge`` entry of
+the M-normalised shape (mass normalisation makes it independent of the elastic
+coordinates: slopes and deflections in the FEM, joint angles here). The hub dynamics
+depend only on ``V'_i^2`` (``theta / u = sum_i V'_i^2 / (s^2 + omega_i^2)``), so
+``|V'|`` is compared.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import math
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import scipy.linalg
+from numpy.polynomial import legendre
+from numpy.typing import NDArray
+
+from spaceslew.errors import ParameterError, require_int
+from spaceslew.models.linearize import antisymmetric_basis, antisymmetric_modes, mass_matrix
+from spaceslew.params import SpacecraftParams
+from spaceslew.reference.frequency_equation import antisymmetric_frequencies_hz
+from spaceslew.reference.modal import build_modal_model
+
+FloatArray = NDArray[np.float64]
+
+#: The calibrations, by name: per-hinge fit, one factor on every spring, plain ``EI/h``.
+CALIBRATIONS = ("per-hinge", "single-factor", "none")
+#: Antisymmetric flexible modes the per-hinge fit matches by default (issue 17).
+DEFAULT_MATCHED_MODES = 3
+#: Largest accepted relative error of a matched frequency, on the verified model.
+FREQUENCY_TOLERANCE = 1e-10
+#: Largest accepted relative error of a matched mode's |V'| against the modal model.
+PARTICIPATION_TOLERANCE = 0.01
+#: The bound the fit holds a mode's |V'| error on when mode 1's cannot be exact (inside
+#: the tolerance, so the verified model passes with margin for round-off).
+PARTICIPATION_BOUND = 0.009
+#: Gauss-Newton iterations allowed per parametrisation.
+MAX_ITERATIONS = 50
+#: Converged when no coefficient moves more than this (a relative stiffness change) in a
+#: step; eigenvalue round-off (~1e-11 relative at N = 40) keeps steps near 1e-10.
+STEP_TOLERANCE = 1e-8
+#: Ridge on the shape coefficients a_1.. when they outnumber the equations (uniqueness
+#: only: squared relative V' errors are ~1e-5, the coefficients ~1e-2).
+SHAPE_RIDGE = 1e-8
+#: Largest change of any coefficient per step (a factor e^0.5 = 1.65 in stiffness).
+MAX_STEP = 0.5
+
+
+@dataclass(frozen=True)
+class SpringCalibration:
+    """The springs of one spacecraft and segment count, and where they come from.
+
+    Attributes:
+        stiffness: N*m/rad, one per spring, root first (the same on every appendage).
+        requested: the calibration asked for (one of :data:`CALIBRATIONS`).
+        method: the one in force: ``requested``, or ``"single-factor"`` if the per-hinge
+            fit fell back.
+        matched_modes: flexible modes the per-hinge fit was asked to match (0 otherwise).
+        frequency_error: relative errors of modes 1..min(3, N) against the frequency
+            equation, measured on the model with these springs.
+        participation_error: relative errors of their ``|V'|`` against the modal model.
+        coefficients: Legendre coefficients of ``log(k_j / (EI/h))``.
+        iterations: Gauss-Newton iterations of the last parametrisation tried.
+        reason: why this method is in force, in words.
+    """
+
+    stiffness: tuple[float, ...]
+    requested: str
+    method: str
+    matched_modes: int
+    frequency_error: tuple[float, ...]
+    participation_error: tuple[float, ...]
+    coefficients: tuple[float, ...]
+    iterations: int
+    reason: str
+
+    @property
+    def fell_back(self) -> bool:
+        """Whether the per-hinge fit was requested and the single factor is in force."""
+        return self.method != self.requested
+
+    def provenance(self) -> dict:
+        """A JSON-ready summary (no stiffness array: that is in the model)."""
+        return {
+            "requested": self.requested,
+            "method": self.method,
+            "matched_modes": self.matched_modes,
+            "frequency_error": list(self.frequency_error),
+            "participation_error": list(self.participation_error),
+            "coefficients": list(self.coefficients),
+            "reason": self.reason,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class ChainProblem:
+    """The linear antisymmetric problem of one compiled chain (method step 1).
+
+    Attributes:
+        mass: kg*m^2, reduced mass matrix ``T^T M T``, (1 + N) x (1 + N).
+        basis: ``T``, nv x (1 + N).
+        springs: nv x N indicator, 1 where a degree of freedom carries spring j.
+        base_stiffness: N*m/rad, the compiled model's springs ``k^0`` (N,).
+        positions: Legendre coordinates ``x_j`` of the springs, in (-1, 1).
+        target_lambda: (rad/s)^2, exact ``omega_i^2`` of modes 1..k.
+        target_participation: |V'| of modes 1..k of the modal model.
+    """
+
+    mass: FloatArray
+    basis: FloatArray
+    springs: FloatArray
+    base_stiffness: FloatArray
+    positions: FloatArray
+    target_lambda: FloatArray
+    target_participation: FloatArray
+
+    @property
+    def n_matched(self) -> int:
+        return int(self.target_lambda.shape[0])
+
+
+@functools.lru_cache(maxsize=64)
+def reference_modes(params: SpacecraftParams, n_modes: int) -> tuple[FloatArray, FloatArray]:
+    """rad/s of flexible modes 1..n_modes (frequency equation) and their |V'| (modal
+    model), read-only."""
+    omega = 2.0 * math.pi * antisymmetric_frequencies_hz(params, n_modes)
+    participation = np.abs(build_modal_model(params, n_modes=1 + n_modes).modal_input[1:])
+    omega.setflags(write=False)
+    participation.setflags(write=False)
+    return omega, participation
+
+
+def spring_indicator(model: mujoco.MjModel, n_appendages: int, n_segments: int) -> FloatArray:
+    """nv x N: 1 on the degrees of freedom of spring ``j`` (``app{k}_j{j}``, every k)."""
+    springs = np.zeros((model.nv, n_segments))
+    for j in range(n_segments):
+        for k in range(n_appendages):
+            springs[model.jnt_dofadr[model.joint(f"app{k}_j{j}").id], j] = 1.0
+    return springs
+
+
+def spring_positions(n_segments: int) -> FloatArray:
+    """Legendre coordinates ``x_j = (2 j + 1) / N - 1`` of the springs (at ``(j + 1/2) h``)."""
+    return np.asarray((2.0 * np.arange(n_segments) + 1.0) / n_segments - 1.0)
+
+
+def chain_problem(
+    model: mujoco.MjModel, params: SpacecraftParams, n_segments: int, n_modes: int
+) -> ChainProblem:
+    """What the fit needs of a compiled chain: reduced mass, basis, springs, targets."""
+    basis = antisymmetric_basis(model, params.n_appendages, n_segments)
+    springs = spring_indicator(model, params.n_appendages, n_segments)
+    omega, participation = reference_modes(params, n_modes)
+    first = [model.joint(f"app0_j{j}").id for j in range(n_segments)]
+    return ChainProblem(
+        mass=basis.T @ mass_matrix(model) @ basis,
+        basis=basis,
+        springs=springs,
+        base_stiffness=np.array(model.jnt_stiffness[first], dtype=np.float64),
+        positions=spring_positions(n_segments),
+        target_lambda=omega**2,
+        target_participation=participation,
+    )
+
+
+def chain_modes(problem: ChainProblem, stiffness: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(rad/s)^2 and full-coordinate M-normalised shapes (nv x (1 + N)) of the family for
+    springs ``stiffness`` (N*m/rad, N); hub entries made >= 0, ``lambda_0`` set to 0."""
+    joint_stiffness = problem.springs @ stiffness
+    reduced = problem.basis.T @ (joint_stiffness[:, None] * problem.basis)
+    lam, vectors = scipy.linalg.eigh(reduced, problem.mass)
+    lam[0] = 0.0
+    vectors *= np.where(vectors[0] < 0.0, -1.0, 1.0)
+    return lam, problem.basis @ vectors
+
+
+def _hub_row(problem: ChainProblem) -> int:
+    """Full-coordinate index of the hub (+1 in column 0 of T; the wheel holds -1)."""
+    return int(np.argmax(problem.basis[:, 0]))
+
+
+def frequency_jacobian(problem: ChainProblem, shapes: FloatArray) -> FloatArray:
+    """(rad/s)^2 per N*m/rad, k x N: ``d lambda_i / d k_j = phi_i^T S_j phi_i``."""
+    matched = shapes[:, 1 : 1 + problem.n_matched]
+    return np.asarray((matched**2).T @ problem.springs)
+
+
+def participation_jacobian(
+    problem: ChainProblem, lam: FloatArray, shapes: FloatArray
+) -> FloatArray:
+    """k x N: ``d phi_i[hub] / d k_j`` of modes 1..k (method step 3), per N*m/rad."""
+    hub = shapes[_hub_row(problem)]
+    rows = []
+    for i in range(1, 1 + problem.n_matched):
+        gaps = lam[i] - lam
+        gaps[i] = np.inf
+        weights = shapes @ (hub / gaps)  # sum_m phi_m phi_m[hub] / (lambda_i - lambda_m)
+        rows.append(problem.springs.T @ (shapes[:, i] * weights))
+    return np.array(rows)
+
+
+def profile(problem: ChainProblem, coefficients: FloatArray) -> FloatArray:
+    """N*m/rad, ``k_j^0 exp(sum_p a_p P_p(x_j))``."""
+    shape = legendre.legvander(problem.positions, coefficients.size - 1) @ coefficients
+    return np.asarray(problem.base_stiffness * np.exp(shape))
+
+
+@dataclass(frozen=True)
+class _Residuals:
+    frequency: FloatArray  # lambda_i / lambda_i* - 1
+    participation: FloatArray  # |V'_i| / |V'_i*| - 1
+    frequency_jac: FloatArray  # d / d a
+    participation_jac: FloatArray  # d / d a
+
+
+def _residuals(problem: ChainProblem, a: FloatArray) -> _Residuals:
+    stiffness = profile(problem, a)
+    lam, shapes = chain_modes(problem, stiffness)
+    chain_rule = stiffness[:, None] * legendre.legvander(problem.positions, a.size - 1)
+    k = problem.n_matched
+    target_v = problem.target_participation
+    return _Residuals(
+        frequency=lam[1 : 1 + k] / problem.target_lambda - 1.0,
+        participation=shapes[_hub_row(problem), 1 : 1 + k] / target_v - 1.0,
+        frequency_jac=frequency_jacobian(problem, shapes)
+        @ chain_rule
+        / problem.target_lambda[:, None],
+        participation_jac=participation_jacobian(problem, lam, shapes)
+        @ chain_rule
+        / target_v[:, None],
+    )
+
+
+def _step(a: FloatArray, r: _Residuals, targets: dict[int, float]) -> FloatArray:
+    """Gauss-Newton step: frequencies and the ``targets`` (mode index from 0 -> relative
+    |V'| error) as equality constraints, the other |V'| errors (and a ridge on the shape
+    coefficients) least squares: min |r_o + J_o d|^2 + ridge |a_s + d_s|^2 s.t.
+    r_c + J_c d = 0."""
+    held = sorted(targets)
+    free = [i for i in range(r.participation.size) if i not in targets]
+    jac_c = np.vstack([r.frequency_jac, r.participation_jac[held]])
+    res_c = np.concatenate([r.frequency, r.participation[held] - [targets[i] for i in held]])
+    jac_o, res_o = r.participation_jac[free], r.participation[free]
+    n, k = a.size, res_c.size
+    ridge = np.full(n, SHAPE_RIDGE)
+    ridge[0] = 0.0
+    hessian = jac_o.T @ jac_o + np.diag(ridge)
+    gradient = jac_o.T @ res_o + ridge * a
+    kkt = np.block([[hessian, jac_c.T], [jac_c, np.zeros((k, k))]])
+    step = scipy.linalg.solve(kkt, -np.concatenate([gradient, res_c]))[:n]
+    largest = float(np.max(np.abs(step)))
+    return np.asarray(step * (MAX_STEP / largest) if largest > MAX_STEP else step)
+
+
+def fit_coefficients(
+    problem: ChainProblem,
+    start: FloatArray,
+    targets: dict[int, float] | None = None,
+    max_iterations: int = MAX_ITERATIONS,
+) -> tuple[FloatArray, int, bool]:
+    """Legendre coefficients from ``start`` (zeros: the compiled springs) with modes
+    1..k on the frequency equation and the |V'| errors of ``targets`` (mode index from
+    0 -> relative error) held; iterations used; whether the steps converged (False also
+    if the eigenproblem broke down: non-finite numbers)."""
+    a = np.array(start, dtype=np.float64)
+    for iteration in range(max_iterations):
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)  # judged below
+            residuals = _residuals(problem, a)
+            finite = all(np.all(np.isfinite(x)) for x in vars(residuals).values())
+            step = _step(a, residuals, targets or {}) if finite else np.full(a.size, np.nan)
+        if not np.all(np.isfinite(step)):
+            return a, iteration, False
+        a = a + step
+        if float(np.max(np.abs(step))) < STEP_TOLERANCE:
+            return a, iteration + 1, True
+    return a, max_iterations, False
+
+
+def with_springs(
+    model: mujoco.MjModel, n_appendages: int, n_segments: int, stiffness: FloatArray
+) -> mujoco.MjModel:
+    """A copy of ``model`` whose spring ``j`` of every appendage is ``stiffness[j]``."""
+    changed = copy.copy(model)
+    for j in range(n_segments):
+        for k in range(n_appendages):
+            changed.jnt_stiffness[changed.joint(f"app{k}_j{j}").id] = stiffness[j]
+    return changed
+
+
+def model_errors(
+    model: mujoco.MjModel, params: SpacecraftParams, n_segments: int, n_modes: int
+) -> tuple[FloatArray, FloatArray]:
+    """Relative errors of modes 1..min(n_modes, N) of a compiled spacecraft model: their
+    frequencies against the frequency equation, their |V'| (the ``hub_hinge`` entry of
+    the M-normalised shape; module docstring) against the modal model."""
+    omega, shapes = antisymmetric_modes(model, params.n_appendages, n_segments)
+    hub = shapes[int(model.jnt_dofadr[model.joint("hub_hinge").id])]
+    m = min(n_modes, n_segments)
+    exact, participation = reference_modes(params, m)
+    return omega[1 : 1 + m] / exact - 1.0, np.abs(hub[1 : 1 + m]) / participation - 1.0
+
+
+def single_factor(model: mujoco.MjModel, params: SpacecraftParams, n_segments: int) -> float:
+    """``c_N = (omega_1^RFE / omega_1)^2`` of a compiled chain: the factor on every spring
+    that puts mode 1 on the frequency equation."""
+    omega, _ = antisymmetric_modes(model, params.n_appendages, n_segments)
+    return (float(reference_modes(params, 1)[0][0]) / float(omega[1])) ** 2
+
+
+def _record(
+    model: mujoco.MjModel,
+    params: SpacecraftParams,
+    n_segments: int,
+    stiffness: FloatArray,
+    **provenance: object,
+) -> SpringCalibration:
+    """The record of springs ``stiffness``, errors measured on ``model`` carrying them."""
+    changed = with_springs(model, params.n_appendages, n_segments, stiffness)
+    n_modes = max(DEFAULT_MATCHED_MODES, int(provenance["matched_modes"]))  # type: ignore[call-overload]
+    frequency, participation = model_errors(changed, params, n_segments, n_modes)
+    return SpringCalibration(
+        stiffness=tuple(float(k) for k in stiffness),
+        frequency_error=tuple(float(e) for e in frequency),
+        participation_error=tuple(float(e) for e in participation),
+        **provenance,  # type: ignore[arg-type]
+    )
+
+
+def uniform_calibration(
+    model: mujoco.MjModel,
+    params: SpacecraftParams,
+    n_segments: int,
+    method: str,
+    requested: str | None = None,
+    reason: str = "",
+) -> SpringCalibration:
+    """``"single-factor"`` (``c_N`` times the compiled springs) or ``"none"`` (them as
+    they are) of a compiled ``EI/h`` chain."""
+    base = chain_problem(model, params, n_segments, 1).base_stiffness
+    factor = single_factor(model, params, n_segments) if method == "single-factor" else 1.0
+    return _record(
+        model,
+        params,
+        n_segments,
+        factor * base,
+        requested=requested or method,
+        method=method,
+        matched_modes=0,
+        coefficients=(math.log(factor),),
+        iterations=0,
+        reason=reason or ("mode 1 on the frequency equation" if factor != 1.0 else "k = EI/h"),
+    )
+
+
+def _rejection(record: SpringCalibration, frequency_tol: float, participation_tol: float) -> str:
+    """Empty if the verified errors are within the tolerances, else why not."""
+    f_err = max(abs(e) for e in record.frequency_error[: record.matched_modes])
+    v_err = max(abs(e) for e in record.participation_error[: record.matched_modes])
+    if f_err > frequency_tol:
+        return f"frequency error {f_err:.3g} > {frequency_tol:.3g}"
+    if v_err > participation_tol:
+        return f"V' error {v_err:.3g} > {participation_tol:.3g}"
+    return ""
+
+
+def per_hinge_calibration(
+    model: mujoco.MjModel,
+    params: SpacecraftParams,
+    n_segments: int,
+    n_modes: int = DEFAULT_MATCHED_MODES,
+    max_iterations: int = MAX_ITERATIONS,
+    tolerances: tuple[float, float] = (FREQUENCY_TOLERANCE, PARTICIPATION_TOLERANCE),
+) -> SpringCalibration:
+    """Per-hinge springs of a compiled ``EI/h`` chain (module docstring, method step 2):
+    modes 1..``n_modes`` on the frequency equation, mode 1's |V'| exact if the others
+    then stay within :data:`PARTICIPATION_BOUND`, else as close as that bound allows; or
+    the single factor, with the reason, if no candidate passes verification.
+    Deterministic.
+
+    Raises:
+        ParameterError: ``n_modes`` not an integer >= 1, or ``max_iterations`` < 0.
+    """
+    require_int("n_modes", n_modes, minimum=1)
+    require_int("max_iterations", max_iterations, minimum=0)
+    if n_modes >= n_segments:
+        reason = f"{n_modes} modes need a chain of more than {n_modes} springs, got {n_segments}"
+        return uniform_calibration(model, params, n_segments, "single-factor", "per-hinge", reason)
+    problem = chain_problem(model, params, n_segments, n_modes)
+    reasons = []
+    for targets, a, iterations, converged in _candidates(problem, max_iterations):
+        held = ", ".join(f"V'{i + 1} {100 * t:+.2g} %" for i, t in targets.items())
+        if not converged:
+            reasons.append(f"{held}: not converged ({iterations} steps)")
+            continue
+        record = _record(
+            model,
+            params,
+            n_segments,
+            profile(problem, a),
+            requested="per-hinge",
+            method="per-hinge",
+            matched_modes=n_modes,
+            coefficients=tuple(float(c) for c in a),
+            iterations=iterations,
+            reason=f"modes 1-{n_modes} fitted with {held} ({n_modes + 1} Legendre "
+            f"coefficients, {iterations} iterations)",
+        )
+        rejection = _rejection(record, *tolerances)
+        if not rejection:
+            return record
+        reasons.append(f"{held}: {rejection}")
+    fallback = "per-hinge fit rejected (" + "; ".join(reasons) + ")"
+    return uniform_calibration(model, params, n_segments, "single-factor", "per-hinge", fallback)
+
+
+def _candidates(
+    problem: ChainProblem, max_iterations: int
+) -> Iterator[tuple[dict[int, float], FloatArray, int, bool]]:
+    """(|V'| constraints, coefficients, iterations, converged) of the fits to try, in
+    order (method step 2's active set): mode 1 exact (from ``EI/h``); if that puts
+    another mode beyond :data:`PARTICIPATION_BOUND`, that mode held on the bound (the
+    worst first, continued from the first fit), mode 1 then as close as the family allows."""
+    first: dict[int, float] = {0: 0.0}
+    a, iterations, converged = fit_coefficients(
+        problem, np.zeros(problem.n_matched + 1), first, max_iterations
+    )
+    yield first, a, iterations, converged
+    if not converged:
+        return
+    errors = _residuals(problem, a).participation
+    for i in np.argsort(-np.abs(errors)):
+        if abs(errors[i]) > PARTICIPATION_BOUND:
+            bound = {int(i): math.copysign(PARTICIPATION_BOUND, errors[i])}
+            yield (bound, *fit_coefficients(problem, a, bound, max_iterations))
+
+
+def calibrate(
+    model: mujoco.MjModel, params: SpacecraftParams, n_segments: int, calibration: str
+) -> SpringCalibration:
+    """The ``calibration`` (one of :data:`CALIBRATIONS`) of a compiled ``EI/h`` chain.
+
+    Raises:
+        ParameterError: unknown ``calibration``.
+    """
+    if calibration not in CALIBRATIONS:
+        raise ParameterError(f"calibration must be one of {CALIBRATIONS}, got {calibration!r}")
+    if calibration == "per-hinge":
+        return per_hinge_calibration(model, params, n_segments)
+    return uniform_calibration(model, params, n_segments, calibration)
