@@ -174,3 +174,26 @@ def test_per_hinge_spec_carries_the_fitted_stiffnesses_and_provenance() -> None:
     provenance = mjcf.calibration_of(model)
     expected = {**mjcf.spring_calibration(TIP_MASS, N).provenance(), "n_segments": N}
     assert provenance == expected and provenance["method"] == "per-hinge"
+
+
+@pytest.mark.parametrize("name", SPACECRAFTS)
+def test_default_model_has_mode_one_participation_exact(name: str) -> None:
+    """At the default N the fit holds mode 1's |V'| (98.7 % of the hub's flexible
+    compliance) exact with modes 2-3 within the tolerance; at N = 10 it cannot, and holds
+    mode 3 on the bound instead, mode 1 then off by a few 0.1 %."""
+    params = SPACECRAFTS[name]
+    default = mjcf.spring_calibration(params, mjcf.DEFAULT_N_SEGMENTS)
+    assert abs(default.participation_error[0]) < 1e-9, default.reason
+    assert max(map(abs, default.participation_error)) <= hinge_fit.PARTICIPATION_TOLERANCE
+    coarse = mjcf.spring_calibration(params, N)
+    assert coarse.participation_error[2] == pytest.approx(-hinge_fit.PARTICIPATION_BOUND)
+    assert 1e-4 < abs(coarse.participation_error[0]) < hinge_fit.PARTICIPATION_BOUND
+
+
+def test_stiffness_scales_with_flexural_rigidity() -> None:
+    """The exact frequencies scale as sqrt(EI) and V' not at all, so the fitted springs are
+    EI times a fixed profile: mapping a dispersed EI onto the joints is a multiplication."""
+    params = DEFAULT_SPACECRAFT
+    stiffer = dataclasses.replace(params, flexural_rigidity=1.2 * params.flexural_rigidity)
+    ratio = mjcf.hinge_stiffness(stiffer, N) / mjcf.hinge_stiffness(params, N)
+    assert ratio == pytest.approx(np.full(N, 1.2), rel=1e-8)

@@ -21,21 +21,28 @@ Per-hinge method
    ``K(k) = sum_j k_j diag(S_j)`` and the family's modes are those of
    ``(T^T K T, T^T M T)`` (``T``: :func:`~spaceslew.models.linearize.antisymmetric_basis`),
    solved in numpy for every trial ``k`` without recompiling.
-2. **Parametrisation.** ``log(k_j / k_j^0) = sum_p a_p P_p(x_j)``: ``k^0 = EI/h``,
-   ``P_p`` Legendre polynomials, ``x_j = 2 s_j / L - 1 = (2 j + 1)/N - 1`` the spring
-   position. Positive by construction, smooth along the beam; ``a = (log c_N,)`` is the
-   single factor. ``k + 1`` coefficients (``N > k``): the ``k`` frequencies fixed, the
-   extra freedom minimises the ``|V'|`` errors (a tiny ridge on the shape coefficients
-   keeps the answer unique); if that fails, ``k`` coefficients (a square system). Measured
-   (``scripts/segment_study.py``): ``k + 1`` gives ``|V'|`` errors 3-5 times smaller than
-   the square system and than the single factor for N = 8 ... 30 (0.48 % against 1.5 %
-   at N = 10) and smaller errors in modes 4-5; ``k + 2`` lowers ``|V'|`` by only ~10 %
-   more and worsens modes 4-5.
-3. **Solver.** Gauss-Newton with the ``k`` frequency equations as equality constraints
-   (the KKT system of the linearised problem each step). Analytic derivatives, with
-   ``phi_i = T v_i`` M-normalised: ``d lambda_i / d k_j = phi_i^T S_j phi_i`` and
-   ``d phi_i / d k_j = sum_{m != i} phi_m (phi_m^T S_j phi_i) / (lambda_i - lambda_m)``
-   (``M`` does not depend on ``k``), chained through ``d k_j / d a_p = k_j P_p(x_j)``.
+2. **Parametrisation and targets.** ``log(k_j / k_j^0) = sum_p a_p P_p(x_j)``, ``k^0 =
+   EI/h``, ``P_p`` Legendre polynomials, ``x_j = 2 s_j / L - 1 = (2 j + 1)/N - 1`` the
+   spring position: positive by construction, smooth along the beam; ``a = (log c_N,)`` is
+   the single factor. ``k + 1`` coefficients (``N > k``), ``k + 1`` conditions: the ``k``
+   frequencies, and mode 1's ``|V'|`` exact. Why mode 1: the hub's static flexible
+   compliance ``sum_i V'_i^2 / omega_i^2`` is 98.7 % mode 1's on the default spacecraft
+   (mode 2's term is 1/82 of mode 1's, mode 3's 1/2300), and the closed-loop hub angle and
+   residual energy follow mode 1's ``V'`` error: at N = 10, modes 1-3 exact with |V'| errors
+   (-0.48, +0.27, -0.46) % (least squares over the three, the first version of this fit)
+   give 0.0074 deg and 11 % in ``validate``'s Fig 3 checks, with mode 1's exact 0.00024 deg
+   and 2.3 % (the single factor: 0.0028 deg, 4.2 %). If mode 1 exact puts mode 2 or 3 beyond
+   :data:`PARTICIPATION_TOLERANCE` (N < 14 on the default spacecraft, N < 12 with the tip
+   mass), that mode is held on :data:`PARTICIPATION_BOUND` instead (the worst first) and
+   mode 1's error is as small as the family then allows (an active set of ``min |dV'_1|``
+   subject to ``|dV'_i| <= bound``). More coefficients than conditions (least squares on the
+   rest) made modes 2-5 worse and the profile rough.
+3. **Solver.** Gauss-Newton with the conditions as equality constraints (the KKT system of
+   the linearised problem each step; least squares on any |V'| not held). Analytic
+   derivatives, with ``phi_i = T v_i`` M-normalised: ``d lambda_i / d k_j = phi_i^T S_j
+   phi_i`` and ``d phi_i / d k_j = sum_{m != i} phi_m (phi_m^T S_j phi_i) / (lambda_i -
+   lambda_m)`` (``M`` does not depend on ``k``), chained through ``d k_j / d a_p = k_j
+   P_p(x_j)``.
 4. **Verification and fallback.** The fitted springs are put into a copy of the compiled
    model and its modes recomputed by :func:`~spaceslew.models.linearize.antisymmetric_modes`.
    If a matched frequency misses :data:`FREQUENCY_TOLERANCE`, a ``|V'|``
@@ -429,7 +436,8 @@ def per_hinge_calibration(
 ) -> SpringCalibration:
     """Per-hinge springs of a compiled ``EI/h`` chain (module docstring, method step 2):
     modes 1..``n_modes`` on the frequency equation, mode 1's |V'| exact if the others
-    then stay within :data:`PARTICIPATION_BOUND`, else as close as that bound allows; or
+    then stay within :data:`PARTICIPATION_TOLERANCE`, else as close as holding the worst
+    on :data:`PARTICIPATION_BOUND` allows; or
     the single factor, with the reason, if no candidate passes verification.
     Deterministic.
 
@@ -473,9 +481,10 @@ def _candidates(
     problem: ChainProblem, max_iterations: int
 ) -> Iterator[tuple[dict[int, float], FloatArray, int, bool]]:
     """(|V'| constraints, coefficients, iterations, converged) of the fits to try, in
-    order (method step 2's active set): mode 1 exact (from ``EI/h``); if that puts
-    another mode beyond :data:`PARTICIPATION_BOUND`, that mode held on the bound (the
-    worst first, continued from the first fit), mode 1 then as close as the family allows."""
+    order (method step 2's active set): mode 1 exact (from ``EI/h``); then each mode
+    that this puts beyond :data:`PARTICIPATION_BOUND` held on the bound (the worst
+    first, continued from the first fit), mode 1 then as close as the family allows.
+    The caller takes the first that verifies within :data:`PARTICIPATION_TOLERANCE`."""
     first: dict[int, float] = {0: 0.0}
     a, iterations, converged = fit_coefficients(
         problem, np.zeros(problem.n_matched + 1), first, max_iterations
