@@ -21,8 +21,9 @@ calibrations of :func:`spaceslew.models.mjcf.spacecraft_spec`:
 
 The proposal: the smallest N whose default calibration meets the budget on both
 spacecraft (modes 1-3 within ``--frequency-budget``, |V'| within
-``--participation-budget``, and, with ``--validate``, every validate check), and its cost
-against the single-factor N = 20 model of before.
+``--participation-budget``, and, with ``--validate``, every validate check passing and
+the worst hub-angle and energy differences no larger than those of the single-factor
+N = 20 model of before: more fidelity, not just enough), and its cost against that model.
 
 Usage: ``OPENBLAS_NUM_THREADS=1 python scripts/segment_study.py [--validate] [--json]
 [--from-json FILE]`` (~20 s; ~10 min with ``--validate``). One BLAS thread: a
@@ -148,9 +149,19 @@ def run(validate: bool, frequency_budget: float, participation_budget: float) ->
     return results
 
 
+def no_worse(entry: dict, reference: dict) -> bool:
+    """Validate's worst hub-angle and energy differences no larger than the reference
+    model's on the same spacecraft (True where either was not validated)."""
+    mine, theirs = entry.get("validate"), reference.get("validate")
+    if mine is None or theirs is None:
+        return True
+    return all(mine[key] <= theirs[key] for key in ("hub_angle_deg", "energy_rel"))
+
+
 def proposal(results: dict, frequency_budget: float, participation_budget: float) -> dict:
-    """The smallest N whose default calibration meets the budget on every spacecraft,
-    with its and the reference's median cost per simulated second (worst spacecraft)."""
+    """The smallest N whose default calibration meets the budget on every spacecraft and
+    is no worse in validate than the reference there, with its and the reference's median
+    cost per simulated second (worst spacecraft)."""
 
     def entries(n: int, calibration: str) -> list[dict]:
         return [
@@ -160,18 +171,22 @@ def proposal(results: dict, frequency_budget: float, participation_budget: float
             if e["n_segments"] == n and e["calibration"] == calibration
         ]
 
+    def acceptable(entry: dict) -> bool:
+        reference = next(
+            e
+            for rows in results.values()
+            if entry in rows
+            for e in rows
+            if (e["n_segments"], e["calibration"]) == REFERENCE
+        )
+        within = meets_budget(entry, frequency_budget, participation_budget)
+        return within and no_worse(entry, reference)
+
     def cost(n: int, calibration: str) -> float:
         return max(statistics.median(e["cost_us_per_s"]) for e in entries(n, calibration))
 
     chosen = next(
-        (
-            n
-            for n in COUNTS
-            if all(
-                meets_budget(e, frequency_budget, participation_budget)
-                for e in entries(n, mjcf.DEFAULT_CALIBRATION)
-            )
-        ),
+        (n for n in COUNTS if all(acceptable(e) for e in entries(n, mjcf.DEFAULT_CALIBRATION))),
         None,
     )
     if chosen is None:
@@ -250,7 +265,8 @@ def main() -> None:
         print(markdown(rows) + "\n")
     print(
         f"Budget: modes 1-{BUDGET_MODES} within {100 * budgets[0]:g} %, |V'| within "
-        f"{100 * budgets[1]:g} %, validate passing (where run), both spacecraft."
+        f"{100 * budgets[1]:g} %, validate passing and no worse than single-factor "
+        f"N = {REFERENCE[0]} (where run), both spacecraft."
     )
     if choice["n_segments"] is None:
         print("No N in the table meets the budget.")

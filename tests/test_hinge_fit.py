@@ -177,17 +177,20 @@ def test_per_hinge_spec_carries_the_fitted_stiffnesses_and_provenance() -> None:
 
 
 @pytest.mark.parametrize("name", SPACECRAFTS)
-def test_default_model_has_mode_one_participation_exact(name: str) -> None:
-    """At the default N the fit holds mode 1's |V'| (98.7 % of the hub's flexible
-    compliance) exact with modes 2-3 within the tolerance; at N = 10 it cannot, and holds
-    mode 3 on the bound instead, mode 1 then off by a few 0.1 %."""
+def test_mode_one_participation_exact_where_the_others_allow(name: str) -> None:
+    """From N = 14 (both spacecraft) the fit holds mode 1's |V'| (98.7 % of the hub's
+    flexible compliance) exact with modes 2-3 within the tolerance; at N = 10 it cannot,
+    and holds mode 3 on the bound instead, mode 1 then off by a few 0.1 %; the default N
+    lies between, mode 1 within 0.1 %."""
     params = SPACECRAFTS[name]
-    default = mjcf.spring_calibration(params, mjcf.DEFAULT_N_SEGMENTS)
-    assert abs(default.participation_error[0]) < 1e-9, default.reason
-    assert max(map(abs, default.participation_error)) <= hinge_fit.PARTICIPATION_TOLERANCE
+    fine = mjcf.spring_calibration(params, 14)
+    assert abs(fine.participation_error[0]) < 1e-9, fine.reason
+    assert max(map(abs, fine.participation_error)) <= hinge_fit.PARTICIPATION_TOLERANCE
     coarse = mjcf.spring_calibration(params, N)
     assert coarse.participation_error[2] == pytest.approx(-hinge_fit.PARTICIPATION_BOUND)
     assert 1e-4 < abs(coarse.participation_error[0]) < hinge_fit.PARTICIPATION_BOUND
+    default = mjcf.spring_calibration(params, mjcf.DEFAULT_N_SEGMENTS)
+    assert abs(default.participation_error[0]) < 1e-3, default.reason
 
 
 def test_stiffness_scales_with_flexural_rigidity() -> None:

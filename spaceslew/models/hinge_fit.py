@@ -32,7 +32,7 @@ Per-hinge method
    (-0.48, +0.27, -0.46) % (least squares over the three, the first version of this fit)
    give 0.0074 deg and 11 % in ``validate``'s Fig 3 checks, with mode 1's exact 0.00024 deg
    and 2.3 % (the single factor: 0.0028 deg, 4.2 %). If mode 1 exact puts mode 2 or 3 beyond
-   :data:`PARTICIPATION_TOLERANCE` (N < 14 on the default spacecraft, N < 12 with the tip
+   :data:`PARTICIPATION_TOLERANCE` (N <= 13 on the default spacecraft, N <= 11 with the tip
    mass), that mode is held on :data:`PARTICIPATION_BOUND` instead (the worst first) and
    mode 1's error is as small as the family then allows (an active set of ``min |dV'_1|``
    subject to ``|dV'_i| <= bound``). More coefficients than conditions (least squares on the

@@ -52,8 +52,9 @@ from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 
 #: Segments per appendage of the canonical spacecraft model: the smallest count whose
 #: default (per-hinge) springs meet the error budget on both test spacecraft (modes 1-3
-#: within 0.1 %, |V'| within 1 %, every ``validate`` check): models/README.md, "Segment
-#: count"; scripts/segment_study.py --validate. Was 20 with the single factor.
+#: within 0.1 %, |V'| within 1 %, every ``validate`` check passing and no worse than the
+#: single-factor N = 20 model of before): models/README.md, "Segment count";
+#: scripts/segment_study.py --validate. Was 20 with the single factor.
 DEFAULT_N_SEGMENTS = 14
 #: The spring calibrations (:mod:`spaceslew.models.hinge_fit`) and the default one.
 CALIBRATIONS = hinge_fit.CALIBRATIONS
