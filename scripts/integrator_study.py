@@ -43,12 +43,17 @@ COAST = 5.0  # s after the slew
 FREE_DURATION = 10.0  # s
 TIP = 0.01  # m, initial first-mode tip deflection
 PERIOD = 1e-3  # s, control period of the slew (1 kHz, as the closed loop)
+#: The springs this study measured (models/README.md, "Convergence table", "Integrator
+#: and timestep"): the single factor, the default before issue 17, and its N = 20; the
+#: per-hinge springs and today's default N are scripts/segment_study.py's.
+UNIFORM = "single-factor"
+STUDY_N_SEGMENTS = 20
 
 
 def _physics(
-    params: SpacecraftParams, n: int, integrator: str, dt: float, calibrated: bool = True
+    params: SpacecraftParams, n: int, integrator: str, dt: float, calibration: str = UNIFORM
 ) -> SpacecraftPhysics:
-    model = mjcf.spacecraft_model(params, n, calibrated=calibrated)
+    model = mjcf.spacecraft_model(params, n, calibration=calibration)
     model.opt.timestep = dt  # the study also runs beyond the accepted range
     model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
     return SpacecraftPhysics.from_mj_model(model)
@@ -89,11 +94,11 @@ def slew_mujoco(
     n: int,
     integrator: str,
     substeps: int,
-    calibrated: bool = True,
+    calibration: str = UNIFORM,
     period: float = PERIOD,
 ) -> np.ndarray:
     """(t, hub angle, elastic energy) per control period; ``substeps`` physics steps each."""
-    physics = _physics(params, n, integrator, period / substeps, calibrated)
+    physics = _physics(params, n, integrator, period / substeps, calibration)
     u0, tf = _bang_bang(params)
     rows = []
     for k in range(round((tf + COAST) / period)):
@@ -185,13 +190,13 @@ def segment_rows(params: SpacecraftParams, counts: list[int], integrator: str) -
     rows = []
     for n in counts:
         row: dict = {"n_segments": n}
-        for calibrated, tag in ((True, "cal"), (False, "raw")):
-            model = mjcf.spacecraft_model(params, n, calibrated=calibrated)
+        for calibration, tag in ((UNIFORM, "cal"), ("none", "raw")):
+            model = mjcf.spacecraft_model(params, n, calibration=calibration)
             omega, _ = antisymmetric_modes(model, params.n_appendages, n)
             errors = omega[1:4] / (2 * math.pi) / reference[1:4] - 1.0
             row.update({f"f{i + 1}_{tag}": float(e) for i, e in enumerate(errors)})
             substeps = _substeps(TIMESTEP_SAFETY, integrator, highest_frequency(model))
-            mj = slew_mujoco(params, n, integrator, substeps, calibrated)
+            mj = slew_mujoco(params, n, integrator, substeps, calibration)
             row[f"hub_diff_deg_{tag}"] = slew_errors(mj, modal)["hub_diff_deg"]
             row[f"final_elastic_J_{tag}"] = float(mj[-1, 2])
         row["ref_final_elastic_J"] = float(modal[-1, 2])
@@ -223,7 +228,7 @@ def main() -> None:
             result = json.load(handle)
     else:
         params = dataclasses.replace(DEFAULT_SPACECRAFT, tip_mass=args.tip_mass)
-        n = 10 if args.quick else mjcf.DEFAULT_N_SEGMENTS
+        n = 10 if args.quick else STUDY_N_SEGMENTS
         fractions = [0.5] if args.quick else [0.05, 0.25, 0.5, 0.9]
         counts = [5, 10] if args.quick else [5, 10, 16, 20, 30, 40]
         result = {
