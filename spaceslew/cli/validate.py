@@ -3,7 +3,7 @@
 Frequencies, then the paper's Fig 3, Fig 4 and Fig 6 slews on MuJoCo and on the modal
 references under the same controller: hub angle (deg), elastic energy (relative) and
 settle time (s) against their limits. Rows marked (info) are printed, not counted.
-About a minute on 2 cores at the default 20 segments (56-65 s measured).
+About a minute on 2 cores at the default 14 segments (40-65 s measured on a shared machine).
 """
 
 from __future__ import annotations

@@ -49,8 +49,10 @@ ACCEPT_FRACTION = 0.9
 
 
 #: The highest natural frequency of a chain model of a uniform appendage (N rigid
-#: segments, calibrated hinge springs), in units of (N/L)^2 sqrt(EI/rho): measured 8.81 at
-#: N = 5 rising to 8.87 at N = 160 on the default spacecraft (``scripts/cost_model.py``).
+#: segments, calibrated hinge springs), in units of (N/L)^2 sqrt(EI/rho): measured
+#: 8.2-8.8 for N = 4-40 with the per-hinge springs (8.81-8.87 with the single factor,
+#: N = 5-160), 6.6-6.9 with 0.5 kg tip masses (``scripts/cost_model.py``). An estimate:
+#: :mod:`spaceslew.sim.cost` halves it for its check before a model is built.
 CHAIN_FREQUENCY_RATIO = 8.8
 
 

@@ -89,8 +89,13 @@ class Check:
 
 @dataclass
 class ValidationReport:
+    """The checks, the frequency table, and the MuJoCo model they were made on
+    (``n_segments``; ``calibration``: the springs' provenance the model carries)."""
+
     checks: list[Check] = field(default_factory=list)
     frequencies: dict[str, list[float]] = field(default_factory=dict)
+    n_segments: int | None = None
+    calibration: dict | None = None
 
     @property
     def passed(self) -> bool:
@@ -99,6 +104,8 @@ class ValidationReport:
     def to_dict(self) -> dict:
         return {
             "passed": self.passed,
+            "n_segments": self.n_segments,
+            "calibration": self.calibration,
             "frequencies": self.frequencies,
             "checks": [
                 {
@@ -163,14 +170,15 @@ def settle_time_gap(first: SlewResult, second: SlewResult) -> float:
 
 
 def frequency_checks(
-    params: SpacecraftParams, n_segments: int, limits: Thresholds
+    params: SpacecraftParams, n_segments: int, limits: Thresholds, calibration: str | None = None
 ) -> tuple[list[Check], dict[str, list[float]]]:
-    from spaceslew.models.mjcf import mujoco_frequencies_hz
+    from spaceslew.models.mjcf import DEFAULT_CALIBRATION, mujoco_frequencies_hz
     from spaceslew.reference.modal import build_modal_model
 
     n_modes = N_FREQUENCIES_COMPARED + 1
     modal_hz = build_modal_model(params, n_modes=n_modes).frequencies_hz
-    mujoco_hz = mujoco_frequencies_hz(params, n_segments, n_modes)
+    springs = calibration or DEFAULT_CALIBRATION
+    mujoco_hz = mujoco_frequencies_hz(params, n_segments, n_modes, calibration=springs)
     checks = [
         Check(
             "modes",
@@ -192,25 +200,32 @@ def validate(
     limits: Thresholds = Thresholds(),
     progress: Callable[[str], None] | None = None,
     references: tuple[str, ...] = REFERENCES,
+    calibration: str | None = None,
     force: bool = False,
 ) -> ValidationReport:
     """Run every case on MuJoCo and on each reference; the first reference counts.
 
-    Every MuJoCo run's cost is checked before any model is built (``force``: no
-    wall-time limit; :func:`spaceslew.sim.simulate.check_before_build`).
+    ``n_segments`` and ``calibration`` (the MuJoCo springs,
+    :data:`spaceslew.models.mjcf.CALIBRATIONS`) default to the model's defaults. Every
+    MuJoCo run's cost is checked before any model is built (``force``: no wall-time
+    limit; :func:`spaceslew.sim.simulate.check_before_build`).
     """
-    from spaceslew.models.mjcf import DEFAULT_N_SEGMENTS
+    from spaceslew.models.mjcf import DEFAULT_CALIBRATION, DEFAULT_N_SEGMENTS, spring_calibration
     from spaceslew.sim.simulate import check_before_build, run
 
     n_segments = n_segments or DEFAULT_N_SEGMENTS
+    springs = calibration or DEFAULT_CALIBRATION
     bases = {
-        name: scenario.with_(spacecraft=params, n_segments=n_segments, force=force)
+        name: scenario.with_(
+            spacecraft=params, n_segments=n_segments, calibration=springs, force=force
+        )
         for name, scenario in (cases or validation_cases()).items()
     }
     for base in bases.values():
         check_before_build(base.with_(plant="mujoco"))
-    checks, table = frequency_checks(params, n_segments, limits)
-    report = ValidationReport(checks=checks, frequencies=table)
+    checks, table = frequency_checks(params, n_segments, limits, springs)
+    provenance = spring_calibration(params, n_segments, springs).provenance()
+    report = ValidationReport(checks, table, n_segments, provenance)
     for name, base in bases.items():
         if progress:
             progress(name)
@@ -222,7 +237,13 @@ def validate(
 
 
 def format_report(report: ValidationReport) -> str:
-    """The checks as a text table (value and limit with their unit), then PASSED/FAILED."""
+    """The model's segments and springs, the checks as a text table (value and limit with
+    their unit), then PASSED/FAILED."""
+    springs = report.calibration or {}
+    model = (
+        f"MuJoCo model: N = {report.n_segments} segments per appendage, springs "
+        f"{springs.get('method', '?')} ({springs.get('reason', '')})"
+    )
     head = ["case", "reference", "check", "value", "limit", "result"]
     unit = {c: "" if c.unit == "-" else f" {c.unit}" for c in report.checks}  # "-": a ratio
     rows = [
@@ -236,4 +257,5 @@ def format_report(report: ValidationReport) -> str:
         ]
         for c in report.checks
     ]
-    return format_table(head, rows, left=3) + "\n" + ("PASSED" if report.passed else "FAILED")
+    table = format_table(head, rows, left=3)
+    return f"{model}\n{table}\n" + ("PASSED" if report.passed else "FAILED")
