@@ -77,7 +77,9 @@ def spacecraft_file(tmp_path: Path, **values: float) -> str:
         ({"flexural_rigidity": 1e300}, ["flexural_rigidity", "1e+300"]),
         ({"linear_density": 1e300}, ["linear_density", "1e+300"]),
         ({"n_appendages": 1000}, ["n_appendages", "1000"]),
-        ({"flexural_rigidity": 1e6}, ["physics steps", "--force"]),  # was 98 s per 3 s run
+        # 1e6 (once 98 s per 3 s run) now runs in an estimated ~3 min at N = 14, under the
+        # limit, with a progress bar; 1e8 needs ~20 M physics steps:
+        ({"flexural_rigidity": 1e8}, ["physics steps", "--force"]),
         ({"flexural_rigidity": 1e9}, ["physics steps", "--force"]),  # was: runs for ever
     ],
 )
