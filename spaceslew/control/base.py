@@ -6,16 +6,25 @@ target)`` is called once and ``controller(t, measurement) -> torque`` at every c
 step. It forms the error ``e = theta - theta_target(t)``, ``e_dot`` (eqs 23-24) from the
 hub's rigid-body measurement and the target's known motion; it never sees modal
 coordinates.
+
+Batches. Every field below (the measurement's angle and rate, the target's angle, rate
+and acceleration, a law's design values and settings, the time) may be a numpy array of
+shape ``(nsim,)`` instead of a float: the law then evaluates the whole batch at once,
+element by element, with the same arithmetic (:mod:`spaceslew.control.arrays`), and
+returns an ``(nsim,)`` torque. Floats and arrays mix (a nominal design for every run,
+each run's own initial error).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
+import numpy as np
+
+from spaceslew.control.arrays import checked_finite, checked_positive, ops_of
 from spaceslew.control.tracking import target_torque
-from spaceslew.errors import ParameterError, SimulationError, require_finite, require_positive
+from spaceslew.errors import ParameterError, SimulationError
 
 #: s, default control period (1 kHz: the rate of the paper-style continuous control).
 DEFAULT_CONTROL_DT = 1e-3
@@ -23,7 +32,8 @@ DEFAULT_CONTROL_DT = 1e-3
 
 @dataclass(frozen=True)
 class Measurement:
-    """The hub's rigid-body state: ``angle`` (rad) and ``rate`` (rad/s) about the slew axis.
+    """The hub's rigid-body state: ``angle`` (rad) and ``rate`` (rad/s) about the slew axis
+    (floats, or ``(nsim,)`` arrays for a batch).
 
     Not validated on construction (one is built per control step); controllers check
     finiteness when called.
@@ -73,7 +83,8 @@ class Target:
 
     def __post_init__(self) -> None:
         for name in ("angle", "rate", "acceleration"):
-            object.__setattr__(self, name, require_finite(f"target {name}", getattr(self, name)))
+            value = checked_finite(f"target {name}", getattr(self, name))
+            object.__setattr__(self, name, value)
 
     @classmethod
     def fixed(cls, angle: float = 0.0) -> Target:
@@ -92,10 +103,11 @@ class Target:
 
     @property
     def kind(self) -> str:
-        """``"fixed"``, ``"constant_rate"`` or ``"constant_acceleration"``."""
-        if self.acceleration != 0.0:
+        """``"fixed"``, ``"constant_rate"`` or ``"constant_acceleration"`` (of a batch:
+        the most general kind among its runs)."""
+        if np.any(self.acceleration != 0.0):
             return "constant_acceleration"
-        return "constant_rate" if self.rate != 0.0 else "fixed"
+        return "constant_rate" if np.any(self.rate != 0.0) else "fixed"
 
     def state(self, t: float) -> tuple[float, float, float]:
         """(angle rad, rate rad/s, acceleration rad/s^2) of the target at time ``t`` s."""
@@ -148,11 +160,12 @@ class ErrorFeedback:
     needs_modal_state: bool = False  # hub-only sensing (Controller protocol)
 
     def __init__(self, inertia: float, max_torque: float) -> None:
-        self.inertia = require_positive("inertia", inertia)
-        self.max_torque = require_positive("max_torque", max_torque)
+        self.inertia = checked_positive("inertia", inertia)
+        self.max_torque = checked_positive("max_torque", max_torque)
         self._target: Target | None = None
         self._t0 = 0.0
         self.target_torque = 0.0
+        self._inputs_xp = ops_of()  # the namespace of the planned inputs, set by plan
 
     def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
         """Check the start and the target, then plan from the initial error (e0, e_dot0).
@@ -161,17 +174,19 @@ class ErrorFeedback:
             ParameterError: a non-finite ``t0`` or measurement.
             UnreachableTargetError: ``|I theta_ddot_target| >= u0``.
         """
-        self._t0 = require_finite("t0", t0)
+        self._t0 = checked_finite("t0", t0)
         self.target_torque = target_torque(self.inertia, target.acceleration, self.max_torque)
         self._target = target
+        values = (measurement.angle, measurement.rate, target.angle, target.rate, t0)
+        self._inputs_xp = ops_of(*values, target.acceleration, self.inertia)
         self._plan(*self.error(self._t0, measurement))
 
     def error(self, t: float, measurement: Measurement) -> tuple[float, float]:
         """(e rad, e_dot rad/s) at time ``t`` s, eqs (23)-(24)."""
         if self._target is None:
             raise SimulationError(f"controller {self.name!r} called before plan()")
-        angle, rate = measurement.angle, measurement.rate
-        if not (math.isfinite(angle) and math.isfinite(rate) and math.isfinite(t)):
+        angle, rate, xp = measurement.angle, measurement.rate, self._inputs_xp
+        if not xp.all(xp.isfinite(angle) & xp.isfinite(rate) & xp.isfinite(t)):
             raise ParameterError(
                 f"controller {self.name!r} needs a finite time and measurement, got "
                 f"t = {t!r} s, angle = {angle!r} rad, rate = {rate!r} rad/s"

@@ -14,6 +14,14 @@ name               what it is                                                  s
 ``smooth-zv`` ...  the smooth law's command passed through that shaper         hub only
 =================  ==========================================================  =========
 
+Batches (:func:`spaceslew.control.batch.build_batch_controller`). Each law says how it
+runs a batch of ``nsim`` runs (``Law.batch``): ``"arrays"``, the same object evaluates
+``(nsim,)`` arrays of measurements, targets, design values (I, u0) and numeric
+settings; ``"shared-design"``, the same, when every run has the same design spacecraft
+(the shapers are designed on its modal model), else looped; ``"looped"``, one scalar
+controller per run behind the batch interface (the LQR, whose per-run horizon
+bisection and Riccati tables are not vectorised).
+
 The shapers are designed on the design spacecraft's modal model (undamped): settings
 ``n_modes`` (flexible modes cancelled, convolved; default 1, the first), ``zeta`` (design
 damping ratio, default 0) and, for EI, ``tolerance`` (vibration tolerance V). The LQR
@@ -43,12 +51,14 @@ from spaceslew.params import SpacecraftParams
 from spaceslew.reference.modal import build_modal_model
 
 __all__ = [
+    "BATCH_KINDS",
     "LAWS",
     "SMOOTH_SETTINGS",
     "Builder",
     "Law",
     "build_controller",
     "design_shaper_for",
+    "law_entry",
     "law_names",
     "shaper_keys",
     "takes_smooth_settings",
@@ -62,12 +72,21 @@ SMOOTH_SETTINGS = frozenset({"T1", "alpha", "beta", "phi", "tanh_unit", "feedfor
 _SHAPER_KEYS = frozenset({"n_modes", "zeta"})
 
 
+#: How a law runs a batch (module docstring).
+BATCH_KINDS = ("arrays", "shared-design", "looped")
+
+
 @dataclass(frozen=True)
 class Law:
-    """A registered law: how to build it and which settings it takes."""
+    """A registered law: how to build it, which settings it takes, how it batches."""
 
     builder: Builder
     settings: frozenset[str]
+    batch: str = "arrays"
+
+    def __post_init__(self) -> None:
+        if self.batch not in BATCH_KINDS:
+            raise ParameterError(f"Law.batch must be one of {BATCH_KINDS}, got {self.batch!r}")
 
 
 def shaper_keys(kind: str) -> frozenset[str]:
@@ -127,10 +146,12 @@ def _shaped_smooth(kind: str) -> Builder:
 LAWS: Mapping[str, Law] = {
     "bang-bang": Law(_bang_bang, frozenset()),
     "smooth": Law(_smooth, SMOOTH_SETTINGS),
-    "lqr-modal": Law(_lqr, LQR_SETTINGS),
-    **{kind: Law(_shaped_bang_bang(kind), shaper_keys(kind)) for kind in KINDS},
+    "lqr-modal": Law(_lqr, LQR_SETTINGS, batch="looped"),
+    **{kind: Law(_shaped_bang_bang(kind), shaper_keys(kind), "shared-design") for kind in KINDS},
     **{
-        f"smooth-{kind}": Law(_shaped_smooth(kind), SMOOTH_SETTINGS | shaper_keys(kind))
+        f"smooth-{kind}": Law(
+            _shaped_smooth(kind), SMOOTH_SETTINGS | shaper_keys(kind), "shared-design"
+        )
         for kind in KINDS
     },
 }
@@ -158,13 +179,22 @@ def build_controller(
     Raises:
         ParameterError: unknown law, or a setting the law does not take.
     """
+    entry = law_entry(law, settings)
+    return entry.builder(design, dict(settings or {}), control_dt)
+
+
+def law_entry(law: str, settings: Mapping[str, Any] | None = None) -> Law:
+    """The registered ``law``, after checking that it takes every key of ``settings``.
+
+    Raises:
+        ParameterError: unknown law, or a setting the law does not take.
+    """
     if law not in LAWS:
         raise ParameterError(f"unknown law {law!r}; available laws: {law_names()}")
     entry = LAWS[law]
-    settings = dict(settings or {})
-    unknown = sorted(set(settings) - entry.settings)
+    unknown = sorted(set(settings or {}) - entry.settings)
     if unknown:
         raise ParameterError(
             f"law {law!r} takes no setting(s) {unknown}; its settings: {sorted(entry.settings)}"
         )
-    return entry.builder(design, settings, control_dt)
+    return entry

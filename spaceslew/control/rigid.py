@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+from spaceslew.control.arrays import SCALAR, Ops, checked_positive, ops_of
 from spaceslew.control.base import ErrorFeedback
 from spaceslew.control.tracking import (
     arc_torques,
@@ -36,7 +37,12 @@ def switching_function(
 
 
 def arc_times(
-    e0: float, e_dot0: float, inertia: float, max_torque: float, target: float = 0.0
+    e0: float,
+    e_dot0: float,
+    inertia: float,
+    max_torque: float,
+    target: float = 0.0,
+    xp: Ops | None = None,
 ) -> tuple[float, float, float]:
     """``(sgn(s0), t1, t_f)``: the first arc's sign, the switch time and the final time (s).
 
@@ -47,11 +53,12 @@ def arc_times(
     .. math:: t_1 = I\\frac{\\dot e_{switch} - \\dot e_0}{u_1}, \\qquad
               t_f = t_1 - I\\frac{\\dot e_{switch}}{u_2}
     """
-    sign = parabolic_sign(e0, e_dot0, target, inertia, max_torque)
-    u1, u2 = arc_torques(sign, target, max_torque)
+    xp = xp or ops_of(e0, e_dot0, inertia, max_torque, target)
+    sign = parabolic_sign(e0, e_dot0, target, inertia, max_torque, xp)
+    u1, u2 = arc_torques(sign, target, max_torque, xp)
     e_hat0 = equivalent_rest_angle(e0, e_dot0, u1, inertia)
-    _, rate_switch = switch_point(e_hat0, sign, target, inertia, max_torque)
-    t1 = max(inertia * (rate_switch - e_dot0) / u1, 0.0)
+    _, rate_switch = switch_point(e_hat0, sign, target, inertia, max_torque, xp)
+    t1 = xp.maximum(inertia * (rate_switch - e_dot0) / u1, 0.0)
     return sign, t1, t1 - inertia * rate_switch / u2
 
 
@@ -130,8 +137,9 @@ class BangBang(ErrorFeedback):
         super().__init__(inertia, max_torque)
         self.control_step = None
         if control_step is not None:
-            self.control_step = require_positive("control_step", control_step)
+            self.control_step = checked_positive("control_step", control_step)
         self.planned_time = math.nan
+        self._xp = SCALAR
 
     def settings(self) -> dict[str, float | str | bool]:
         extra: dict[str, float | str | bool] = {"sampled": self.control_step is not None}
@@ -141,9 +149,9 @@ class BangBang(ErrorFeedback):
 
     def _plan(self, e0: float, e_dot0: float) -> None:
         """Store ``planned_time`` (s), the minimum time (9) from the start."""
-        self.planned_time = arc_times(
-            e0, e_dot0, self.inertia, self.max_torque, self.target_torque
-        )[2]
+        a, inertia, u0 = self.target_torque, self.inertia, self.max_torque
+        self._xp = ops_of(e0, e_dot0, a, inertia, u0, self.control_step)
+        self.planned_time = arc_times(e0, e_dot0, inertia, u0, a, self._xp)[2]
 
     def _torque(self, tau: float, e: float, e_dot: float) -> float:
         if self.control_step is None:
@@ -151,15 +159,16 @@ class BangBang(ErrorFeedback):
         return self._step_mean(e, e_dot, self.control_step)
 
     def _pointwise(self, e: float, e_dot: float) -> float:
-        s = switching_function(e, e_dot, self.inertia, self.max_torque, self.target_torque)
-        if s != 0.0:
-            return -math.copysign(self.max_torque, s)
-        if e_dot != 0.0:
-            return -math.copysign(self.max_torque, e_dot)
-        return self.target_torque
+        xp = self._xp
+        s = parabolic_switching_function(
+            e, e_dot, self.target_torque, self.inertia, self.max_torque, xp
+        )
+        on_curve = xp.where(e_dot != 0.0, -self.max_torque * xp.sgn(e_dot), self.target_torque)
+        return xp.where(s != 0.0, -self.max_torque * xp.sgn(s), on_curve)
 
     def _step_mean(self, e: float, e_dot: float, dt: float) -> float:
-        sign, t1, t_f = arc_times(e, e_dot, self.inertia, self.max_torque, self.target_torque)
-        first, both = min(t1, dt), min(t_f, dt)
+        xp = self._xp
+        sign, t1, t_f = arc_times(e, e_dot, self.inertia, self.max_torque, self.target_torque, xp)
+        first, both = xp.minimum(t1, dt), xp.minimum(t_f, dt)
         saturated = self.max_torque * sign * (both - 2.0 * first)
         return (saturated + self.target_torque * (dt - both)) / dt

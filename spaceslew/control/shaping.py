@@ -60,6 +60,10 @@ shaped continuous-time command over the coming hold interval ``[t, t + h]``, wit
 taken from the spacing of the last two calls (the first call outputs the value at
 ``t``). The held torque then carries each interval's exact impulse and the residual
 error is ``O((omega h)^2)``.
+
+Batches (:mod:`spaceslew.control.base`): the planned profile's switch and final times
+may differ per run, the wrapped command may be an ``(nsim,)`` array; the clock (``t``)
+and the shaper are shared by the whole batch.
 """
 
 from __future__ import annotations
@@ -74,6 +78,7 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from spaceslew.control.arrays import ops_of
 from spaceslew.control.base import ErrorFeedback, Measurement, Target
 from spaceslew.control.rigid import arc_times
 from spaceslew.control.tracking import arc_torques
@@ -102,6 +107,9 @@ _TIME_MERGE_TOL = 1e-12
 _EI_ZETA_STEP = 0.02
 #: Residual of the EI conditions accepted from Newton's method.
 _EI_RESIDUAL_TOL = 1e-12
+#: ShapedCommand drops the command history older than the shaper's window every this
+#: many calls (memory bounded by the window, not the run length).
+_FORGET_EVERY = 1000
 
 
 @dataclass(frozen=True)
@@ -407,6 +415,13 @@ class _PiecewiseConstant:
         self._values.append(value)
         self._integral.append(previous)
 
+    def forget_before(self, time: float) -> None:
+        """Drop the breaks no query at or after ``time`` s needs (bounded memory in long
+        runs; the running integral keeps its origin, so later means are unchanged)."""
+        j = bisect.bisect_right(self._breaks, time) - 1
+        if j > 0:
+            del self._breaks[:j], self._values[:j], self._integral[:j]
+
     def _antiderivative(self, time: float) -> float:
         j = bisect.bisect_right(self._breaks, time) - 1
         if j < 0:
@@ -424,7 +439,37 @@ class _PiecewiseConstant:
         return (self._antiderivative(start + length) - self._antiderivative(start)) / length
 
 
-def _shaped_mean(signal: _PiecewiseConstant, shaper: Shaper, t: float, hold: float) -> float:
+class _Profile:
+    """The time-optimal profile ``u1 + a`` on ``[0, t1)``, ``u2 + a`` on ``[t1, t_f)``,
+    ``a`` after (zero before 0), as :class:`_PiecewiseConstant`'s ``value`` and ``mean``,
+    in closed form so that ``t1``, ``t_f`` and the torques may be per-run arrays. Each
+    mean is the same sum of the same products as the list form, hence bit-identical."""
+
+    def __init__(self, t1: float, t_f: float, values: tuple[float, float, float]) -> None:
+        self.t1, self.t_f, self.values = t1, t_f, values
+        self._xp = ops_of(t1, t_f, *values)
+
+    def _antiderivative(self, time: float) -> float:
+        xp, (v0, v1, v2) = self._xp, self.values
+        first = xp.minimum(xp.maximum(time, 0.0), self.t1)
+        second = xp.minimum(xp.maximum(time - self.t1, 0.0), self.t_f - self.t1)
+        return v0 * first + v1 * second + v2 * xp.maximum(time - self.t_f, 0.0)
+
+    def value(self, time: float) -> float:
+        xp, (v0, v1, v2) = self._xp, self.values
+        later = xp.where(time < self.t_f, v1, v2)
+        return xp.where(time < 0.0, 0.0, xp.where(time < self.t1, v0, later))
+
+    def mean(self, start: float, length: float) -> float:
+        """Mean over ``[start, start + length]`` (the value at ``start`` if ``length`` is 0)."""
+        if length <= 0.0:
+            return self.value(start)
+        return (self._antiderivative(start + length) - self._antiderivative(start)) / length
+
+
+def _shaped_mean(
+    signal: _PiecewiseConstant | _Profile, shaper: Shaper, t: float, hold: float
+) -> float:
     """``sum_i A_i`` times the mean of ``signal(. - t_i)`` over ``[t, t + hold]``."""
     return sum(
         a * signal.mean(t - ti, hold)
@@ -468,7 +513,7 @@ class ShapedBangBang(ErrorFeedback):
             raise ParameterError(f"shaper must be a Shaper, got {type(shaper).__name__}")
         self.shaper = shaper
         self.name = shaper.kind
-        self._profile = _PiecewiseConstant()
+        self._profile = _Profile(0.0, 0.0, (0.0, 0.0, 0.0))
         self._hold = _HoldEstimate()
         self.switch_time = 0.0  # s after t0, of the unshaped profile
         self.rigid_time = 0.0  # s, t_f of eq (9)
@@ -478,16 +523,15 @@ class ShapedBangBang(ErrorFeedback):
         sign, t1, t_f = arc_times(e0, e_dot0, self.inertia, self.max_torque, a)
         u1, u2 = arc_torques(sign, a, self.max_torque)
         self.switch_time, self.rigid_time = t1, t_f
-        self._profile = _PiecewiseConstant()
+        self._profile = _Profile(t1, t_f, (u1 + a, u2 + a, a))
         self._hold = _HoldEstimate()
-        for time, torque in ((0.0, u1 + a), (t1, u2 + a), (t_f, a)):
-            self._profile.append(time, torque)
 
     def _torque(self, tau: float, e: float, e_dot: float) -> float:
         """N*m, the shaped profile's mean over the coming hold (clipped to +-u0 against
         the round-off of the mean, a few 1e-14 relative)."""
         mean = _shaped_mean(self._profile, self.shaper, tau, self._hold.update(tau))
-        return min(max(mean, -self.max_torque), self.max_torque)
+        xp, u0 = self._profile._xp, self.max_torque
+        return xp.minimum(xp.maximum(mean, -u0), u0)
 
     @property
     def manoeuvre_time(self) -> float:
@@ -525,16 +569,24 @@ class ShapedCommand:
         self.needs_modal_state = controller.needs_modal_state
         self._history = _PiecewiseConstant()
         self._hold = _HoldEstimate()
+        self._calls = 0
 
     def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
         self.inner.plan(t0, measurement, target)  # type: ignore[attr-defined]
         self._history = _PiecewiseConstant()
         self._hold = _HoldEstimate()
+        self._calls = 0
 
     def __call__(self, t: float, measurement: Measurement) -> float:
-        command = float(self.inner(t, measurement))  # type: ignore[operator]
+        command = self.inner(t, measurement)  # type: ignore[operator]
+        if not isinstance(command, np.ndarray):
+            command = float(command)
         self._history.append(t, command)
-        return _shaped_mean(self._history, self.shaper, t, self._hold.update(t))
+        hold = self._hold.update(t)
+        self._calls += 1
+        if self._calls % _FORGET_EVERY == 0:
+            self._history.forget_before(t - self.shaper.duration - hold)
+        return _shaped_mean(self._history, self.shaper, t, hold)
 
     def settings(self) -> dict[str, float | str | bool]:
         inner = dict(self.inner.settings())  # type: ignore[attr-defined]

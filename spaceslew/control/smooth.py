@@ -48,6 +48,16 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from spaceslew.control.arrays import (
+    ARRAY,
+    SCALAR,
+    Ops,
+    checked_positive,
+    checked_unit_interval,
+    ops_of,
+)
 from spaceslew.control.base import ErrorFeedback
 from spaceslew.control.tracking import (
     corrected_switch_point,
@@ -59,8 +69,6 @@ from spaceslew.control.tracking import (
 from spaceslew.errors import (
     ParameterError,
     SimulationError,
-    require_in_unit_interval,
-    require_positive,
 )
 
 #: rad -> tanh-argument unit, for each accepted ``tanh_unit``.
@@ -74,19 +82,21 @@ FIG4_SETTINGS: dict[str, float] = {"T1": 1.0, "alpha": 0.92, "beta": 0.92, "phi"
 
 def tanh_sign(s: float, alpha: float) -> float:
     """Eq (11): ``sgn(s) ~ tanh(s / (1 - alpha))``, ``0 <= alpha < 1`` (sharper as alpha -> 1)."""
-    return math.tanh(s / (1.0 - require_in_unit_interval("alpha", alpha)))
+    alpha = checked_unit_interval("alpha", alpha)
+    return ops_of(s, alpha).tanh(s / (1.0 - alpha))
 
 
-def _rise_fraction(t: float, T1: float) -> float:
-    """tau of eq (12), clipped to [0, 1]: 0 before the start; T1 = 0 means no rise."""
-    if t >= T1:
-        return 1.0
-    return t / T1 if t > 0.0 else 0.0
+def _rise_fraction(t: float, T1: float, xp: Ops = SCALAR, divisor: float | None = None) -> float:
+    """tau of eq (12), clipped to [0, 1]: 0 before the start; T1 = 0 means no rise.
+    ``divisor``: T1, or 1 where T1 = 0 (precomputed by the law)."""
+    divisor = xp.where(T1 > 0.0, T1, 1.0) if divisor is None else divisor
+    ramp = xp.minimum(xp.maximum(t / divisor, 0.0), 1.0)
+    return xp.where(t >= T1, 1.0, ramp)
 
 
-def _multiplier(t: float, T1: float) -> float:
+def _multiplier(t: float, T1: float, xp: Ops = SCALAR, divisor: float | None = None) -> float:
     """m(t) of eq (12), T1 not validated."""
-    tau = _rise_fraction(t, T1)
+    tau = _rise_fraction(t, T1, xp, divisor)
     return tau * tau * (3.0 - 2.0 * tau)
 
 
@@ -96,13 +106,17 @@ def rise_multiplier(t: float, T1: float) -> float:
     ``m(0) = m_dot(0) = 0`` and ``m(T1) = 1``, ``m_dot(T1) = 0``: the torque starts and
     finishes its rise with zero rate. ``t`` in s from the start of the manoeuvre.
     """
-    return _multiplier(t, require_positive("T1", T1, allow_zero=True))
+    T1 = checked_positive("T1", T1, allow_zero=True)
+    return _multiplier(t, T1, ops_of(t, T1))
 
 
 def rise_multiplier_rate(t: float, T1: float) -> float:
     """1/s, the derivative of eq (12): ``m_dot = 6 tau (1 - tau) / T1`` during the rise."""
-    tau = _rise_fraction(t, require_positive("T1", T1, allow_zero=True))
-    return 0.0 if tau in (0.0, 1.0) else 6.0 * tau * (1.0 - tau) / T1
+    T1 = checked_positive("T1", T1, allow_zero=True)
+    xp = ops_of(t, T1)
+    tau = _rise_fraction(t, T1, xp)
+    rising = (tau != 0.0) & (tau != 1.0)
+    return xp.where(rising, 6.0 * tau * (1.0 - tau) / xp.where(rising, T1, 1.0), 0.0)
 
 
 def switching_line(e: float, e_dot: float, e_switch: float, beta: float, phi: float) -> float:
@@ -119,13 +133,15 @@ def switching_line(e: float, e_dot: float, e_switch: float, beta: float, phi: fl
     tracking), the deadband ``phi`` steepens it. Units: ``e``, ``e_switch`` and ``s`` in
     one unit, ``e_dot`` and ``phi`` in that unit per second.
     """
-    gain = 1.0 / (1.0 - require_in_unit_interval("beta", beta))
-    return _line(e, e_dot, 0.5 * abs(e_switch), gain, phi)
+    gain = 1.0 / (1.0 - checked_unit_interval("beta", beta))
+    return _line(e, e_dot, 0.5 * abs(e_switch), gain, phi, ops_of(e, e_dot, e_switch, gain, phi))
 
 
-def _line(e: float, e_dot: float, half_switch: float, gain: float, phi: float) -> float:
+def _line(
+    e: float, e_dot: float, half_switch: float, gain: float, phi: float, xp: Ops = SCALAR
+) -> float:
     """Eq (21) with ``half_switch = |e_switch|/2`` and ``gain = 1/(1-beta)``, unvalidated."""
-    bracket = math.tanh((e_dot + phi) * gain) + math.tanh((e_dot - phi) * gain)
+    bracket = xp.tanh((e_dot + phi) * gain) + xp.tanh((e_dot - phi) * gain)
     return e + half_switch * bracket
 
 
@@ -178,10 +194,10 @@ class SmoothSlew(ErrorFeedback):
         feedforward: bool = True,
     ) -> None:
         super().__init__(inertia, max_torque)
-        self.T1 = require_positive("T1", T1, allow_zero=True)
-        self.alpha = require_in_unit_interval("alpha", alpha)
-        self.beta = require_in_unit_interval("beta", beta)
-        self.phi = require_positive("phi", phi, allow_zero=True)
+        self.T1 = checked_positive("T1", T1, allow_zero=True)
+        self.alpha = checked_unit_interval("alpha", alpha)
+        self.beta = checked_unit_interval("beta", beta)
+        self.phi = checked_positive("phi", phi, allow_zero=True)
         if tanh_unit not in TANH_UNITS:
             raise ParameterError(
                 f"tanh_unit must be one of {sorted(TANH_UNITS)}, got {tanh_unit!r}"
@@ -197,6 +213,7 @@ class SmoothSlew(ErrorFeedback):
         #: value of s (46) where the torque changes sign, e_switch of the line (47).
         self.rest_angle = self.switch_angle = self.switch_offset = self.line_angle = math.nan
         self._half_line = math.nan
+        self._xp = SCALAR  # the namespace of the planned batch (or run)
 
     def settings(self) -> dict[str, float | str | bool]:
         return super().settings() | {
@@ -210,6 +227,8 @@ class SmoothSlew(ErrorFeedback):
 
     def _plan(self, e0: float, e_dot0: float) -> None:
         a, inertia, u0 = self.target_torque, self.inertia, self.max_torque
+        self._xp = ops_of(e0, e_dot0, a, inertia, u0, self.T1, self.alpha, self.beta, self.phi)
+        self._rise_divisor = self._xp.where(self.T1 > 0.0, self.T1, 1.0)
         sign = parabolic_sign(e0, e_dot0, a, inertia, u0)
         self.rest_angle = rise_corrected_rest_angle(e0, e_dot0, -u0 * sign, inertia, self.T1, a)
         self.switch_angle = switch_point(self.rest_angle, sign, a, inertia, u0)[0]
@@ -240,26 +259,30 @@ class SmoothSlew(ErrorFeedback):
         step, e.g. the Fig 3 settings with ``tanh_unit="deg"`` on the default spacecraft
         (``2 I / K_d`` = 0.06 ms) at 1 kHz. Needs :meth:`plan` (it uses e_switch).
         """
-        if math.isnan(self._half_line):
+        if np.any(np.isnan(self._half_line)):
             raise SimulationError(f"controller {self.name!r}: max_stable_step() before plan()")
         bias = abs(self.target_torque) if self.feedforward else 0.0
         slope = (self.max_torque + bias) * self._alpha_gain
-        sech = 1.0 / math.cosh(self.phi * self._beta_gain)
+        sech = 1.0 / np.cosh(self.phi * self._beta_gain)
         rate_gain = slope * self._scale * 2.0 * self._half_line * self._beta_gain * sech**2
-        return 2.0 * self.inertia / rate_gain if rate_gain > 0.0 else math.inf
+        with np.errstate(divide="ignore"):
+            step = np.where(rate_gain > 0.0, 2.0 * self.inertia / rate_gain, np.inf)
+        return step if self._xp is ARRAY else float(step)
 
     def _torque(self, tau: float, e: float, e_dot: float) -> float:
         u0 = self.max_torque
-        return min(max(self.law_torque(tau, e, e_dot), -u0), u0)  # removes a rounding ulp
+        xp = self._xp
+        return xp.minimum(xp.maximum(self.law_torque(tau, e, e_dot), -u0), u0)  # a rounding ulp
 
     def law_torque(self, tau: float, e: float, e_dot: float) -> float:
         """N*m, eqs (12), (21), (44) before the output's ulp clamp, at ``tau = t - t0`` (s)
         and error ``(e, e_dot)`` (rad, rad/s): plain float maths (called every step)."""
-        m = _multiplier(tau, self.T1)
+        xp = self._xp
+        m = _multiplier(tau, self.T1, xp, self._rise_divisor)
         k = self._scale
-        s = _line(k * e, k * e_dot, self._half_line, self._beta_gain, self.phi)
-        smoothed = math.tanh(s * self._alpha_gain)
+        s = _line(k * e, k * e_dot, self._half_line, self._beta_gain, self.phi, xp)
+        smoothed = xp.tanh(s * self._alpha_gain)
         if not self.feedforward:
             return -self.max_torque * smoothed * m
         a, u0 = self.target_torque, self.max_torque
-        return (a - (u0 + (a if s >= 0.0 else -a)) * smoothed) * m  # |u| <= u0 by (44)
+        return (a - (u0 + xp.where(s >= 0.0, a, -a)) * smoothed) * m  # |u| <= u0 by (44)

@@ -1,7 +1,9 @@
 """Target tracking maths: motion-to-rest conversion and the accelerating target (eqs 23-48).
 
-Pure functions of floats in SI units (rad, rad/s, N*m, kg*m^2, s), shared by the bang-bang
+Pure functions in SI units (rad, rad/s, N*m, kg*m^2, s), shared by the bang-bang
 (:mod:`spaceslew.control.rigid`) and the smooth law (:mod:`spaceslew.control.smooth`).
+Each takes floats (one run) or numpy arrays of shape ``(nsim,)`` (a batch, element by
+element), through the namespaces of :mod:`spaceslew.control.arrays`.
 
 Notation. The error is ``e = theta - theta_target`` (eq 23) and the rigid body obeys
 (eq 26)
@@ -46,12 +48,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from spaceslew.control.arrays import Ops, checked_unit_interval, ops_of
 from spaceslew.errors import UnreachableTargetError, require_in_unit_interval, require_positive
-
-
-def _sgn(x: float) -> float:
-    """sgn(x) in {-1, 0, +1}."""
-    return float((x > 0.0) - (x < 0.0))
 
 
 def target_torque(inertia: float, acceleration: float, max_torque: float) -> float:
@@ -63,10 +63,20 @@ def target_torque(inertia: float, acceleration: float, max_torque: float) -> flo
             error could not be driven both ways, nor the target followed with a margin.
     """
     torque = inertia * acceleration
-    if not abs(torque) < max_torque:
+    reachable = abs(torque) < max_torque
+    if not ops_of(reachable).all(reachable):
+        where = ""
+        if isinstance(reachable, np.ndarray):
+            i = int(np.flatnonzero(~reachable)[0])
+            where = f" (run {i})"
+            inertia, acceleration, max_torque, torque = (
+                np.broadcast_to(v, reachable.shape)[i]
+                for v in (inertia, acceleration, max_torque, torque)
+            )
         raise UnreachableTargetError(
-            f"target acceleration {acceleration!r} rad/s^2 needs |I*a| = {abs(torque)!r} N*m "
-            f"(I = {inertia!r} kg*m^2) to follow, which must be < u0 = {max_torque!r} N*m"
+            f"target acceleration {acceleration!r} rad/s^2{where} needs |I*a| = "
+            f"{abs(torque)!r} N*m (I = {inertia!r} kg*m^2) to follow, which must be < "
+            f"u0 = {max_torque!r} N*m"
         )
     return torque
 
@@ -76,17 +86,25 @@ def asymmetric_bounds(target: float, max_torque: float) -> tuple[float, float]:
     return -max_torque - target, max_torque - target
 
 
-def arc_torques(sign: float, target: float, max_torque: float) -> tuple[float, float]:
+def arc_torques(
+    sign: float, target: float, max_torque: float, xp: Ops | None = None
+) -> tuple[float, float]:
     """N*m, ``(u1, u2)`` of eq (39): the torque on the error on each arc.
 
     .. math:: u_1 = -u_0\\,\\mathrm{sgn}(s_{p0}) - a, \\qquad u_2 = u_0\\,\\mathrm{sgn}(s_{p0}) - a
     """
     u_min, u_max = asymmetric_bounds(target, max_torque)
-    return (u_min, u_max) if sign > 0 else (u_max, u_min)
+    where = (xp or ops_of(sign, target, max_torque)).where
+    return where(sign > 0, u_min, u_max), where(sign > 0, u_max, u_min)
 
 
 def parabolic_switching_function(
-    e: float, e_dot: float, target: float, inertia: float, max_torque: float
+    e: float,
+    e_dot: float,
+    target: float,
+    inertia: float,
+    max_torque: float,
+    xp: Ops | None = None,
 ) -> float:
     """rad, the parabolic switching function s_p of eqs (8), (34) and (36).
 
@@ -95,11 +113,17 @@ def parabolic_switching_function(
     ``s_p = 0`` is the pair of saturated arcs that end at the origin (``e_dot > 0`` arrives
     under ``u_min``, ``e_dot < 0`` under ``u_max``); with ``a = 0`` it is eq (8).
     """
-    return e + inertia * e_dot * abs(e_dot) / (2.0 * (max_torque + target * _sgn(e_dot)))
+    sgn = (xp or ops_of(e, e_dot, target, inertia, max_torque)).sgn
+    return e + inertia * e_dot * abs(e_dot) / (2.0 * (max_torque + target * sgn(e_dot)))
 
 
 def parabolic_sign(
-    e0: float, e_dot0: float, target: float, inertia: float, max_torque: float
+    e0: float,
+    e_dot0: float,
+    target: float,
+    inertia: float,
+    max_torque: float,
+    xp: Ops | None = None,
 ) -> float:
     """``sgn(s_p0)`` of eqs (35)-(36), never 0.
 
@@ -107,10 +131,10 @@ def parabolic_sign(
     of ``u2``; returning ``-sgn(e_dot0)`` makes ``u2`` that arc's torque. At the origin
     the choice does not matter (every switch point is 0); +1 is returned.
     """
-    s_p0 = parabolic_switching_function(e0, e_dot0, target, inertia, max_torque)
-    if s_p0 != 0.0:
-        return _sgn(s_p0)
-    return -_sgn(e_dot0) if e_dot0 != 0.0 else 1.0
+    s_p0 = parabolic_switching_function(e0, e_dot0, target, inertia, max_torque, xp)
+    xp = xp or ops_of(s_p0, e_dot0)
+    on_curve = xp.where(e_dot0 != 0.0, -xp.sgn(e_dot0), 1.0)
+    return xp.where(s_p0 != 0.0, xp.sgn(s_p0), on_curve)
 
 
 def equivalent_rest_angle(e0: float, e_dot0: float, u: float, inertia: float) -> float:
@@ -167,7 +191,12 @@ def rise_corrected_rest_angle(
 
 
 def switch_point(
-    e_hat0: float, sign: float, target: float, inertia: float, max_torque: float
+    e_hat0: float,
+    sign: float,
+    target: float,
+    inertia: float,
+    max_torque: float,
+    xp: Ops | None = None,
 ) -> tuple[float, float]:
     """``(e_switch, e_dot_switch)`` (rad, rad/s), eqs (42)-(43) (and (29) for ``a = 0``).
 
@@ -181,10 +210,11 @@ def switch_point(
 
     ``e_dot_switch`` has the sign of the motion towards the origin, ``-sgn(e_hat0)``.
     """
-    u1, u2 = arc_torques(sign, target, max_torque)
+    u1, u2 = arc_torques(sign, target, max_torque, xp)
+    xp = xp or ops_of(e_hat0, u1, inertia)
     ratio = u1 / (u1 - u2)
     rate_squared = 2.0 * e_hat0 * u1 * u2 / (inertia * (u1 - u2))
-    return e_hat0 * ratio, -_sgn(e_hat0) * math.sqrt(max(rate_squared, 0.0))
+    return e_hat0 * ratio, -xp.sgn(e_hat0) * xp.sqrt(xp.maximum(rate_squared, 0.0))
 
 
 def tanh_switch_offset(
@@ -203,10 +233,11 @@ def tanh_switch_offset(
     with ``sgn(s) = sgn(a)`` at the root. ``k = tanh_scale`` converts rad to the unit s
     enters the tanh in (1 for rad, 180/pi for deg); the result is in rad.
     """
-    require_in_unit_interval("alpha", alpha)
+    checked_unit_interval("alpha", alpha)
     require_positive("tanh_scale", tanh_scale)
-    magnitude = 0.5 * (1.0 - alpha) * math.log1p(2.0 * abs(target) / max_torque) / tanh_scale
-    return _sgn(target) * magnitude
+    xp = ops_of(alpha, target, max_torque)
+    magnitude = 0.5 * (1.0 - alpha) * xp.log1p(2.0 * abs(target) / max_torque) / tanh_scale
+    return xp.sgn(target) * magnitude
 
 
 def corrected_switch_point(

@@ -1,0 +1,169 @@
+"""A batch of runs for every registered law: :func:`build_batch_controller`.
+
+A batch controller has the :class:`~spaceslew.control.base.Controller` interface with
+``(nsim,)`` arrays in place of floats: ``plan(t0, measurement, target)`` with the runs'
+measurements and targets as arrays, then ``controller(t, measurement) -> (nsim,)``
+torques. How a law gets there is its registry entry's ``batch`` kind
+(:mod:`spaceslew.control.registry`):
+
+* ``"arrays"`` and ``"shared-design"``: the law itself, built once with each run's
+  design values (I, u0) and numeric settings as arrays where they differ between runs
+  (the same object that runs one run with floats; :mod:`spaceslew.control.arrays`);
+* ``"looped"`` (and a ``"shared-design"`` law whose runs have different design
+  spacecraft or shaper settings): :class:`LoopedBatch`, one scalar controller per run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from spaceslew.control.base import Controller, Measurement, ModalMeasurement, Target
+from spaceslew.control.registry import build_controller, law_entry, shaper_keys
+from spaceslew.errors import ParameterError
+from spaceslew.params import SpacecraftParams
+
+__all__ = ["BatchDesign", "LoopedBatch", "build_batch_controller", "merged_settings", "run_of"]
+
+
+@dataclass(frozen=True)
+class BatchDesign:
+    """The design values an ``"arrays"`` law reads, one per run.
+
+    Attributes:
+        total_inertia: kg*m^2, (nsim,), each run's design I.
+        max_torque: N*m, (nsim,), each run's design u0.
+    """
+
+    total_inertia: np.ndarray
+    max_torque: np.ndarray
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def merged_settings(settings: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """One settings mapping for a batch: a key's value where every run has the same, an
+    ``(nsim,)`` float array where the runs' numbers differ.
+
+    Raises:
+        ParameterError: runs with different keys, or a non-numeric setting that differs.
+    """
+    keys = set(settings[0])
+    merged: dict[str, Any] = {}
+    for i, run in enumerate(settings):
+        if set(run) != keys:
+            raise ParameterError(
+                f"batch run {i} has settings {sorted(run)}, run 0 has {sorted(keys)}: every "
+                "run of a batch needs the same keys"
+            )
+    for key in sorted(keys):
+        values = [run[key] for run in settings]
+        if all(value == values[0] for value in values):
+            merged[key] = values[0]
+        elif all(_is_number(value) for value in values):
+            merged[key] = np.array(values, dtype=float)
+        else:
+            raise ParameterError(
+                f"setting {key!r} differs between the runs of a batch and is not a number: "
+                f"{sorted(set(map(repr, values)))}"
+            )
+    return merged
+
+
+def _natively_batched(law: str, designs: Sequence[SpacecraftParams], merged: Mapping) -> bool:
+    kind = law_entry(law).batch
+    if kind == "looped":
+        return False
+    if kind == "arrays":
+        return True
+    varying = {key for key, value in merged.items() if isinstance(value, np.ndarray)}
+    same_design = all(design == designs[0] for design in designs)
+    return same_design and not varying & shaper_keys("ei")
+
+
+def build_batch_controller(
+    law: str,
+    designs: Sequence[SpacecraftParams],
+    settings: Sequence[Mapping[str, Any]],
+    control_dt: float,
+) -> Any:
+    """The controller ``law`` for a batch of ``len(designs)`` runs, run ``i`` designed on
+    ``designs[i]`` with ``settings[i]``, sampled every ``control_dt`` s.
+
+    Raises:
+        ParameterError: unknown law, a setting it does not take, mismatched lengths.
+    """
+    if len(designs) != len(settings) or not designs:
+        raise ParameterError(
+            f"a batch needs one design and one settings mapping per run (>= 1), got "
+            f"{len(designs)} and {len(settings)}"
+        )
+    for run in settings:
+        law_entry(law, run)
+    merged = merged_settings(settings)
+    if not _natively_batched(law, designs, merged):
+        runs = zip(designs, settings, strict=True)
+        return LoopedBatch([build_controller(law, d, s, control_dt) for d, s in runs])
+    design: Any = designs[0]
+    if any(d != designs[0] for d in designs):
+        design = BatchDesign(
+            np.array([d.total_inertia for d in designs]), np.array([d.max_torque for d in designs])
+        )
+    return law_entry(law).builder(design, merged, control_dt)
+
+
+def _item(value: Any, i: int) -> Any:
+    """Run ``i``'s value of a batch field (a float is every run's)."""
+    if isinstance(value, np.ndarray):
+        return value[i] if value.ndim == 1 else tuple(float(v) for v in value[i])
+    return value
+
+
+def run_of(measurement: Measurement, i: int) -> Measurement:
+    """Run ``i``'s measurement of a batch measurement (floats; modal rows as tuples)."""
+    angle, rate = float(_item(measurement.angle, i)), float(_item(measurement.rate, i))
+    if isinstance(measurement, ModalMeasurement):
+        return ModalMeasurement(
+            angle, rate, _item(measurement.eta, i), _item(measurement.eta_dot, i)
+        )
+    return Measurement(angle, rate)
+
+
+def _target_of(target: Target, i: int) -> Target:
+    return Target(
+        float(_item(target.angle, i)),
+        float(_item(target.rate, i)),
+        float(_item(target.acceleration, i)),
+    )
+
+
+class LoopedBatch:
+    """One scalar controller per run behind the batch interface (a Python loop over runs).
+
+    ``settings()`` is run 0's.
+    """
+
+    def __init__(self, controllers: Sequence[Controller]) -> None:
+        self.controllers = list(controllers)
+        self.name = self.controllers[0].name
+        self.needs_modal_state = self.controllers[0].needs_modal_state
+
+    def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
+        for i, controller in enumerate(self.controllers):
+            controller.plan(float(_item(t0, i)), run_of(measurement, i), _target_of(target, i))
+
+    def __call__(self, t: float, measurement: Measurement) -> np.ndarray:
+        return np.array(
+            [
+                float(controller(float(_item(t, i)), run_of(measurement, i)))
+                for i, controller in enumerate(self.controllers)
+            ]
+        )
+
+    def settings(self) -> dict[str, float | str | bool]:
+        return self.controllers[0].settings()

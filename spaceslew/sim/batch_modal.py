@@ -1,0 +1,165 @@
+"""The modal plant of many runs at once: :class:`BatchModalPlant`.
+
+Run ``i`` integrates its own truncated modal model (eqs 1-5, from its own, possibly
+dispersed, spacecraft), with the single-run plant's discretisation
+(:class:`~spaceslew.sim.plants.ModalReferencePlant`): the exact zero-order hold, or RK4
+with that run's own substep count. The modes are uncoupled (``A`` is block diagonal
+mode by mode), so one control period of run ``i`` is, per mode ``j``,
+
+.. math:: \\begin{bmatrix}\\eta\\\\ \\dot\\eta\\end{bmatrix}_{k+1} = M_{ij}
+          \\begin{bmatrix}\\eta\\\\ \\dot\\eta\\end{bmatrix}_k + b_{ij} u_k,
+
+the 2 x 2 blocks ``M_ij`` and the input ``b_ij`` read off the single-run plant's own
+discrete matrices (:func:`~spaceslew.reference.modal_plant.discrete_matrices`; the
+off-block entries of both the ``expm`` and the RK4 polynomial are exact zeros), with the
+RK4 substeps of a period composed into one map. Every step is a few element-wise numpy
+operations on ``(nsim, n_modes)`` arrays, and the sums over modes are explicit loops,
+so a run's numbers do not depend on which batch, or batch size, it is in.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from spaceslew.errors import ParameterError
+from spaceslew.params import SpacecraftParams
+from spaceslew.reference.modal import DEFAULT_N_MODES, ModalModel, build_modal_model
+from spaceslew.reference.modal_plant import discrete_matrices
+from spaceslew.reference.projection import modal_to_basis
+from spaceslew.reference.rk4 import rk4_substeps
+
+__all__ = ["BatchModalPlant", "period_map"]
+
+
+def period_map(model: ModalModel, control_dt: float, method: str) -> tuple[np.ndarray, int]:
+    """``(coefficients (6, n_modes), substeps)``: one control period of ``model`` as the
+    per-mode ``M11 M12 M21 M22 b1 b2`` (module docstring) and the substeps composed."""
+    if method == "zoh":
+        substeps = 1
+    elif method == "rk4":
+        substeps = rk4_substeps(float(model.omega[-1]), control_dt)
+    else:
+        raise ParameterError(f"modal method must be 'zoh' or 'rk4', got {method!r}")
+    A_d, B_d = discrete_matrices(*model.state_space(), control_dt / substeps, method)
+    A_n, B_n = A_d, B_d
+    for _ in range(substeps - 1):
+        A_n, B_n = A_d @ A_n, A_d @ B_n + B_d
+    m = model.n_modes
+    j = np.arange(m)
+    coefficients = np.array(
+        [A_n[j, j], A_n[j, m + j], A_n[m + j, j], A_n[m + j, m + j], B_n[j], B_n[m + j]]
+    )
+    return coefficients, substeps
+
+
+def _rowdot(weights: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """``sum_j weights[:, j] * values[:, j]``, column by column (batch-size independent)."""
+    total = weights[:, 0] * values[:, 0]
+    for j in range(1, values.shape[1]):
+        total = total + weights[:, j] * values[:, j]
+    return total
+
+
+class BatchModalPlant:
+    """``nsim`` modal plants stepped together (module docstring).
+
+    Args:
+        spacecraft: each run's spacecraft (its own modal model; equal spacecraft share one).
+        initial_angle: rad, (nsim,), each run's hub angle at t = 0.
+        initial_rate: rad/s, (nsim,).
+        control_dt: s, the zero-order-hold period.
+        method: ``"zoh"`` or ``"rk4"``.
+        n_modes: modes kept, the rigid mode included.
+    """
+
+    name = "modal"
+    coordinate_name = "eta"
+    n_segments: int | None = None
+
+    def __init__(
+        self,
+        spacecraft: Sequence[SpacecraftParams],
+        initial_angle: np.ndarray,
+        initial_rate: np.ndarray,
+        control_dt: float,
+        method: str = "zoh",
+        n_modes: int = DEFAULT_N_MODES,
+    ) -> None:
+        self.spacecraft = list(spacecraft)
+        self.nsim = len(self.spacecraft)
+        self.control_dt = control_dt
+        cache: dict[SpacecraftParams, tuple[ModalModel, np.ndarray, int]] = {}
+        for params in self.spacecraft:
+            if params not in cache:
+                model = build_modal_model(params, n_modes=n_modes)
+                cache[params] = (model, *period_map(model, control_dt, method))
+        runs = [cache[params] for params in self.spacecraft]
+        self.models = [model for model, _, _ in runs]
+        self._coefficients = np.stack([c for _, c, _ in runs], axis=1)  # (6, nsim, m)
+        self.substeps = np.array([s for _, _, s in runs])
+        self.timestep = control_dt / self.substeps  # s, each run's integrator step
+        self._hub = np.array([model.mode_shapes[0] for model in self.models])
+        self._tip = np.array([model.mode_shapes[-2] for model in self.models])
+        self._omega2 = np.array([model.omega**2 for model in self.models])
+        self._root = 1.0 / self._hub[:, 0]  # sqrt(I_total): the rigid mode per unit angle
+        self._initial = (np.asarray(initial_angle, float), np.asarray(initial_rate, float))
+        self.reset()
+
+    def reset(self) -> tuple[np.ndarray, np.ndarray]:
+        """t = 0, each run a rigid rotation with quiescent modes; (angle, rate) rad, rad/s."""
+        self.eta = np.zeros((self.nsim, self._hub.shape[1]))
+        self.eta_dot = np.zeros_like(self.eta)
+        self.eta[:, 0] = self._root * self._initial[0]
+        self.eta_dot[:, 0] = self._root * self._initial[1]
+        self._steps = 0
+        return self.measure()
+
+    def step(self, torque: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One control period with each run's torque (N*m, (nsim,)) held."""
+        m11, m12, m21, m22, b1, b2 = self._coefficients
+        u = np.asarray(torque, dtype=float)[:, None]
+        eta, eta_dot = self.eta, self.eta_dot
+        self.eta = m11 * eta + m12 * eta_dot + b1 * u
+        self.eta_dot = m21 * eta + m22 * eta_dot + b2 * u
+        self._steps += 1
+        return self.measure()
+
+    def measure(self) -> tuple[np.ndarray, np.ndarray]:
+        """(hub angle rad, hub rate rad/s), (nsim,) each."""
+        return _rowdot(self._hub, self.eta), _rowdot(self._hub, self.eta_dot)
+
+    def time(self) -> float:
+        """s, the shared clock: control steps since reset times the control period."""
+        return self._steps * self.control_dt
+
+    def elastic_energy(self) -> np.ndarray:
+        """J, (nsim,): ``1/2 sum_{j>=2} (eta_dot_j^2 + omega_j^2 eta_j^2)``."""
+        energy = self.eta_dot[:, 1:] ** 2 + self._omega2[:, 1:] * self.eta[:, 1:] ** 2
+        return 0.5 * _rowdot(np.ones_like(energy), energy)
+
+    def tip_deflection(self) -> np.ndarray:
+        """m, (nsim,): appendage 0's elastic tip deflection in the hub frame."""
+        return _rowdot(self._tip, self.eta)
+
+    def coordinates(self) -> np.ndarray:
+        """(nsim, n_modes) modal displacements eta (kg^0.5*m), a copy."""
+        return self.eta.copy()
+
+    def modal_state(self, basis: ModalModel) -> tuple[np.ndarray, np.ndarray]:
+        """(eta, eta_dot) of every run in ``basis``'s modes (privileged, for the LQR)."""
+        pairs = [
+            modal_to_basis(model, basis, self.eta[i], self.eta_dot[i])
+            for i, model in enumerate(self.models)
+        ]
+        return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+
+    def failures(self) -> dict[int, str]:
+        """Runs whose state is no longer finite, with the reason (a linear model under
+        finite torques never diverges; kept for the plant protocol)."""
+        bad = ~np.isfinite(self.eta).all(axis=1) | ~np.isfinite(self.eta_dot).all(axis=1)
+        return {
+            int(i): f"non-finite modal state at t = {self.time():.6g} s"
+            for i in np.flatnonzero(bad)
+        }
