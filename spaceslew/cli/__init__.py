@@ -31,6 +31,7 @@ SUBCOMMANDS = (
     "compare",
     "tune",
     "robustness",
+    "campaign",
 )
 
 

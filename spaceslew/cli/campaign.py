@@ -1,0 +1,102 @@
+"""``spaceslew campaign``: a Monte Carlo campaign of batched closed-loop slews.
+
+``spaceslew campaign SPEC.toml --out DIR`` runs every law of the spec on ``samples``
+dispersed spacecraft (the TOML format: :mod:`spaceslew.studies.campaign_spec`), in
+chunks of batched runs, and writes DIR/runs.parquet (one row per run), DIR/campaign.json
+and DIR/figures/. Run again with the same DIR to finish a campaign that was stopped.
+``spaceslew campaign rerun DIR --index I --out RUNDIR`` re-runs run I alone on the
+single-run path and writes its result.npz, summary.json and replay.rrd.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from spaceslew.cli.common import non_negative_int, output_dir, positive_int, print_json
+
+PLANTS = ("modal", "mujoco")
+
+
+def register(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "campaign",
+        help="Monte Carlo campaign of batched slews (or: campaign rerun DIR --index I)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("spec", metavar="SPEC.toml|rerun", help="the campaign file, or 'rerun'")
+    parser.add_argument("directory", nargs="?", metavar="DIR", help="rerun: the campaign's DIR")
+    parser.add_argument("--out", type=output_dir, required=True, metavar="DIR")
+    parser.add_argument("--plant", choices=PLANTS, default=None, help="override the spec's")
+    parser.add_argument("--law", nargs="+", default=None, help="override the spec's law(s)")
+    parser.add_argument("--samples", type=positive_int, default=None)
+    parser.add_argument("--chunk", type=positive_int, default=None, help="runs per batch")
+    parser.add_argument("--threads", type=positive_int, default=None, help="MuJoCo threads")
+    parser.add_argument(
+        "--scheduler", default=None, metavar="local|ADDRESS",
+        help="run the chunks on a Dask LocalCluster ('local') or an existing cluster",
+    )  # fmt: skip
+    parser.add_argument("--keep-series", type=non_negative_int, default=0, metavar="K")
+    parser.add_argument("--index", type=non_negative_int, default=None, help="rerun: the run")
+    parser.add_argument("--no-progress", action="store_true")
+    parser.set_defaults(func=run_command)
+
+
+def run_command(args: argparse.Namespace) -> int:
+    from spaceslew.errors import ParameterError
+
+    if args.spec == "rerun":
+        if args.directory is None or args.index is None:
+            raise ParameterError("campaign rerun needs DIR and --index I")
+        return _rerun(Path(args.directory), args.index, args.out, args.law)
+    if args.directory is not None:
+        raise ParameterError(f"unexpected argument {args.directory!r} (rerun only)")
+    from spaceslew.studies.campaign import run_campaign
+    from spaceslew.studies.campaign_spec import load_spec
+
+    spec = load_spec(args.spec).with_overrides(
+        plant=args.plant,
+        laws=tuple(args.law) if args.law else None,
+        samples=args.samples,
+        chunk=args.chunk,
+    )
+    document = run_campaign(
+        spec, args.out, args.scheduler, args.threads, args.keep_series, not args.no_progress
+    )
+    summary = {k: document[k] for k in ("samples", "laws", "plant", "wall_time_s", "ok_runs")}
+    print_json(summary)
+    return 0
+
+
+def _rerun(directory: Path, index: int, out: Path, laws: list[str] | None) -> int:
+    from spaceslew.errors import ParameterError
+    from spaceslew.sim.results import save_result
+    from spaceslew.sim.simulate import run
+    from spaceslew.studies.campaign import CAMPAIGN_FILE
+    from spaceslew.studies.campaign_spec import spec_from_document
+    from spaceslew.viz.replay import REPLAY_FILE, write_replay
+
+    path = directory / CAMPAIGN_FILE
+    if not path.is_file():
+        raise ParameterError(f"{str(directory)!r} is not a finished campaign (no {CAMPAIGN_FILE})")
+    document = json.loads(path.read_text(encoding="utf-8"))
+    spec = spec_from_document(document["spec"]).with_overrides(
+        plant=document["plant"], laws=tuple(document["laws"]), samples=document["samples"]
+    )
+    law = laws[0] if laws else spec.laws[0]
+    if law not in spec.laws or not index < spec.samples:
+        raise ParameterError(
+            f"the campaign has laws {list(spec.laws)} and indices 0..{spec.samples - 1}, "
+            f"got law {law!r}, index {index}"
+        )
+    result = run(spec.scenario(index, law, document["duration"]))
+    result.metadata["campaign_index"] = index
+    save_result(result, out)
+    write_replay(result, out / REPLAY_FILE)
+    print_json({"index": index, "law": law, **result.metrics()})
+    sys.stdout.flush()
+    return 0

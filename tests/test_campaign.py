@@ -1,0 +1,214 @@
+"""Campaigns: the batched modal plant against the single-run path, the spec's checks,
+runs.parquet, restart, rerun, and results independent of the chunking and scheduler."""
+
+from __future__ import annotations
+
+import math
+import shutil
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+from threadpoolctl import threadpool_limits
+
+from spaceslew.cli import main
+from spaceslew.control.base import Target
+from spaceslew.control.batch import build_batch_controller
+from spaceslew.params import DEFAULT_SPACECRAFT
+from spaceslew.sim.batch_loop import METRIC_KEYS, run_batch
+from spaceslew.sim.batch_modal import BatchModalPlant
+from spaceslew.sim.scenario import FIG3_SETTINGS, rest_to_rest
+from spaceslew.sim.simulate import run
+from spaceslew.studies.campaign import run_campaign
+from spaceslew.studies.campaign_spec import spec_from_document
+
+SPEC = """
+[campaign]
+samples = 8
+seed = 7
+plant = "modal"
+law = "smooth"
+angle_deg = 15.0
+duration = 1.5
+chunk = 3
+[settings]
+T1 = 0.35
+[dispersions.flexural_rigidity]
+kind = "uniform"
+relative = 0.2
+[dispersions.hub_inertia]
+kind = "truncnormal"
+relative = 0.05
+[dispersions.initial_error]
+kind = "normal"
+absolute = 0.02
+"""
+
+
+@pytest.fixture(autouse=True)
+def _one_blas_thread():
+    with threadpool_limits(1):
+        yield
+
+
+def _dispersed(n: int) -> list:
+    rng = np.random.default_rng(3)
+    return [
+        replace(
+            DEFAULT_SPACECRAFT,
+            flexural_rigidity=20.0 * (1 + 0.2 * rng.uniform(-1, 1)),
+            linear_density=1.0 * (1 + 0.1 * rng.uniform(-1, 1)),
+        )
+        for _ in range(n)
+    ]
+
+
+@pytest.mark.parametrize(
+    ("law", "method"), [("smooth", "zoh"), ("smooth", "rk4"), ("zvd", "zoh"), ("smooth-zv", "zoh")]
+)
+def test_batch_modal_plant_agrees_with_single_runs(law: str, method: str) -> None:
+    """8 dispersed runs in one batch: hub angle <= 1e-9 rad, elastic energy <= 1e-9
+    relative to its peak, metrics equal, against each run alone on the single-run path."""
+    crafts, n, duration = _dispersed(8), 8, 1.5
+    e0 = -np.radians(np.linspace(8.0, 20.0, n))
+    settings = dict(FIG3_SETTINGS) if law.startswith("smooth") else {}
+    plant = BatchModalPlant(crafts, e0, np.zeros(n), 1e-3, method)
+    controller = build_batch_controller(law, [DEFAULT_SPACECRAFT] * n, [settings] * n, 1e-3)
+    inertia = np.array([c.total_inertia for c in crafts])
+    outcome = run_batch(plant, controller, Target(), duration, 5.0, inertia, keep=n)
+    for i in range(n):
+        scenario = rest_to_rest(
+            math.degrees(-e0[i]), plant="modal", law=law, settings=settings,
+            spacecraft=crafts[i], design=DEFAULT_SPACECRAFT, duration=duration,
+            modal_method=method,
+        )  # fmt: skip
+        alone = run(scenario)
+        assert np.max(np.abs(alone.hub_angle - outcome.series["hub_angle"][:, i])) <= 1e-9
+        energy = outcome.series["elastic_energy"][:, i]
+        assert np.max(np.abs(alone.elastic_energy - energy)) <= 1e-9 * np.max(energy)
+        for key, value in alone.metrics().items():
+            batch = outcome.metrics[key][i]
+            if value is None:
+                assert np.isnan(batch)
+            else:
+                assert batch == pytest.approx(value, rel=1e-9, abs=1e-12), key
+        assert outcome.status[i] == "ok"
+
+
+def _write(tmp_path: Path, text: str = SPEC) -> Path:
+    path = tmp_path / "spec.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_campaign_writes_runs_and_rerun_reproduces_a_row(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "out"
+    assert main(["campaign", str(_write(tmp_path)), "--out", str(out), "--no-progress"]) == 0
+    runs = pd.read_parquet(out / "runs.parquet")
+    table = pq.read_table(out / "runs.parquet")
+    assert table.num_rows == 8 and list(runs["index"]) == list(range(8))
+    expected = {"index", "seed", "status", "law", "flexural_rigidity", "hub_inertia"}
+    assert expected | set(METRIC_KEYS) | {"initial_error"} <= set(table.column_names)
+    assert (runs["status"] == "ok").all() and runs["seed"].nunique() == 8
+    assert runs["flexural_rigidity"].between(16.0, 24.0).all()
+    assert (out / "campaign.json").is_file() and (out / "figures" / "pass_fraction.png").is_file()
+    capsys.readouterr()
+    rerun_dir = tmp_path / "run5"
+    assert main(["campaign", "rerun", str(out), "--index", "5", "--out", str(rerun_dir)]) == 0
+    alone = run(spec_from_document(_document(tmp_path)).scenario(5, "smooth", 1.5))
+    row = runs.iloc[5]
+    assert row["flexural_rigidity"] == alone.metadata["spacecraft"]["flexural_rigidity"]
+    for key, value in alone.metrics().items():
+        assert (
+            row[key] == pytest.approx(value, rel=1e-9, abs=1e-12)
+            if value is not None
+            else (np.isnan(row[key]))
+        )
+    assert (rerun_dir / "result.npz").is_file() and (rerun_dir / "replay.rrd").is_file()
+
+
+def _document(tmp_path: Path) -> dict:
+    import tomllib
+
+    return tomllib.loads((tmp_path / "spec.toml").read_text(encoding="utf-8"))
+
+
+def test_rows_do_not_depend_on_the_chunk_size(tmp_path: Path) -> None:
+    spec = spec_from_document(_document_from(SPEC))
+    tables = []
+    for chunk in (3, 8):
+        out = tmp_path / f"chunk{chunk}"
+        run_campaign(spec.with_overrides(chunk=chunk), out, progress=False)
+        tables.append(pd.read_parquet(out / "runs.parquet"))
+    pd.testing.assert_frame_equal(tables[0], tables[1], check_exact=True)
+
+
+def _document_from(text: str) -> dict:
+    import tomllib
+
+    return tomllib.loads(text)
+
+
+def test_restart_runs_only_the_missing_chunks(tmp_path: Path) -> None:
+    spec = spec_from_document(_document_from(SPEC))
+    out = tmp_path / "out"
+    run_campaign(spec, out, progress=False)
+    complete = pd.read_parquet(out / "runs.parquet")
+    chunks = sorted((out / "chunks" / "smooth").glob("*.parquet"))
+    assert len(chunks) == 3
+    kept = chunks[0].stat().st_mtime_ns
+    chunks[1].unlink()  # as if killed before the second chunk was written
+    (out / "runs.parquet").unlink()
+    run_campaign(spec, out, progress=False)
+    assert chunks[0].stat().st_mtime_ns == kept  # not re-run
+    again = pd.read_parquet(out / "runs.parquet")
+    assert len(again) == spec.samples and not again.duplicated(["law", "index"]).any()
+    pd.testing.assert_frame_equal(complete, again, check_exact=True)
+
+
+def test_a_different_campaign_in_the_same_directory_is_refused(tmp_path: Path) -> None:
+    spec = spec_from_document(_document_from(SPEC))
+    out = tmp_path / "out"
+    run_campaign(spec.with_overrides(samples=2), out, progress=False)
+    with pytest.raises(ValueError, match="different campaign"):
+        run_campaign(spec.with_overrides(samples=3), out, progress=False)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("[dispersions.hub_inertia]", "[dispersions.hub_mass]", "unknown dispersed parameter"),
+        ("relative = 0.2", "relative = -0.2", "must be >= 0"),
+        ('kind = "truncnormal"', 'kind = "normal"', "can give -inf"),
+        ("relative = 0.2", "relative = 1.0", "can give 0.0"),
+        ("samples = 8", "samples = 0", "samples must be >= 1"),
+        ('law = "smooth"', 'law = "smoooth"', "unknown law"),
+    ],
+)
+def test_a_bad_spec_is_one_line_and_exit_2_before_any_run(
+    tmp_path: Path, capsys, old: str, new: str, message: str
+) -> None:
+    assert old in SPEC
+    out = tmp_path / "out"
+    status = main(["campaign", str(_write(tmp_path, SPEC.replace(old, new))), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert status == 2 and message in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_local_cluster_gives_the_same_rows(tmp_path: Path) -> None:
+    """Two real Dask workers (LocalCluster) against the in-process run."""
+    pytest.importorskip("dask.distributed")
+    spec = spec_from_document(_document_from(SPEC)).with_overrides(samples=4, chunk=2)
+    local, cluster = tmp_path / "local", tmp_path / "cluster"
+    run_campaign(spec, local, progress=False)
+    run_campaign(spec, cluster, scheduler="local", progress=False)
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(local / "runs.parquet"),
+        pd.read_parquet(cluster / "runs.parquet"),
+        check_exact=True,
+    )
+    shutil.rmtree(cluster)
