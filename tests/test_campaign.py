@@ -212,3 +212,20 @@ def test_local_cluster_gives_the_same_rows(tmp_path: Path) -> None:
         check_exact=True,
     )
     shutil.rmtree(cluster)
+
+
+def test_mujoco_campaign_rows_do_not_depend_on_chunk_or_threads(tmp_path: Path) -> None:
+    text = SPEC.replace('plant = "modal"', 'plant = "mujoco"\nn_segments = 3')
+    spec = spec_from_document(_document_from(text.replace("duration = 1.5", "duration = 0.3")))
+    spec = spec.with_overrides(samples=4)
+    tables = []
+    for chunk, threads in ((2, 1), (4, 2)):
+        out = tmp_path / f"c{chunk}"
+        run_campaign(spec.with_overrides(chunk=chunk), out, threads=threads, progress=False)
+        tables.append(pd.read_parquet(out / "runs.parquet"))
+    pd.testing.assert_frame_equal(tables[0], tables[1], check_exact=True)
+    assert (tables[0]["status"] == "ok").all()
+    alone = run(spec.scenario(3, "smooth", 0.3))
+    assert tables[0].iloc[3]["max_elastic_energy"] == pytest.approx(
+        alone.metrics()["max_elastic_energy"], rel=1e-9
+    )
