@@ -49,6 +49,7 @@ root bending moment, a second derivative of the shape functions, as ``h^2``.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields
 from typing import ClassVar
@@ -182,6 +183,23 @@ def hermite_basis(xi: FloatArray, h: float) -> FloatArray:
 # ----------------------------------------------------------------------------- assembly
 
 
+@functools.lru_cache(maxsize=32)
+def _unit_beam(n_el: int, length: float, radius: float) -> tuple[FloatArray, ...]:
+    """(mass, stiffness, moment) of one unit-density, unit-rigidity appendage of
+    ``n_el`` elements, root node included (read-only; cached: a campaign builds one
+    modal model per dispersed run, most with the same geometry)."""
+    h = length / n_el
+    n_beam = 2 * (n_el + 1)
+    mass, stiff, moment = np.zeros((n_beam, n_beam)), np.zeros((n_beam, n_beam)), np.zeros(n_beam)
+    m_e, k_e = _element_mass(h), _element_stiffness(h)
+    for e in range(n_el):
+        dofs = slice(2 * e, 2 * e + 4)
+        mass[dofs, dofs] += m_e
+        stiff[dofs, dofs] += k_e
+        moment[dofs] += _element_moment(h, radius + e * h)
+    return _readonly(mass), _readonly(stiff), _readonly(moment)
+
+
 def assemble_matrices(
     system: HubBeamSystem, n_elements: int = DEFAULT_N_ELEMENTS
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -192,18 +210,11 @@ def assemble_matrices(
         the (n_q,) torque influence vector, ``n_q = 1 + 2 n_elements``.
     """
     require_int("n_elements", n_elements, minimum=1)
-    n_el, n, h = n_elements, system.n_appendages, system.appendage_length / n_elements
-    n_beam = 2 * (n_el + 1)  # root node included, removed after assembly
-    mass, stiff, moment = np.zeros((n_beam, n_beam)), np.zeros((n_beam, n_beam)), np.zeros(n_beam)
-    m_e, k_e = _element_mass(h), _element_stiffness(h)
-    for e in range(n_el):
-        dofs = slice(2 * e, 2 * e + 4)
-        mass[dofs, dofs] += m_e
-        stiff[dofs, dofs] += k_e
-        moment[dofs] += _element_moment(h, system.hub_radius + e * h)
+    n_el, n = n_elements, system.n_appendages
+    unit_mass, stiff, unit_moment = _unit_beam(n_el, system.appendage_length, system.hub_radius)
     rho, tip_x = system.linear_density, system.hub_radius + system.appendage_length
-    mass *= rho
-    moment *= rho
+    mass = unit_mass * rho
+    moment = unit_moment * rho
     mass[-2, -2] += system.tip_mass
     moment[-2] += system.tip_mass * tip_x
     n_q = 1 + 2 * n_el

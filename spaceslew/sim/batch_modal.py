@@ -13,8 +13,8 @@ the 2 x 2 blocks ``M_ij`` and the input ``b_ij`` read off the single-run plant's
 discrete matrices (:func:`~spaceslew.reference.modal_plant.discrete_matrices`; the
 off-block entries of both the ``expm`` and the RK4 polynomial are exact zeros), with the
 RK4 substeps of a period composed into one map. Every step is a few element-wise numpy
-operations on ``(nsim, n_modes)`` arrays, and the sums over modes are explicit loops,
-so a run's numbers do not depend on which batch, or batch size, it is in.
+operations on ``(nsim, n_modes)`` arrays and row-wise sums over the modes, so a run's
+numbers do not depend on which batch, or batch size, it is in (tested).
 """
 
 from __future__ import annotations
@@ -55,11 +55,9 @@ def period_map(model: ModalModel, control_dt: float, method: str) -> tuple[np.nd
 
 
 def _rowdot(weights: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """``sum_j weights[:, j] * values[:, j]``, column by column (batch-size independent)."""
-    total = weights[:, 0] * values[:, 0]
-    for j in range(1, values.shape[1]):
-        total = total + weights[:, j] * values[:, j]
-    return total
+    """``sum_j weights[:, j] * values[:, j]``: each row reduced on its own (a reduction
+    along the contiguous last axis), so a run's sum does not depend on the batch."""
+    return np.add.reduce(weights * values, axis=1)
 
 
 class BatchModalPlant:
@@ -128,7 +126,8 @@ class BatchModalPlant:
 
     def measure(self) -> tuple[np.ndarray, np.ndarray]:
         """(hub angle rad, hub rate rad/s), (nsim,) each."""
-        return _rowdot(self._hub, self.eta), _rowdot(self._hub, self.eta_dot)
+        self._measured = _rowdot(self._hub, self.eta), _rowdot(self._hub, self.eta_dot)
+        return self._measured
 
     def time(self) -> float:
         """s, the shared clock: control steps since reset times the control period."""
@@ -137,7 +136,7 @@ class BatchModalPlant:
     def elastic_energy(self) -> np.ndarray:
         """J, (nsim,): ``1/2 sum_{j>=2} (eta_dot_j^2 + omega_j^2 eta_j^2)``."""
         energy = self.eta_dot[:, 1:] ** 2 + self._omega2[:, 1:] * self.eta[:, 1:] ** 2
-        return 0.5 * _rowdot(np.ones_like(energy), energy)
+        return 0.5 * np.add.reduce(energy, axis=1)
 
     def tip_deflection(self) -> np.ndarray:
         """m, (nsim,): appendage 0's elastic tip deflection in the hub frame."""
@@ -156,9 +155,10 @@ class BatchModalPlant:
         return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
     def failures(self) -> dict[int, str]:
-        """Runs whose state is no longer finite, with the reason (a linear model under
-        finite torques never diverges; kept for the plant protocol)."""
-        bad = ~np.isfinite(self.eta).all(axis=1) | ~np.isfinite(self.eta_dot).all(axis=1)
+        """Runs whose hub measurement is no longer finite, with the reason (a linear model
+        under finite torques does not diverge; kept for the plant protocol)."""
+        angle, rate = self._measured
+        bad = ~np.isfinite(angle + rate)
         return {
             int(i): f"non-finite modal state at t = {self.time():.6g} s"
             for i in np.flatnonzero(bad)
