@@ -54,6 +54,20 @@ def period_map(model: ModalModel, control_dt: float, method: str) -> tuple[np.nd
     return coefficients, substeps
 
 
+def _run_rows(
+    model: ModalModel, control_dt: float, method: str, basis: ModalModel | None
+) -> tuple[np.ndarray, ...]:
+    """What a run keeps of its modal model: its period map, substeps, hub and tip rows,
+    omega^2, and (with a basis) the map of its modal coordinates onto the basis's."""
+    coefficients, substeps = period_map(model, control_dt, method)
+    shapes = model.mode_shapes
+    rows = (coefficients, np.array(substeps), shapes[0], shapes[-2], model.omega**2)
+    if basis is None:
+        return rows
+    identity = np.eye(model.n_modes)
+    return (*rows, modal_to_basis(model, basis, identity, identity)[0])
+
+
 def _rowdot(weights: np.ndarray, values: np.ndarray) -> np.ndarray:
     """``sum_j weights[:, j] * values[:, j]``: each row reduced on its own (a reduction
     along the contiguous last axis), so a run's sum does not depend on the batch."""
@@ -70,6 +84,11 @@ class BatchModalPlant:
         control_dt: s, the zero-order-hold period.
         method: ``"zoh"`` or ``"rk4"``.
         n_modes: modes kept, the rigid mode included.
+        basis: the design model whose modes :meth:`modal_state` reports (for a law that
+            needs the privileged modal state), or None.
+
+    Only what stepping and measuring need is kept per run (a few (n_modes,) rows), not
+    the runs' modal models (their 241 x 241 matrices would be ~1 MB a run).
     """
 
     name = "modal"
@@ -84,23 +103,24 @@ class BatchModalPlant:
         control_dt: float,
         method: str = "zoh",
         n_modes: int = DEFAULT_N_MODES,
+        basis: ModalModel | None = None,
     ) -> None:
         self.spacecraft = list(spacecraft)
         self.nsim = len(self.spacecraft)
         self.control_dt = control_dt
-        cache: dict[SpacecraftParams, tuple[ModalModel, np.ndarray, int]] = {}
+        cache: dict[SpacecraftParams, tuple[np.ndarray, ...]] = {}
         for params in self.spacecraft:
             if params not in cache:
-                model = build_modal_model(params, n_modes=n_modes)
-                cache[params] = (model, *period_map(model, control_dt, method))
+                cache[params] = _run_rows(
+                    build_modal_model(params, n_modes=n_modes), control_dt, method, basis
+                )
         runs = [cache[params] for params in self.spacecraft]
-        self.models = [model for model, _, _ in runs]
-        self._coefficients = np.stack([c for _, c, _ in runs], axis=1)  # (6, nsim, m)
-        self.substeps = np.array([s for _, _, s in runs])
+        self._coefficients = np.stack([r[0] for r in runs], axis=1)  # (6, nsim, m)
+        self.substeps = np.array([int(r[1]) for r in runs])
         self.timestep = control_dt / self.substeps  # s, each run's integrator step
-        self._hub = np.array([model.mode_shapes[0] for model in self.models])
-        self._tip = np.array([model.mode_shapes[-2] for model in self.models])
-        self._omega2 = np.array([model.omega**2 for model in self.models])
+        self._hub, self._tip, self._omega2 = (np.array([r[k] for r in runs]) for k in (2, 3, 4))
+        self._basis = basis
+        self._to_basis = None if basis is None else np.array([r[5] for r in runs])
         self._root = 1.0 / self._hub[:, 0]  # sqrt(I_total): the rigid mode per unit angle
         self._initial = (np.asarray(initial_angle, float), np.asarray(initial_rate, float))
         self.reset()
@@ -147,12 +167,15 @@ class BatchModalPlant:
         return self.eta.copy()
 
     def modal_state(self, basis: ModalModel) -> tuple[np.ndarray, np.ndarray]:
-        """(eta, eta_dot) of every run in ``basis``'s modes (privileged, for the LQR)."""
-        pairs = [
-            modal_to_basis(model, basis, self.eta[i], self.eta_dot[i])
-            for i, model in enumerate(self.models)
-        ]
-        return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+        """(eta, eta_dot), (nsim, n_basis_modes), of every run in ``basis``'s modes
+        (privileged, for the LQR); ``basis`` must be the one the plant was built with."""
+        if basis is not self._basis or self._to_basis is None:
+            raise ParameterError("BatchModalPlant.modal_state needs the basis it was built with")
+        to_basis = self._to_basis
+        return (
+            np.einsum("nij,nj->ni", to_basis, self.eta),
+            np.einsum("nij,nj->ni", to_basis, self.eta_dot),
+        )
 
     def failures(self) -> dict[int, str]:
         """Runs whose hub measurement is no longer finite, with the reason (a linear model

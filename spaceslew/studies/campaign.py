@@ -63,7 +63,7 @@ def campaign_duration(spec: CampaignSpec) -> float:
     return float(DURATION_FACTOR * np.max(t_rigid) + DURATION_MARGIN_S)
 
 
-def _plant(spec: CampaignSpec, crafts: list, draws: dict, threads: int | None) -> Any:
+def _plant(spec: CampaignSpec, crafts: list, draws: dict, threads: int | None, basis: Any) -> Any:
     e0 = draws.get("initial_error", np.full(len(crafts), spec.initial["initial_error"]))
     rate0 = draws.get(
         "initial_error_rate", np.full(len(crafts), spec.initial["initial_error_rate"])
@@ -72,7 +72,7 @@ def _plant(spec: CampaignSpec, crafts: list, draws: dict, threads: int | None) -
         from spaceslew.sim.batch_mujoco import BatchMujocoPlant
 
         return BatchMujocoPlant(crafts, e0, rate0, spec.control_dt, spec.n_segments, threads)
-    return BatchModalPlant(crafts, e0, rate0, spec.control_dt, spec.modal_method)
+    return BatchModalPlant(crafts, e0, rate0, spec.control_dt, spec.modal_method, basis=basis)
 
 
 def run_chunk(
@@ -91,13 +91,13 @@ def run_chunk(
             replace(spec.design, **{k: x for k, x in v.items() if k not in INITIAL_STATE})
             for v in values
         ]
-        plant = _plant(spec, crafts, draws, threads)
         n = len(crafts)
         controller = build_batch_controller(
             law, [spec.design] * n, [spec.law_settings(law)] * n, spec.control_dt
         )
-        accel = draws.get("target_acceleration", spec.initial["target_acceleration"])
         basis = build_modal_model(spec.design) if controller.needs_modal_state else None
+        plant = _plant(spec, crafts, draws, threads, basis)
+        accel = draws.get("target_acceleration", spec.initial["target_acceleration"])
         inertia = np.array([c.total_inertia for c in crafts])
         outcome = run_batch(
             plant, controller, Target(acceleration=accel), duration,

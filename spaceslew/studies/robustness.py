@@ -17,7 +17,10 @@ that never settles is left with). A run that never settles counts
 as infinitely slow and energetic; the statistics are order statistics (no
 interpolation), so they stay defined (``inf``) when such runs are among them.
 
-The runs go in parallel over the machine's cores (:func:`spaceslew.studies.compare.run_parallel`).
+On the modal and MuJoCo plants the runs go as batches, one per law
+(:func:`spaceslew.studies.batched.batch_metrics`, the campaign's machinery); on the
+rotating modal plant in parallel over the machine's cores
+(:func:`spaceslew.studies.parallel.run_parallel`).
 
 Measured (15 deg, modal plant, ``spaceslew robustness --grid``, 27 plants, 1.7 min on 2
 cores): the tuned smooth law settles on every plant, median 5.01 s (1.99 t_rigid), p90
@@ -42,6 +45,7 @@ from spaceslew.errors import ParameterError, require_int
 from spaceslew.params import SpacecraftParams
 from spaceslew.sim.results import format_metric
 from spaceslew.sim.scenario import Scenario
+from spaceslew.studies.batched import BATCH_PLANTS, batch_metrics
 from spaceslew.studies.compare import Entry, default_entries
 from spaceslew.studies.parallel import run_parallel, simulate_metrics
 
@@ -219,9 +223,11 @@ def study(
         for entry in entries
         for plant in plants
     ]
-    metrics = run_parallel(
-        [scenario for _, _, scenario in jobs], simulate_metrics, workers, "robustness", progress
-    )
+    scenarios = [scenario for _, _, scenario in jobs]
+    if base.plant in BATCH_PLANTS:
+        metrics = batch_metrics(scenarios)
+    else:
+        metrics = run_parallel(scenarios, simulate_metrics, workers, "robustness", progress)
     samples = [
         Sample(entry.label, plant, m) for (entry, plant, _), m in zip(jobs, metrics, strict=True)
     ]

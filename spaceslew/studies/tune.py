@@ -53,6 +53,7 @@ from spaceslew.control.smooth import TANH_UNITS, SmoothSlew
 from spaceslew.errors import ParameterError, require_int, require_positive
 from spaceslew.sim.scenario import Scenario
 from spaceslew.sim.simulate import default_duration
+from spaceslew.studies.batched import BATCH_PLANTS, batch_metrics
 from spaceslew.studies.parallel import run_parallel, simulate_metrics
 
 #: Default energy bound as a fraction of bang-bang's residual elastic energy (the
@@ -213,11 +214,15 @@ def evaluate_many(
     workers: int | None,
     progress: bool,
 ) -> list[Candidate]:
-    """Evaluate in parallel; unstable settings are refused without a run."""
+    """Evaluate as batches (:func:`spaceslew.studies.batched.batch_metrics`; a plant
+    without a batch form in parallel); unstable settings are refused without a run."""
     steps = [max_stable_step(base, s) for s in settings]
     runnable = [i for i, step in enumerate(steps) if step >= base.control_dt]
     scenarios = [_scenario(base, settings[i]) for i in runnable]
-    metrics = run_parallel(scenarios, simulate_metrics, workers, f"tune: {stage}", progress)
+    if base.plant in BATCH_PLANTS:
+        metrics = batch_metrics(scenarios)
+    else:
+        metrics = run_parallel(scenarios, simulate_metrics, workers, f"tune: {stage}", progress)
     by_index = dict(zip(runnable, metrics, strict=True))
     return [
         Candidate(dict(s), step, by_index.get(i), stage)
