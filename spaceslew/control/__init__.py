@@ -6,6 +6,8 @@ A law sees the hub's rigid-body measurement and the target's motion, nothing els
 11-22), ``tracking`` (moving and accelerating targets, eqs 23-48), ``intercept`` (the
 exact rigid-body references), the baselines ``lqr`` and ``shaping``, ``multibody`` (the
 two-body actuator limits, eqs 49-57), and ``registry``: every law by name, one table.
+Every law also runs a batch of runs at once (``arrays``: the float and the numpy
+namespaces one law is written against; ``batch``: :func:`build_batch_controller`).
 """
 
 from spaceslew._exports import lazy_exports
@@ -27,6 +29,8 @@ _EXPORTS = {
     "LAWS": "spaceslew.control.registry",
     "build_controller": "spaceslew.control.registry",
     "law_names": "spaceslew.control.registry",
+    "build_batch_controller": "spaceslew.control.batch",
+    "LoopedBatch": "spaceslew.control.batch",
 }
 
 __all__ = sorted(_EXPORTS)

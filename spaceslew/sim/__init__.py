@@ -1,5 +1,7 @@
 """Simulation of the flexible spacecraft: scenarios, the plants (MuJoCo through dm_control,
-modal, rotating modal), the dm_control task, the closed loop, results and metrics.
+modal, rotating modal), the dm_control task, the closed loop, results and metrics; and
+the batched forms of plants and loop (many runs in lockstep: ``batch_modal``,
+``batch_mujoco`` on ``mujoco.batch``, ``batch_loop``).
 """
 
 from spaceslew._exports import lazy_exports
@@ -23,6 +25,9 @@ _EXPORTS = {
     "SlewResult": "spaceslew.sim.results",
     "load_result": "spaceslew.sim.results",
     "save_result": "spaceslew.sim.results",
+    "BatchModalPlant": "spaceslew.sim.batch_modal",
+    "BatchMujocoPlant": "spaceslew.sim.batch_mujoco",
+    "run_batch": "spaceslew.sim.batch_loop",
 }
 
 __all__ = sorted(_EXPORTS)

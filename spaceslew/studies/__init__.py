@@ -1,5 +1,6 @@
 """Studies of many runs: the parallel runner, the law comparison, the tuner, the robustness
-study and the MuJoCo-versus-modal cross-validation.
+study, the MuJoCo-versus-modal cross-validation, and Monte Carlo campaigns of batched
+runs (``campaign_spec``, ``campaign``, ``batched``).
 """
 
 from spaceslew._exports import lazy_exports
@@ -10,6 +11,10 @@ _EXPORTS = {
     "tune": "spaceslew.studies.tune",
     "study": "spaceslew.studies.robustness",
     "validate": "spaceslew.studies.validate",
+    "load_spec": "spaceslew.studies.campaign_spec",
+    "CampaignSpec": "spaceslew.studies.campaign_spec",
+    "run_campaign": "spaceslew.studies.campaign",
+    "batch_metrics": "spaceslew.studies.batched",
 }
 
 __all__ = sorted(_EXPORTS)
