@@ -20,6 +20,7 @@ from spaceslew.control.batch import build_batch_controller
 from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.sim.batch_loop import METRIC_KEYS, run_batch
 from spaceslew.sim.batch_modal import BatchModalPlant
+from spaceslew.sim.results import load_result
 from spaceslew.sim.scenario import FIG3_SETTINGS, rest_to_rest
 from spaceslew.sim.simulate import run
 from spaceslew.studies.campaign import run_campaign
@@ -106,7 +107,8 @@ def _write(tmp_path: Path, text: str = SPEC) -> Path:
 
 def test_campaign_writes_runs_and_rerun_reproduces_a_row(tmp_path: Path, capsys) -> None:
     out = tmp_path / "out"
-    assert main(["campaign", str(_write(tmp_path)), "--out", str(out), "--no-progress"]) == 0
+    command = ["campaign", str(_write(tmp_path)), "--out", str(out), "--keep-series", "2"]
+    assert main([*command, "--no-progress"]) == 0
     runs = pd.read_parquet(out / "runs.parquet")
     table = pq.read_table(out / "runs.parquet")
     assert table.num_rows == 8 and list(runs["index"]) == list(range(8))
@@ -115,6 +117,10 @@ def test_campaign_writes_runs_and_rerun_reproduces_a_row(tmp_path: Path, capsys)
     assert (runs["status"] == "ok").all() and runs["seed"].nunique() == 8
     assert runs["flexural_rigidity"].between(16.0, 24.0).all()
     assert (out / "campaign.json").is_file() and (out / "figures" / "pass_fraction.png").is_file()
+    kept = sorted((out / "series" / "smooth").iterdir())
+    assert [k.name for k in kept] == ["run_000000000", "run_000000001"]
+    series = load_result(kept[1])
+    assert series.metrics()["max_elastic_energy"] == runs.iloc[1]["max_elastic_energy"]
     capsys.readouterr()
     rerun_dir = tmp_path / "run5"
     assert main(["campaign", "rerun", str(out), "--index", "5", "--out", str(rerun_dir)]) == 0
@@ -186,6 +192,8 @@ def test_a_different_campaign_in_the_same_directory_is_refused(tmp_path: Path) -
         ("relative = 0.2", "relative = 1.0", "can give 0.0"),
         ("samples = 8", "samples = 0", "samples must be >= 1"),
         ('law = "smooth"', 'law = "smoooth"', "unknown law"),
+        ("[dispersions.initial_error]", "[dispersions.target_acceleration]", "|I a| = "),
+        ('kind = "truncnormal"', 'kind = "uniform"\nclip = 2.0', "clip is for"),
     ],
 )
 def test_a_bad_spec_is_one_line_and_exit_2_before_any_run(

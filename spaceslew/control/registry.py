@@ -82,7 +82,8 @@ class Law:
 
     builder: Builder
     settings: frozenset[str]
-    batch: str = "arrays"
+    #: How the law batches; "looped" (always correct) unless the law declares more.
+    batch: str = "looped"
 
     def __post_init__(self) -> None:
         if self.batch not in BATCH_KINDS:
@@ -144,8 +145,8 @@ def _shaped_smooth(kind: str) -> Builder:
 
 #: Every law by name.
 LAWS: Mapping[str, Law] = {
-    "bang-bang": Law(_bang_bang, frozenset()),
-    "smooth": Law(_smooth, SMOOTH_SETTINGS),
+    "bang-bang": Law(_bang_bang, frozenset(), batch="arrays"),
+    "smooth": Law(_smooth, SMOOTH_SETTINGS, batch="arrays"),
     "lqr-modal": Law(_lqr, LQR_SETTINGS, batch="looped"),
     **{kind: Law(_shaped_bang_bang(kind), shaper_keys(kind), "shared-design") for kind in KINDS},
     **{
