@@ -4,7 +4,12 @@ runs.parquet, restart, rerun, and results independent of the chunking and schedu
 from __future__ import annotations
 
 import math
+import os
 import shutil
+import signal
+import subprocess
+import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -158,21 +163,30 @@ def _document_from(text: str) -> dict:
     return tomllib.loads(text)
 
 
-def test_restart_runs_only_the_missing_chunks(tmp_path: Path) -> None:
-    spec = spec_from_document(_document_from(SPEC))
-    out = tmp_path / "out"
+def test_a_killed_campaign_restarts_with_only_the_missing_chunks(tmp_path: Path) -> None:
+    """SIGKILL the CLI once its first chunk is written; the restart runs only the rest and
+    ends with exactly ``samples`` rows, equal to an uninterrupted campaign's."""
+    text = SPEC.replace("chunk = 3", "chunk = 1").replace("samples = 8", "samples = 4")
+    spec_file, out = _write(tmp_path, text), tmp_path / "out"
+    command = [sys.executable, "-m", "spaceslew", "campaign", str(spec_file), "--out", str(out)]
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    process = subprocess.Popen([*command, "--no-progress"], env=env, stdout=subprocess.DEVNULL)
+    chunks = out / "chunks" / "smooth"
+    deadline = time.monotonic() + 120.0
+    while not list(chunks.glob("0*.parquet")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    written = {p: p.stat().st_mtime_ns for p in chunks.glob("0*.parquet")}
+    assert 1 <= len(written) < 4 and not (out / "runs.parquet").exists()
+    spec = spec_from_document(_document_from(text))
     run_campaign(spec, out, progress=False)
-    complete = pd.read_parquet(out / "runs.parquet")
-    chunks = sorted((out / "chunks" / "smooth").glob("*.parquet"))
-    assert len(chunks) == 3
-    kept = chunks[0].stat().st_mtime_ns
-    chunks[1].unlink()  # as if killed before the second chunk was written
-    (out / "runs.parquet").unlink()
-    run_campaign(spec, out, progress=False)
-    assert chunks[0].stat().st_mtime_ns == kept  # not re-run
+    assert all(p.stat().st_mtime_ns == t for p, t in written.items())  # not re-run
     again = pd.read_parquet(out / "runs.parquet")
     assert len(again) == spec.samples and not again.duplicated(["law", "index"]).any()
-    pd.testing.assert_frame_equal(complete, again, check_exact=True)
+    run_campaign(spec, tmp_path / "whole", progress=False)
+    whole = pd.read_parquet(tmp_path / "whole" / "runs.parquet")
+    pd.testing.assert_frame_equal(whole, again, check_exact=True)
 
 
 def test_a_different_campaign_in_the_same_directory_is_refused(tmp_path: Path) -> None:

@@ -122,10 +122,15 @@ def _chunk_file(out: Path, law: str, start: int, stop: int) -> Path:
     return out / "chunks" / law / f"{start:09d}-{stop:09d}.parquet"
 
 
+def _chunk_files(out: Path) -> list[Path]:
+    """The finished chunk files (a killed write leaves only a hidden temporary file)."""
+    return [p for p in sorted((out / "chunks").glob("*/*.parquet")) if not p.name.startswith(".")]
+
+
 def _done(out: Path) -> set[tuple[str, int]]:
     """(law, index) of every run already written in ``out``'s chunk files."""
     done: set[tuple[str, int]] = set()
-    for path in sorted((out / "chunks").glob("*/*.parquet")):
+    for path in _chunk_files(out):
         start, stop = (int(x) for x in path.stem.split("-"))
         done.update((path.parent.name, i) for i in range(start, stop))
     return done
@@ -134,6 +139,7 @@ def _done(out: Path) -> set[tuple[str, int]]:
 def _identity(spec: CampaignSpec, duration: float) -> dict[str, Any]:
     """What makes two campaigns the same (the chunk size does not)."""
     document = json.loads(json.dumps(spec.source, default=str))
+    document.get("campaign", {}).pop("chunk", None)
     return {
         "source": document, "samples": spec.samples, "plant": spec.plant,
         "laws": list(spec.laws), "duration": duration,
@@ -248,7 +254,7 @@ def run_campaign(
 
 def _collect(out: Path, spec: CampaignSpec) -> pd.DataFrame:
     """Every chunk's rows, each (law, index) once, sorted; checked complete."""
-    parts = [pd.read_parquet(p) for p in sorted((out / "chunks").glob("*/*.parquet"))]
+    parts = [pd.read_parquet(p) for p in _chunk_files(out)]
     runs = pd.concat(parts, ignore_index=True).drop_duplicates(["law", "index"])
     runs = runs[runs["law"].isin(spec.laws) & (runs["index"] < spec.samples)]
     order = {law: k for k, law in enumerate(spec.laws)}
