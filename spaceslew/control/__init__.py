@@ -7,7 +7,8 @@ A law sees the hub's rigid-body measurement and the target's motion, nothing els
 exact rigid-body references), the baselines ``lqr`` and ``shaping``, ``time_optimal``
 (the flexible time-optimal limit), ``tracked`` (its closed-loop, hub-only tracking law),
 ``multibody`` (the two-body actuator limits, eqs 49-57), and ``registry``: every law by
-name, one table.
+name, one table. Every law also runs a batch of runs at once (``arrays``: the float and
+the numpy namespaces one law is written against; ``batch``: :func:`build_batch_controller`).
 """
 
 from spaceslew._exports import lazy_exports
@@ -32,6 +33,8 @@ _EXPORTS = {
     "LAWS": "spaceslew.control.registry",
     "build_controller": "spaceslew.control.registry",
     "law_names": "spaceslew.control.registry",
+    "build_batch_controller": "spaceslew.control.batch",
+    "LoopedBatch": "spaceslew.control.batch",
 }
 
 __all__ = sorted(_EXPORTS)
