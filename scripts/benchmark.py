@@ -28,6 +28,7 @@ import argparse
 import json
 import math
 import os
+import sys
 import time
 
 import mujoco
@@ -51,8 +52,10 @@ SEGMENT_COUNTS = (5, 10, 20, 40)
 CONTROL_DT_S = 1e-3
 BATCH_SEGMENTS = (10, 20)
 BATCH_NSIM = (1, 64, 512, 2048)
-#: physics steps (summed over the runs) per batch measurement
+#: physics steps (summed over the runs) per batch measurement, and the bounds on its
+#: control periods (a batch of one would otherwise fly for minutes)
 BATCH_STEP_BUDGET = 400_000
+BATCH_PERIODS = (20, 1000)
 
 
 def best_rate(measure, repeats: int = 3) -> float:
@@ -108,7 +111,7 @@ def batch_rates(n_segments: int, nsim: int, threads: int, repeats: int) -> dict[
     crafts, e0 = _batch_inputs(nsim)
     plant = BatchMujocoPlant(crafts, e0, np.zeros(nsim), CONTROL_DT_S, n_segments, threads)
     substeps = int(plant.substeps[0])
-    periods = max(20, BATCH_STEP_BUDGET // (nsim * substeps))
+    periods = int(np.clip(BATCH_STEP_BUDGET // (nsim * substeps), *BATCH_PERIODS))
     seconds = periods * CONTROL_DT_S
     settings = [dict(FIG3_SETTINGS)] * nsim
     inertia = np.full(nsim, DEFAULT_SPACECRAFT.total_inertia)
@@ -143,7 +146,7 @@ def modal_batch_rate(nsim: int, repeats: int) -> float:
     """Control steps per second, summed over the runs, of a batched modal smooth slew."""
     crafts, e0 = _batch_inputs(nsim)
     plant = BatchModalPlant(crafts, e0, np.zeros(nsim), CONTROL_DT_S)
-    periods = max(200, 4 * BATCH_STEP_BUDGET // nsim)
+    periods = int(np.clip(4 * BATCH_STEP_BUDGET // nsim, 200, 4000))
     inertia = np.full(nsim, DEFAULT_SPACECRAFT.total_inertia)
 
     def measure() -> float:
@@ -162,6 +165,7 @@ def batch_rows(args: argparse.Namespace) -> list[dict]:
         single = single_thread_rate(n_segments, 2.0, args.repeats)
         per_run, _ = closed_loop_rate(n_segments, 2.0)
         for nsim in args.nsim:
+            print(f"batch: N = {n_segments}, nsim = {nsim}", file=sys.stderr, flush=True)
             rates = batch_rates(n_segments, nsim, threads, args.repeats)
             rows.append(
                 {

@@ -251,3 +251,22 @@ def test_mujoco_campaign_rows_do_not_depend_on_chunk_or_threads(tmp_path: Path) 
     assert tables[0].iloc[3]["max_elastic_energy"] == pytest.approx(
         alone.metrics()["max_elastic_energy"], rel=1e-9
     )
+
+
+def test_wilson_interval_limits() -> None:
+    """None or all of n: the interval is [0, z^2/(n+z^2)] or its mirror; it holds p."""
+    from spaceslew.viz.campaign_figures import Z_95, wilson_interval
+
+    n = 40
+    assert wilson_interval(0, n) == (0.0, pytest.approx(Z_95**2 / (n + Z_95**2)))
+    assert wilson_interval(n, n) == (pytest.approx(n / (n + Z_95**2)), 1.0)
+    low, high = wilson_interval(12, n)
+    assert low < 12 / n < high
+
+
+def test_figures_of_a_campaign_where_no_run_settles(tmp_path: Path) -> None:
+    spec = spec_from_document(_document_from(SPEC.replace("duration = 1.5", "duration = 0.2")))
+    run_campaign(spec.with_overrides(samples=3), tmp_path / "out", progress=False)
+    runs = pd.read_parquet(tmp_path / "out" / "runs.parquet")
+    assert runs["settle_time"].isna().all()
+    assert (tmp_path / "out" / "figures" / "pass_fraction.png").stat().st_size > 0

@@ -49,15 +49,10 @@ def campaign_duration(spec: CampaignSpec) -> float:
     (DURATION_FACTOR * t_rigid + DURATION_MARGIN_S on the design's I and u0)."""
     if spec.duration is not None:
         return spec.duration
-    errors = np.empty(spec.samples)
-    rates = np.empty(spec.samples)
-    for i in range(spec.samples):
-        values = spec.draw(i) if set(spec.parameters) & set(INITIAL_STATE) else {}
-        errors[i] = values.get("initial_error", spec.initial["initial_error"])
-        rates[i] = values.get("initial_error_rate", spec.initial["initial_error_rate"])
-        if not set(spec.parameters) & set(INITIAL_STATE):
-            errors[:], rates[:] = errors[i], rates[i]
-            break
+    state = ("initial_error", "initial_error_rate")
+    runs = range(spec.samples) if set(spec.parameters) & set(state) else range(1)
+    draws = [spec.draw(i) for i in runs]
+    errors, rates = (np.array([d.get(k, spec.initial[k]) for d in draws]) for k in state)
     design = spec.design
     t_rigid = arc_times(errors, rates, design.total_inertia, design.max_torque, 0.0)[2]
     return float(DURATION_FACTOR * np.max(t_rigid) + DURATION_MARGIN_S)

@@ -78,7 +78,8 @@ def write_campaign_figures(runs: Any, parameters: Sequence[str], directory: Path
         passed = int(((rows["status"] == "ok") & rows["settle_time"].notna()).sum())
         low, high = wilson_interval(passed, len(rows))
         fraction = passed / len(rows)
-        axes.errorbar([k], [fraction], yerr=[[fraction - low], [high - fraction]], fmt="o")
+        bars = [[max(fraction - low, 0.0)], [max(high - fraction, 0.0)]]  # round-off
+        axes.errorbar([k], [fraction], yerr=bars, fmt="o")
     axes.set_xticks(range(runs["law"].nunique()), list(runs["law"].unique()))
     axes.set_ylabel("fraction settled (95 % Wilson interval)")
     axes.set_ylim(0.0, 1.05)
