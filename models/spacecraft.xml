@@ -327,7 +327,7 @@
     <jointvel joint="wheel_spin" name="wheel_speed" />
   </sensor>
   <custom>
-    <text name="calibration" data="{&quot;coefficients&quot;: [-0.01566485643108277, -0.03548940821373086, -0.040407843730475575, 0.006663435856797158], &quot;frequency_error&quot;: [-4.3576253716537394e-13, -6.48925357893404e-13, 6.727951529228449e-14], &quot;matched_modes&quot;: 3, &quot;method&quot;: &quot;per-hinge&quot;, &quot;n_segments&quot;: 14, &quot;participation_error&quot;: [-1.3211653993039363e-13, -0.006383505334275785, -0.008856648100698417], &quot;reason&quot;: &quot;modes 1-3 fitted with V'1 +0 % (4 Legendre coefficients, 4 iterations)&quot;, &quot;requested&quot;: &quot;per-hinge&quot;}" />
+    <text name="calibration" data="{&quot;coefficients&quot;: [-0.01566485643108277, -0.03548940821373086, -0.040407843730475575, 0.006663435856797158], &quot;frequency_error&quot;: [0.0, 0.0, 0.0], &quot;matched_modes&quot;: 3, &quot;method&quot;: &quot;per-hinge&quot;, &quot;n_segments&quot;: 14, &quot;participation_error&quot;: [0.0, -0.006383505, -0.008856648], &quot;reason&quot;: &quot;modes 1-3 fitted with V'1 +0 % (4 Legendre coefficients, 4 iterations)&quot;, &quot;requested&quot;: &quot;per-hinge&quot;}" />
   </custom>
   <keyframe>
     <key name="rest" />

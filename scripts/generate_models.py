@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from spaceslew.models.canonical import canonical_xml
+from spaceslew.models.canonical import canonical_xml, same_model_text
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
 
@@ -24,7 +24,7 @@ def main() -> int:
     for name, text in canonical_xml().items():
         path = MODELS / name
         if args.check:
-            if not path.exists() or path.read_text(encoding="utf-8") != text:
+            if not path.exists() or not same_model_text(path.read_text(encoding="utf-8"), text):
                 stale.append(name)
         else:
             path.write_text(text, encoding="utf-8")

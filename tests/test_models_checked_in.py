@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import mujoco
@@ -9,8 +10,12 @@ import numpy as np
 import pytest
 
 from spaceslew.models import canonical as canonical_models
+from spaceslew.models.canonical import MODEL_TEXT_RTOL, same_model_text
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
+#: Arrays of the custom text fields (the spring fit's provenance, JSON): their lengths
+#: follow the digits printed, which test_checked_in_file_is_the_builders_output compares.
+TEXT_ARRAYS = frozenset({"text_size", "text_adr", "text_data", "_sizes", "names", "name_textadr"})
 
 
 @pytest.fixture(scope="module")
@@ -31,20 +36,35 @@ def _arrays(model: mujoco.MjModel) -> dict[str, np.ndarray]:
 @pytest.mark.parametrize("name", canonical_models.CANONICAL_FILES)
 def test_checked_in_file_is_the_builders_output(name: str, canonical: dict[str, str]) -> None:
     text = (MODELS / name).read_text(encoding="utf-8")
-    assert text == canonical[name], f"models/{name} is stale: run scripts/generate_models.py"
+    assert same_model_text(text, canonical[name]), (
+        f"models/{name} is stale: run scripts/generate_models.py"
+    )
+
+
+def test_model_text_comparison_tells_a_changed_number_from_round_off() -> None:
+    text = '<joint name="j0" stiffness="1.2345678901234" /><option timestep="0.001" />'
+    assert same_model_text(text, text.replace("1.2345678901234", "1.2345678901301"))  # 5e-12
+    assert not same_model_text(text, text.replace("1.2345678901234", "1.2345679"))  # 1e-8
+    assert not same_model_text(text, text.replace('"j0"', '"j1"'))
+    assert not same_model_text(text, text.replace("0.001", "0.002"))
 
 
 @pytest.mark.parametrize("name", canonical_models.CANONICAL_FILES)
 def test_xml_round_trip_compiles_to_the_spec_model(name: str) -> None:
-    """Loaded with plain MjModel.from_xml_path, the file gives bit-identical arrays (body
-    masses, inertias, joint stiffnesses, actuator gear and ranges, ...) and options."""
+    """Loaded with plain MjModel.from_xml_path, the file gives the same arrays (body
+    masses, inertias, joint stiffnesses, actuator gear and ranges, ...) and options, to
+    MODEL_TEXT_RTOL (the spring fit's last digits follow the BLAS build)."""
     spec = canonical_models.canonical_specs()[name]
     built, loaded = spec.compile(), mujoco.MjModel.from_xml_path(str(MODELS / name))
     expected, got = _arrays(built), _arrays(loaded)
     assert expected.keys() == got.keys()
-    differ = [k for k in expected if not np.array_equal(expected[k], got[k])]
+    physical = [k for k in expected if k not in TEXT_ARRAYS]  # the provenance text: above
+    differ = [
+        k for k in physical if not np.allclose(expected[k], got[k], rtol=MODEL_TEXT_RTOL, atol=0)
+    ]
     assert not differ, differ
-    for field in ("timestep", "integrator", "enableflags", "disableflags"):
+    assert math.isclose(loaded.opt.timestep, built.opt.timestep, rel_tol=MODEL_TEXT_RTOL)
+    for field in ("integrator", "enableflags", "disableflags"):
         assert getattr(loaded.opt, field) == getattr(built.opt, field), field
     assert loaded.body_mass.sum() > 0 and np.all(loaded.jnt_stiffness >= 0)
 

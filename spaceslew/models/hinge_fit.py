@@ -68,7 +68,7 @@ import copy
 import functools
 import math
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -142,16 +142,28 @@ class SpringCalibration:
         return self.method != self.requested
 
     def provenance(self) -> dict:
-        """A JSON-ready summary (no stiffness array: that is in the model)."""
+        """A JSON-ready summary (no stiffness array: that is in the model). The relative
+        errors are given to :data:`PROVENANCE_ERROR_DIGITS` decimals: below, they are the
+        fit's convergence noise, whose digits follow the BLAS build and thread count."""
         return {
             "requested": self.requested,
             "method": self.method,
             "matched_modes": self.matched_modes,
-            "frequency_error": list(self.frequency_error),
-            "participation_error": list(self.participation_error),
+            "frequency_error": _rounded(self.frequency_error),
+            "participation_error": _rounded(self.participation_error),
             "coefficients": list(self.coefficients),
             "reason": self.reason,
         }
+
+
+#: Decimals of the relative errors in :meth:`SpringCalibration.provenance` (1e-9: the fit
+#: converges to ~1e-11; measured 3.7e-11 between 1 and 2 OpenBLAS threads).
+PROVENANCE_ERROR_DIGITS = 9
+
+
+def _rounded(errors: Sequence[float]) -> list[float]:
+    """``errors`` to PROVENANCE_ERROR_DIGITS decimals (+ 0.0 turns -0.0 into 0.0)."""
+    return [round(float(e), PROVENANCE_ERROR_DIGITS) + 0.0 for e in errors]
 
 
 @dataclass(frozen=True, eq=False)
