@@ -319,8 +319,9 @@ def alive(pid: int) -> bool:
     return state != "Z"
 
 
+#: Studies that run a process pool (robustness runs its batches in this process now:
+#: test_a_stopped_batched_study_exits_in_one_line).
 STUDIES = {
-    "robustness": ["robustness", "--plant", "modal", "--samples", "8", "--workers", "2"],
     "compare": ["compare", "--plant", "modal", "--workers", "2"],
     "tune": ["tune", "--samples", "8", "--max-evals", "4", "--workers", "2"],
 }
@@ -330,11 +331,10 @@ STUDIES = {
 @pytest.mark.parametrize(
     ("study", "stop", "status"),
     [
-        ("robustness", signal.SIGTERM, 128 + signal.SIGTERM),
         ("compare", signal.SIGTERM, 128 + signal.SIGTERM),
         ("tune", signal.SIGTERM, 128 + signal.SIGTERM),
-        ("robustness", signal.SIGHUP, 128 + signal.SIGHUP),
-        ("robustness", signal.SIGINT, 130),
+        ("compare", signal.SIGHUP, 128 + signal.SIGHUP),
+        ("compare", signal.SIGINT, 130),
     ],
 )
 def test_a_stopped_study_leaves_no_worker_behind(tmp_path, study, stop, status):
@@ -365,5 +365,25 @@ def test_a_stopped_study_leaves_no_worker_behind(tmp_path, study, stop, status):
     while any(alive(pid) for pid in workers) and time.monotonic() < gone:
         time.sleep(0.02)
     assert not any(alive(pid) for pid in workers), "a worker outlived its parent"
+    assert parent.returncode == status, err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+
+
+@pytest.mark.parametrize(("stop", "status"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_stopped_batched_study_exits_in_one_line(stop, status):
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
+    argv = ["robustness", "--plant", "modal", "--samples", "64", "--quiet"]
+    parent = subprocess.Popen(
+        [sys.executable, "-m", "spaceslew", *argv],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        text=True,
+        env=env,
+        start_new_session=True,
+    )
+    time.sleep(3.0)  # into the batches (64 plants x 3 laws, tens of seconds)
+    assert parent.poll() is None, "the study ended before the signal"
+    os.killpg(parent.pid, stop)
+    _, err = parent.communicate(timeout=30)
     assert parent.returncode == status, err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
