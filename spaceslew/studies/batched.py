@@ -25,7 +25,7 @@ from spaceslew.reference.modal import build_modal_model
 from spaceslew.sim.batch_loop import run_batch
 from spaceslew.sim.batch_modal import BatchModalPlant
 from spaceslew.sim.scenario import Scenario
-from spaceslew.sim.simulate import default_duration
+from spaceslew.sim.simulate import check_before_build, default_duration
 from spaceslew.studies.parallel import run_parallel, simulate_metrics
 
 __all__ = ["BATCH_PLANTS", "DEFAULT_BATCH", "batch_metrics"]
@@ -98,6 +98,7 @@ def batch_metrics(
     groups: dict[tuple, list[int]] = {}
     loose = []
     for index, scenario in enumerate(scenarios):
+        check_before_build(scenario)  # the single-run path's refusals, before any batch
         if scenario.plant not in BATCH_PLANTS:
             loose.append(index)
             continue
