@@ -270,3 +270,18 @@ def test_figures_of_a_campaign_where_no_run_settles(tmp_path: Path) -> None:
     runs = pd.read_parquet(tmp_path / "out" / "runs.parquet")
     assert runs["settle_time"].isna().all()
     assert (tmp_path / "out" / "figures" / "pass_fraction.png").stat().st_size > 0
+
+
+def test_a_law_unstable_at_the_control_period_is_refused_before_any_run(tmp_path, capsys):
+    from spaceslew.cli import main
+
+    spec = tmp_path / "unstable.toml"
+    spec.write_text(
+        '[campaign]\nsamples = 4\nseed = 1\nplant = "modal"\nlaw = "smooth"\n'
+        'angle_deg = 15.0\n[settings]\ntanh_unit = "deg"\n'
+        '[dispersions.flexural_rigidity]\nkind = "uniform"\nrelative = 0.2\n',
+        encoding="utf-8",
+    )
+    out = tmp_path / "out"
+    assert main(["campaign", str(spec), "--out", str(out)]) == 2
+    assert "max_stable_step()" in capsys.readouterr().err and not out.exists()

@@ -186,6 +186,25 @@ def check_before_build(scenario: Scenario) -> tuple[float, int]:
     return duration, n_steps
 
 
+def check_sampled_law(scenario: Scenario) -> None:
+    """Refuse ``scenario``'s law, planned at its start, if its sampled form is unstable at
+    its control period (unless ``allow_unstable``): the check :func:`slew` makes, for
+    callers that run the law another way (campaigns, batches).
+
+    Only a law with a sampled-stability limit (``max_stable_step``) is planned.
+    """
+    controller = build_controller(
+        scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
+    )
+    if getattr(controller, "max_stable_step", None) is None:
+        return
+    target = Target(acceleration=scenario.target_acceleration)
+    angle, rate, _ = target.state(0.0)
+    start = Measurement(angle + scenario.initial_error, rate + scenario.initial_error_rate)
+    controller.plan(0.0, start, target)
+    check_sampled_stability(controller, scenario.control_dt, scenario.allow_unstable)
+
+
 def _chain_cost(scenario: Scenario, n_steps: int) -> RunCost:
     """The lower bound of :func:`spaceslew.sim.cost.chain_cost` for the MuJoCo plant."""
     craft = scenario.spacecraft

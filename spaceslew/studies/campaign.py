@@ -35,6 +35,7 @@ from spaceslew.sim.batch_modal import BatchModalPlant
 from spaceslew.sim.loop import control_steps, package_versions
 from spaceslew.sim.results import SlewResult, save_result
 from spaceslew.sim.scenario import DURATION_FACTOR, DURATION_MARGIN_S
+from spaceslew.sim.simulate import check_before_build, check_sampled_law
 from spaceslew.studies.campaign_spec import INITIAL_STATE, CampaignSpec
 
 __all__ = ["CAMPAIGN_FILE", "RUNS_FILE", "campaign_duration", "run_campaign", "run_chunk"]
@@ -188,6 +189,10 @@ def run_campaign(
 
     out = Path(out)
     duration = campaign_duration(spec)
+    for law in spec.laws:  # the single-run path's refusals, on the nominal run
+        nominal = spec.scenario(0, law, duration)
+        check_before_build(nominal)
+        check_sampled_law(nominal)
     n_steps = control_steps(duration, spec.control_dt)
     _claim(out, _identity(spec, duration))
     done = _done(out)
