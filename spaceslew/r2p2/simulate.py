@@ -27,7 +27,8 @@ from spaceslew.r2p2.plants import TwoBodyPlant, build_plant
 from spaceslew.r2p2.results import COMMAND_SERIES, EXTRA_SERIES, R2P2Result
 from spaceslew.r2p2.scenario import R2P2Scenario
 from spaceslew.models.segments import R2P2_DEFAULT_N_SEGMENTS
-from spaceslew.sim.cost import RunCost, chain_cost, check_cost, plant_cost, wall_limit_s
+from spaceslew.models.two_body import r2p2_beam
+from spaceslew.sim.cost import chain_cost, check_cost, plant_cost, wall_limit_s
 from spaceslew.sim.loop import (
     check_control_period,
     check_sampled_stability,
@@ -132,7 +133,11 @@ def run(scenario: R2P2Scenario, progress: bool | Callable[[float], None] = False
     n_steps = control_steps(duration, scenario.control_dt)
     wall_limit = wall_limit_s(scenario.force)
     if scenario.plant == "mujoco":
-        check_cost(_chain_cost(scenario, n_steps), wall_limit)  # before a costly build
+        params, n_segments = scenario.params, scenario.n_segments or R2P2_DEFAULT_N_SEGMENTS
+        cost = chain_cost(
+            n_steps, scenario.control_dt, params.n_appendages_b, n_segments, r2p2_beam(params)
+        )
+        check_cost(cost, wall_limit)  # before a costly build
     plant = build_plant(scenario)
     check_cost(plant_cost(plant, n_steps), wall_limit)
     on_progress, close = progress_reporter(progress, duration, f"r2p2 ({plant.name})")
@@ -144,20 +149,6 @@ def run(scenario: R2P2Scenario, progress: bool | Callable[[float], None] = False
         close()
     return R2P2Result(
         series, "qpos", coordinates, _metadata(scenario, plant, controller, duration)
-    )
-
-
-def _chain_cost(scenario: R2P2Scenario, n_steps: int) -> RunCost:
-    """The lower bound of :func:`spaceslew.sim.cost.chain_cost` for B's appendages."""
-    params = scenario.params
-    return chain_cost(
-        n_steps,
-        scenario.control_dt,
-        params.n_appendages_b,
-        scenario.n_segments or R2P2_DEFAULT_N_SEGMENTS,
-        params.appendage_length_b,
-        params.flexural_rigidity_b,
-        params.linear_density_b,
     )
 
 

@@ -96,16 +96,12 @@ def plant_cost(plant: Any, control_steps: int) -> RunCost:
 
 
 def chain_cost(
-    control_steps: int,
-    control_dt: float,
-    n_chains: int,
-    n_segments: int,
-    length: float,
-    flexural_rigidity: float,
-    linear_density: float,
+    control_steps: int, control_dt: float, n_chains: int, n_segments: int, beam: Any
 ) -> RunCost:
     """A lower bound of the cost of a MuJoCo model of ``n_chains`` appendages of
-    ``n_segments`` each (length m, EI N*m^2, density kg/m), before building it."""
+    ``n_segments`` each, before building it. ``beam``: one appendage
+    (:class:`spaceslew.models.mjcf.Beam`: length m, linear_density kg/m,
+    flexural_rigidity N*m^2)."""
     from spaceslew.models.timestep import (  # MuJoCo: not at import (the CLI's --help)
         DEFAULT_INTEGRATOR,
         chain_frequency_estimate,
@@ -113,7 +109,7 @@ def chain_cost(
     )
 
     omega = CHAIN_ESTIMATE_MARGIN * chain_frequency_estimate(
-        length, flexural_rigidity, linear_density, n_segments
+        beam.length, beam.flexural_rigidity, beam.linear_density, n_segments
     )
     substeps = substeps_for_period(omega, DEFAULT_INTEGRATOR, control_dt)
     nv = n_chains * n_segments + 2  # the hub's and the wheel's hinges besides the chains

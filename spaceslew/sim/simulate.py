@@ -23,7 +23,8 @@ from spaceslew.control.rigid import minimum_time
 from spaceslew.errors import SimulationError
 from spaceslew.reference.modal import ModalModel, build_modal_model
 from spaceslew.models.segments import DEFAULT_N_SEGMENTS
-from spaceslew.sim.cost import RunCost, chain_cost, check_cost, plant_cost, wall_limit_s
+from spaceslew.models.mjcf import spacecraft_beam
+from spaceslew.sim.cost import chain_cost, check_cost, plant_cost, wall_limit_s
 from spaceslew.sim.loop import (
     check_control_period,
     check_sampled_stability,
@@ -182,7 +183,10 @@ def check_before_build(scenario: Scenario) -> tuple[float, int]:
     check_control_period(scenario.control_dt, rigid_time(scenario))
     n_steps = control_steps(duration, scenario.control_dt)
     if scenario.plant == "mujoco":
-        check_cost(_chain_cost(scenario, n_steps), wall_limit_s(scenario.force))
+        craft, n_segments = scenario.spacecraft, scenario.n_segments or DEFAULT_N_SEGMENTS
+        beam = spacecraft_beam(craft)
+        cost = chain_cost(n_steps, scenario.control_dt, craft.n_appendages, n_segments, beam)
+        check_cost(cost, wall_limit_s(scenario.force))
     return duration, n_steps
 
 
@@ -203,20 +207,6 @@ def check_sampled_law(scenario: Scenario) -> None:
     start = Measurement(angle + scenario.initial_error, rate + scenario.initial_error_rate)
     controller.plan(0.0, start, target)
     check_sampled_stability(controller, scenario.control_dt, scenario.allow_unstable)
-
-
-def _chain_cost(scenario: Scenario, n_steps: int) -> RunCost:
-    """The lower bound of :func:`spaceslew.sim.cost.chain_cost` for the MuJoCo plant."""
-    craft = scenario.spacecraft
-    return chain_cost(
-        n_steps,
-        scenario.control_dt,
-        craft.n_appendages,
-        scenario.n_segments or DEFAULT_N_SEGMENTS,
-        craft.appendage_length,
-        craft.flexural_rigidity,
-        craft.linear_density,
-    )
 
 
 def _metadata(
