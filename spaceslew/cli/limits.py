@@ -23,6 +23,7 @@ from spaceslew.cli.common import (
     add_discretisation_options,
     add_json_option,
     add_parallel_options,
+    add_run_limit_options,
     add_spacecraft_option,
     add_tuned_option,
     finite_float,
@@ -58,6 +59,7 @@ def register(subparsers: Any) -> None:
         help="step of the sweep, in %% (default: %(default)s)",
     )
     add_discretisation_options(parser)
+    add_run_limit_options(parser, unstable=False)
     add_parallel_options(parser)
     add_json_option(parser, "the study")
     parser.add_argument(
@@ -82,6 +84,7 @@ def run_command(args: argparse.Namespace) -> int:
         spacecraft=spacecraft_from_args(args),
         n_segments=args.n_segments,
         control_dt=args.control_dt,
+        force=args.force,
     )
     with staged_output(args.out, [RESULT_FILE]) as staging:
         study = limits(

@@ -22,6 +22,7 @@ from spaceslew.cli.common import (
     add_discretisation_options,
     add_json_option,
     add_parallel_options,
+    add_run_limit_options,
     add_plant_option,
     add_spacecraft_option,
     add_tuned_option,
@@ -72,6 +73,7 @@ def register(subparsers: Any) -> None:
     )
     add_tuned_option(parser)
     add_discretisation_options(parser)
+    add_run_limit_options(parser, unstable=False)
     add_parallel_options(parser)
     add_json_option(parser, "the study")
     parser.add_argument(
@@ -108,6 +110,7 @@ def run_command(args: argparse.Namespace) -> int:
         plant=args.plant,
         n_segments=args.n_segments,
         control_dt=args.control_dt,
+        force=args.force,
     )
     with staged_output(args.out, [RESULT_FILE]) as staging:
         result = study(base, plants, entries, args.workers, progress=not args.quiet)

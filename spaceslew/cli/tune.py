@@ -21,6 +21,7 @@ from spaceslew.cli.common import (
     add_discretisation_options,
     add_json_option,
     add_parallel_options,
+    add_run_limit_options,
     add_spacecraft_option,
     finite_float,
     non_negative_int,
@@ -89,6 +90,7 @@ def register(subparsers: Any) -> None:
         help="plant the winner is confirmed on, none to skip (default: %(default)s)",
     )
     add_discretisation_options(parser)
+    add_run_limit_options(parser, unstable=False)
     add_parallel_options(parser)
     parser.add_argument(
         "--out",
@@ -112,6 +114,7 @@ def run_command(args: argparse.Namespace) -> int:
         plant=args.search_plant,
         n_segments=args.n_segments,
         control_dt=args.control_dt,
+        force=args.force,
     )
     out = Path(args.out)
     with staged_file(out) as temporary:  # probes --out before the search
