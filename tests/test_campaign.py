@@ -285,3 +285,21 @@ def test_a_law_unstable_at_the_control_period_is_refused_before_any_run(tmp_path
     out = tmp_path / "out"
     assert main(["campaign", str(spec), "--out", str(out)]) == 2
     assert "max_stable_step()" in capsys.readouterr().err and not out.exists()
+
+
+def test_a_second_campaign_into_the_same_directory_is_refused(tmp_path):
+    from spaceslew.io.run_dir import OutputBusyError, output_lock
+    from spaceslew.studies.campaign import run_campaign
+    from spaceslew.studies.campaign_spec import load_spec
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text(
+        '[campaign]\nsamples = 2\nseed = 1\nplant = "modal"\nlaw = "smooth"\n'
+        "angle_deg = 15.0\nduration = 0.5\n",
+        encoding="utf-8",
+    )
+    out = tmp_path / "out"
+    with output_lock(out):  # as another campaign would hold it
+        with pytest.raises(OutputBusyError, match="PID"):
+            run_campaign(load_spec(spec), out, progress=False)
+    assert run_campaign(load_spec(spec), out, progress=False)["ok_runs"] == 2

@@ -47,6 +47,7 @@ __all__ = [
     "OutputBusyError",
     "check_manifest",
     "lock_path",
+    "output_lock",
 
     "run_directory",
     "stray_temporaries",
@@ -95,8 +96,7 @@ def run_directory(out: str | Path, replaceable: Iterable[str] = ()) -> Iterator[
         ParameterError: ``out`` cannot be written, or holds files spaceslew did not write.
     """
     out = Path(out)
-    _make_parent(out)
-    with _locked(out):
+    with output_lock(out):
         _remove_strays(out)
         _check_replaceable(out, frozenset(replaceable) | {MANIFEST_FILE})
         staging = temporaries.register(_new_staging(out))
@@ -107,6 +107,17 @@ def run_directory(out: str | Path, replaceable: Iterable[str] = ()) -> Iterator[
         finally:
             shutil.rmtree(staging, ignore_errors=True)
             temporaries.forget(staging)
+
+
+@contextmanager
+def output_lock(out: str | Path) -> Iterator[None]:
+    """Hold ``out``'s lock (its parent created if needed) for the block: a second writer
+    gets :class:`OutputBusyError` naming this process. For outputs that are not swapped
+    in whole (a campaign finishes its directory chunk by chunk)."""
+    out = Path(out)
+    _make_parent(out)
+    with _locked(out):
+        yield
 
 
 def write_manifest(directory: Path) -> Path:

@@ -29,6 +29,7 @@ from spaceslew.control.batch import build_batch_controller
 from spaceslew.control.rigid import arc_times
 from spaceslew.errors import ParameterError
 from spaceslew.io.atomic import staged_file
+from spaceslew.io.run_dir import output_lock
 from spaceslew.reference.modal import build_modal_model
 from spaceslew.sim.batch_loop import METRIC_KEYS, run_batch
 from spaceslew.sim.batch_modal import BatchModalPlant
@@ -184,10 +185,21 @@ def run_campaign(
     spec: CampaignSpec, out: str | Path, scheduler: str | None = None,
     threads: int | None = None, keep: int = 0, progress: bool = True,
 ) -> dict[str, Any]:  # fmt: skip
-    """Run (or finish) ``spec`` into ``out``; return the campaign.json document."""
+    """Run (or finish) ``spec`` into ``out``; return the campaign.json document.
+
+    ``out`` is locked for the whole campaign (:func:`spaceslew.io.run_dir.output_lock`):
+    a second campaign into the same directory is refused, naming this one's PID.
+    """
+    with output_lock(out):
+        return _run_campaign(spec, Path(out), scheduler, threads, keep, progress)
+
+
+def _run_campaign(
+    spec: CampaignSpec, out: Path, scheduler: str | None, threads: int | None, keep: int,
+    progress: bool,
+) -> dict[str, Any]:  # fmt: skip
     from tqdm import tqdm
 
-    out = Path(out)
     duration = campaign_duration(spec)
     for law in spec.laws:  # the single-run path's refusals, on the nominal run
         nominal = spec.scenario(0, law, duration)
