@@ -9,7 +9,6 @@ defaults are the project's own; ``models/README.md`` documents where each comes 
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -18,6 +17,7 @@ from typing import Any, ClassVar, TypeVar
 import tomli_w
 
 from spaceslew.errors import ParameterError, require_int, require_positive
+from spaceslew.io.toml_file import read_toml
 
 P = TypeVar("P", bound="_TomlParams")
 
@@ -67,14 +67,7 @@ class _TomlParams:
     def from_toml(cls: type[P], path: str | Path) -> P:
         """Read the ``[TOML_TABLE]`` table of a TOML file."""
         path = Path(path)
-        try:
-            document = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ParameterError(f"parameter file {str(path)!r} does not exist") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ParameterError(f"cannot read parameter file {str(path)!r}: {exc}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"{str(path)!r} is not valid TOML: {exc}") from None
+        document = read_toml(path, "parameter")
         table = document.get(cls.TOML_TABLE)
         if not isinstance(table, dict):
             raise ParameterError(f"{str(path)!r} has no [{cls.TOML_TABLE}] table")

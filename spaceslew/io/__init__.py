@@ -7,6 +7,7 @@ from spaceslew._exports import lazy_exports
 _EXPORTS = {
     "staged_file": "spaceslew.io.atomic",
     "load_settings": "spaceslew.io.settings_file",
+    "read_toml": "spaceslew.io.toml_file",
     "settings_toml": "spaceslew.io.settings_file",
     "format_table": "spaceslew.io.table",
     "progress_bar": "spaceslew.io.progress",

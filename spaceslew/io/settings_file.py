@@ -10,13 +10,13 @@ Written by ``spaceslew tune``, read by ``spaceslew slew --settings FILE``::
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Any
 
 import tomli_w
 
 from spaceslew.errors import ParameterError
+from spaceslew.io.toml_file import read_toml
 
 TABLE = "settings"
 
@@ -24,12 +24,7 @@ TABLE = "settings"
 def load_settings(path: str | Path, law: str) -> dict[str, Any]:
     """The settings of ``law`` stored in ``path`` (its ``law`` key must match)."""
     path = Path(path)
-    try:
-        document = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ParameterError(f"settings file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise ParameterError(f"cannot read settings file {str(path)!r}: {exc}") from None
+    document = read_toml(path, "settings")
     table = document.get(TABLE)
     if not isinstance(table, dict):
         raise ParameterError(f"{str(path)!r} has no [{TABLE}] table")

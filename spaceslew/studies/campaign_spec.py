@@ -41,7 +41,6 @@ the actuator cannot follow), a non-positive sample count.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -50,6 +49,7 @@ import numpy as np
 
 from spaceslew.control.registry import law_entry
 from spaceslew.errors import ParameterError, require_finite, require_int, require_positive
+from spaceslew.io.toml_file import read_toml
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 from spaceslew.sim.scenario import Scenario
 
@@ -331,13 +331,4 @@ def spec_from_document(document: dict[str, Any]) -> CampaignSpec:
 
 def load_spec(path: str | Path) -> CampaignSpec:
     """Read and check a campaign TOML file (one-line :class:`ParameterError` if bad)."""
-    path = Path(path)
-    try:
-        document = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ParameterError(f"campaign file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"cannot read campaign file {str(path)!r}: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{str(path)!r} is not valid TOML: {exc}") from None
-    return spec_from_document(document)
+    return spec_from_document(read_toml(path, "campaign"))
