@@ -14,7 +14,7 @@ from types import MappingProxyType
 from typing import Any
 
 from spaceslew.control import smooth as _smooth
-from spaceslew.control.base import DEFAULT_CONTROL_DT
+from spaceslew.control.base import DEFAULT_CONTROL_DT, Measurement, Target
 from spaceslew.errors import ParameterError, require_finite, require_positive
 from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 
@@ -90,6 +90,15 @@ class Scenario:
     @property
     def design_params(self) -> SpacecraftParams:
         return self.spacecraft if self.design is None else self.design
+
+    def target(self) -> Target:
+        """The target: at 0 rad and rest at t = 0, accelerating at ``target_acceleration``."""
+        return Target(acceleration=self.target_acceleration)
+
+    def start(self) -> Measurement:
+        """The hub's measurement at t = 0: the target's state plus the initial error."""
+        angle, rate, _ = self.target().state(0.0)
+        return Measurement(angle + self.initial_error, rate + self.initial_error_rate)
 
     def with_(self, **changes: Any) -> Scenario:
         """A copy with some fields changed."""

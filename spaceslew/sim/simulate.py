@@ -21,9 +21,9 @@ from spaceslew.control.base import Controller, Measurement, ModalMeasurement, Ta
 from spaceslew.control.registry import build_controller
 from spaceslew.control.rigid import minimum_time
 from spaceslew.errors import SimulationError
-from spaceslew.reference.modal import ModalModel, build_modal_model
-from spaceslew.models.segments import DEFAULT_N_SEGMENTS
 from spaceslew.models.mjcf import spacecraft_beam
+from spaceslew.models.segments import DEFAULT_N_SEGMENTS
+from spaceslew.reference.modal import ModalModel, build_modal_model
 from spaceslew.sim.cost import chain_cost, check_cost, plant_cost, wall_limit_s
 from spaceslew.sim.loop import (
     check_control_period,
@@ -146,7 +146,7 @@ def run(scenario: Scenario, progress: bool | Callable[[float], None] = False) ->
             ``scenario.allow_unstable``).
     """
     duration, n_steps = check_before_build(scenario)
-    target = Target(acceleration=scenario.target_acceleration)
+    target = scenario.target()
     controller = build_controller(
         scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
     )
@@ -202,10 +202,7 @@ def check_sampled_law(scenario: Scenario) -> None:
     )
     if getattr(controller, "max_stable_step", None) is None:
         return
-    target = Target(acceleration=scenario.target_acceleration)
-    angle, rate, _ = target.state(0.0)
-    start = Measurement(angle + scenario.initial_error, rate + scenario.initial_error_rate)
-    controller.plan(0.0, start, target)
+    controller.plan(0.0, scenario.start(), scenario.target())
     check_sampled_stability(controller, scenario.control_dt, scenario.allow_unstable)
 
 

@@ -48,7 +48,6 @@ import numpy as np
 import scipy.optimize
 import scipy.stats.qmc
 
-from spaceslew.control.base import Measurement, Target
 from spaceslew.control.smooth import TANH_UNITS, SmoothSlew
 from spaceslew.errors import ParameterError, require_int, require_positive
 from spaceslew.sim.scenario import Scenario
@@ -149,10 +148,7 @@ def max_stable_step(scenario: Scenario, settings: Mapping[str, Any]) -> float:
     """s, :meth:`SmoothSlew.max_stable_step` of ``settings`` planned on the scenario."""
     design = scenario.design_params
     law = SmoothSlew(design.total_inertia, design.max_torque, **settings)
-    target = Target(acceleration=scenario.target_acceleration)
-    angle, rate, _ = target.state(0.0)
-    start = Measurement(angle + scenario.initial_error, rate + scenario.initial_error_rate)
-    law.plan(0.0, start, target)
+    law.plan(0.0, scenario.start(), scenario.target())
     return law.max_stable_step()
 
 
