@@ -44,11 +44,11 @@ def main() -> None:
         ratio = highest_frequency(model) / ((n / CRAFT.appendage_length) ** 2 * scale)
         data = mujoco.MjData(model)
         steps = 500
-        step_s = best_of(3, lambda: mujoco.mj_step(model, data, nstep=steps)) / steps
+        step_s = best_of(3, lambda m=model, d=data, k=steps: mujoco.mj_step(m, d, nstep=k)) / steps
         scenario = rest_to_rest(15.0, plant="mujoco", n_segments=n, duration=DURATION_S)
         plant = build_plant(scenario, Target())
         estimate = plant_cost(plant, round(DURATION_S / scenario.control_dt)).wall_s
-        wall = best_of(3, lambda: run(scenario))
+        wall = best_of(3, lambda s=scenario: run(s))
         print(
             f"{n:<4d} {model.nv:<4d} {ratio:8.4f} (constant {CHAIN_FREQUENCY_RATIO})"
             f"{step_s * 1e6:14.1f} ({mujoco_step_cost_s(model.nv) * 1e6:.1f})"

@@ -37,6 +37,7 @@ def _one_blas_thread():
 #: Laws planned for rest-to-rest slews only (they refuse an initial rate or a moving target).
 REST_TO_REST = frozenset({"time-optimal", "robust-time-optimal", "tracked-time-optimal"})
 
+
 def _runs(law: str, n: int) -> tuple[list, list, list]:
     """Per-run designs, settings and (e0, e_dot0, target acceleration)."""
     rng = np.random.default_rng(12)

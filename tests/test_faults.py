@@ -118,13 +118,19 @@ def test_the_physics_step_cap_counts_integrator_steps_not_control_steps():
     [
         (["slew", "--plant", "modal", "--tanh-unit", "deg"], ["max_stable_step()", "6.01e-05"]),
         (["slew", "--plant", "modal", "--control-dt", "10"], ["control_dt", "t_rigid"]),
-        (["r2p2", "--scenario", "synchronized", "--plant", "rigid", "--omega-n", "1e6"],
-         ["omega_n", "clamped-appendage frequency"]),
-        (["r2p2", "--scenario", "synchronized", "--plant", "rigid", "--offset", "2"],
-         ["offset", "travel"]),
+        (
+            ["r2p2", "--scenario", "synchronized", "--plant", "rigid", "--omega-n", "1e6"],
+            ["omega_n", "clamped-appendage frequency"],
+        ),
+        (
+            ["r2p2", "--scenario", "synchronized", "--plant", "rigid", "--offset", "2"],
+            ["offset", "travel"],
+        ),
         (["r2p2", "--scenario", "flexible-only", "--offset", "1e9"], ["offset", "1e+09"]),
-        (["r2p2", "--scenario", "synchronized", "--plant", "rigid", "--tanh-unit", "deg"],
-         ["max_stable_step()"]),
+        (
+            ["r2p2", "--scenario", "synchronized", "--plant", "rigid", "--tanh-unit", "deg"],
+            ["max_stable_step()"],
+        ),
     ],
 )
 def test_runs_that_would_be_nonsense_are_refused(capsys, argv, words):

@@ -74,7 +74,9 @@ def one_run(tmp_path, capsys, table: dict, argv: list[str]) -> None:
     assert math.isfinite(summary["final_error_deg"])
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(
     table=spacecraft,
     angle=st.floats(-720.0, 720.0),
@@ -90,7 +92,9 @@ def test_every_modal_slew_runs_or_is_refused_in_one_line(
     one_run(tmp_path, capsys, table, argv)
 
 
-@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(
     table=spacecraft,
     n_segments=st.one_of(st.integers(1, 4), st.integers(-1, 4)),

@@ -82,7 +82,9 @@ def _stop(signum: int, frame: Any) -> None:
     for child in multiprocessing.active_children():
         child.kill()
     remove_all()
-    what = "interrupted" if signum == signal.SIGINT else f"stopped by {signal.Signals(signum).name}"
+    what = (
+        "interrupted" if signum == signal.SIGINT else f"stopped by {signal.Signals(signum).name}"
+    )
     os.write(2, f"{_COMMAND[0]}: {what}\n".encode())
     os._exit(130 if signum == signal.SIGINT else 128 + signum)
 

@@ -180,9 +180,7 @@ LAWS: Mapping[str, Law] = {
     "smooth": Law(_smooth, SMOOTH_SETTINGS, batch="arrays"),
     "lqr-modal": Law(_lqr, LQR_SETTINGS, batch="looped"),
     "time-optimal": Law(_time_optimal(robust=False), frozenset({"n_modes"}), batch="looped"),
-    "robust-time-optimal": Law(
-        _time_optimal(robust=True), frozenset({"n_modes"}), batch="looped"
-    ),
+    "robust-time-optimal": Law(_time_optimal(robust=True), frozenset({"n_modes"}), batch="looped"),
     "tracked-time-optimal": Law(_tracked, TRACKED_SETTINGS, batch="looped"),
     **{kind: Law(_shaped_bang_bang(kind), shaper_keys(kind), "shared-design") for kind in KINDS},
     **{

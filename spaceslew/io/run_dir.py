@@ -48,7 +48,6 @@ __all__ = [
     "check_manifest",
     "lock_path",
     "output_lock",
-
     "run_directory",
     "stray_temporaries",
 ]
@@ -275,4 +274,3 @@ def _libc() -> ctypes.CDLL | None:
         return ctypes.CDLL(None, use_errno=True)
     except OSError:
         return None
-

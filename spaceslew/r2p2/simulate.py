@@ -23,11 +23,11 @@ import numpy as np
 from spaceslew.control.multibody import Actuators, TwoBodyMeasurement, TwoBodySlew, physical_limits
 from spaceslew.control.rigid import rest_to_rest_time
 from spaceslew.errors import SimulationError
+from spaceslew.models.segments import R2P2_DEFAULT_N_SEGMENTS
+from spaceslew.models.two_body import r2p2_beam
 from spaceslew.r2p2.plants import TwoBodyPlant, build_plant
 from spaceslew.r2p2.results import COMMAND_SERIES, EXTRA_SERIES, R2P2Result
 from spaceslew.r2p2.scenario import R2P2Scenario
-from spaceslew.models.segments import R2P2_DEFAULT_N_SEGMENTS
-from spaceslew.models.two_body import r2p2_beam
 from spaceslew.sim.cost import chain_cost, check_cost, plant_cost, wall_limit_s
 from spaceslew.sim.loop import (
     check_control_period,

@@ -34,7 +34,6 @@ from typing import Any
 
 import numpy as np
 
-from spaceslew.studies.defaults import LIMITS_MAX_ERROR_PCT, LIMITS_STEP_PCT
 from spaceslew.control.base import Measurement, Target
 from spaceslew.control.registry import build_controller
 from spaceslew.errors import ParameterError
@@ -42,6 +41,7 @@ from spaceslew.params import SpacecraftParams
 from spaceslew.sim.results import SETTLE_RULE, format_metric
 from spaceslew.sim.scenario import Scenario
 from spaceslew.studies.compare import SHAPER_MODES, Entry, default_entries
+from spaceslew.studies.defaults import LIMITS_MAX_ERROR_PCT, LIMITS_STEP_PCT
 from spaceslew.studies.parallel import run_parallel, simulate_metrics
 
 #: The row whose residual energy is the reference: the rigid bang-bang profile (open loop).
