@@ -1,0 +1,636 @@
+"""The hub-only state estimator: a discrete Kalman filter on the design modal model.
+
+==============  ======================================================================  ==========
+input           each control step: the held attitude and gyro values the law reads      rad, rad/s
+                (:mod:`spaceslew.sim.sensors`) and the torque it commanded over the
+                step before                                                             N*m
+output          the hub angle and rate now (``estimate``), the state mean and            rad, rad/s
+                covariance (:attr:`HubEstimator.mean`, :attr:`HubEstimator.covariance`)
+==============  ======================================================================  ==========
+
+Model. The shared modal description (rigid mode first; ``omega`` rad/s, ``gain`` the modal
+input/output gains ``b_k`` 1/(kg^0.5*m), ``zeta`` the flexible modes' damping ratios) and
+the state ``[theta_r, theta_r_dot, eta_1, eta_dot_1, ..., eta_n, eta_dot_n, beta]`` (rad,
+rad/s, kg^0.5*m, kg^0.5*m/s, rad/s: ``theta_r = b_0 eta_0``, hub angle ``theta = theta_r +
+sum b_k eta_k``, ``beta`` the gyro bias), plus inside the filter a clone of the hub angle
+at the gyro's previous sample (:mod:`spaceslew.control.modal_discrete`, exact
+discretisation).
+
+Measurements, as the sensors make them. Sample ``j`` of a channel is taken at ``t_j = j
+T_s`` and read from ``t_j + d T_s``:
+
+* attitude ``a_j = theta(t_j) + v_a``, ``R_a = sigma_a^2 + q^2 / 12`` (white noise and
+  the quantum ``q`` as uniform rounding noise);
+* gyro ``g_j = (theta(t_j) - theta(t_{j-1})) / T_s + beta + v_g``: the interval's mean
+  rate is a difference of hub angles, exact with the clone (``(theta - c) / T_s``); with
+  ideal sensors (bypassed: the law reads the instantaneous true rate) the gyro row is the
+  hub rate ``theta_r_dot + sum b_k eta_dot_k``.
+
+Delays: a short history, not lagged states. The filter proper runs ``L = d T_s / dt``
+control steps behind (its mean stepped every control step on the logged torques, its
+covariance only at a sample instant, by the multi-step transition ``Phi_g, Q_g`` of the
+steps since the last one), fuses each sample at the instant it was taken, and the
+correction ``delta`` it makes is carried to now as ``Phi_L delta`` (linear dynamics, the
+same known torques): the "now" mean is exactly the lagged posterior propagated with the
+commanded torques, at the cost of two ``m x m`` products a step and no state
+augmentation (lagged states would multiply the state by ``d T_s / dt`` for one product per
+sample). Channels with different delays are fused in instant order at the longest delay.
+
+Noise model (each term a 1-sigma; derivations below; ``T_s`` the gyro's sample period, the
+control period ``dt`` for ideal sensors):
+
+* Gyro white noise, per sample: ``sigma_w = N / sqrt(T_s)`` (ARW ``N``).
+* Bias instability ``B`` (flicker, two-sided PSD ``B^2 / (2 pi f)``): its variance in the
+  band ``1/(2 pi T_c) .. 1/(2 pi T_s)`` is ``int 2 B^2/(2 pi f) df = (B^2/pi) ln(T_c/T_s)``.
+  The part of the decade above ``1/(2 pi 10 T_s)``, ``(B^2/pi) ln 10``, decorrelates within
+  a few samples and is added to the gyro's white variance; the rest, ``sigma_bi^2 =
+  (B^2/pi) ln(T_c / (10 T_s))``, is the bias state's Gauss-Markov process of correlation
+  time ``T_c`` (density ``q_beta = 2 sigma_bi^2 / T_c``). The constant bias ``b`` is
+  unknown to the law: the bias prior has ``sigma_b^2 = b^2 + sigma_bi^2``.
+* Truncated modes (the design model's modes above ``n``, when given): a torque step
+  ``Delta u`` rings mode ``k`` on the hub with angle ``Delta u b_k^2 / omega_k^2 (1 - cos
+  omega_k t)`` and rate ``Delta u b_k^2 sin(omega_k t) / omega_k``. With ``|Delta u| <=
+  2 u0`` they add ``sigma_ta = sum 2 u0 b_k^2 / omega_k^2`` to the attitude and ``sigma_tg =
+  sum 2 u0 (b_k^2 / omega_k) |sinc(omega_k T_s / 2)|`` to the gyro (its interval mean
+  attenuates a sinusoid by ``sinc``; 1 for ideal sensors): bounds taken as 1-sigma.
+* Model error, a stated relative error ``epsilon`` (``model_error``) on the modal gains
+  ``b_k^2`` and frequencies: the rigid acceleration is off by at most ``epsilon b_0^2 u0``;
+  a mode's by ``epsilon |b_k| u0`` (gain) plus ``2 epsilon omega_k^2 |eta_k|`` (frequency)
+  with ``|eta_k| <= 2 |b_k| u0 / omega_k^2`` (a step's peak), in all ``5 epsilon |b_k| u0``.
+  An acceleration error ``a`` that the measurements correct every sample is modelled as
+  white noise of density ``a^2 T_s`` (its velocity error over one sample, ``a T_s``, has
+  the variance of the white noise's): ``q_r = (epsilon b_0^2 u0)^2 T_s``, ``q_k = (5
+  epsilon b_k u0)^2 T_s``.
+* Floors: ``1e-9`` rad and rad/s, far below any sensor, so that ideal sensors (no noise)
+  keep the filter well posed.
+
+Every array takes a leading run axis: the model arrays ``(n+1,)`` or ``(nsim, n+1)``, the
+channels one run's or ``nsim`` runs' (:func:`channels_of` of a sequence of sensors),
+``u0`` a float or ``(nsim,)``; the measurement floats (one run: floats out) or ``(nsim,)``
+arrays.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from spaceslew.control.base import REST_RATE_TOL, Measurement
+from spaceslew.control.modal_discrete import state_size, transition_tables
+from spaceslew.errors import ParameterError, SimulationError
+from spaceslew.params.hardware import SensorParams
+
+__all__ = [
+    "ATTITUDE_FLOOR",
+    "DEFAULT_MODEL_ERROR",
+    "DEFAULT_N_FLEXIBLE",
+    "RATE_FLOOR",
+    "REST_PRIOR_RATE_SIGMA",
+    "Channel",
+    "Channels",
+    "HubEstimator",
+    "channels_of",
+]
+
+#: Flexible modes the estimator carries by default.
+DEFAULT_N_FLEXIBLE = 3
+#: 1, the stated relative error of the design model's modal gains and frequencies.
+DEFAULT_MODEL_ERROR = 0.01
+#: rad and rad/s, the measurement-noise floors (module docstring).
+ATTITUDE_FLOOR = 1e-9
+RATE_FLOOR = 1e-9
+#: rad/s, the prior 1-sigma of the rate of a spacecraft taken at rest: uniform within
+#: the settling rule's rate tolerance, ``REST_RATE_TOL / sqrt(3)``.
+REST_PRIOR_RATE_SIGMA = REST_RATE_TOL / math.sqrt(3.0)
+#: Sample periods within which the fastest part of the bias instability decorrelates
+#: (module docstring): that part is white gyro noise.
+_FAST_BIAS_SPAN = 10.0
+_MULTIPLE_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Channel:
+    """One sensor channel as the filter models it, per run (``(B,)`` arrays, B = 1 or nsim).
+
+    Attributes:
+        period_steps: control periods per sample.
+        delay_steps: control periods from a sample's instant to its first use.
+        sigma: rad or rad/s, the sensor's own 1-sigma noise per sample.
+    """
+
+    period_steps: np.ndarray
+    delay_steps: np.ndarray
+    sigma: np.ndarray
+
+
+@dataclass(frozen=True)
+class Channels:
+    """What the filter knows of the sensors (:func:`channels_of`), per run (``(B,)``).
+
+    Attributes:
+        attitude, gyro: the two channels.
+        integrating: the gyro reports its interval's mean rate (a sensor model is flown),
+            else the instantaneous rate (ideal sensors, bypassed).
+        gyro_period: s, the gyro's sample period ``T_s``.
+        bias_sigma: rad/s, the bias prior's 1-sigma (constant bias and slow instability).
+        drift_sigma: rad/s, the slow bias instability's stationary 1-sigma.
+        bias_time: s, its correlation time (``inf`` without instability).
+        control_dt: s, the control period.
+    """
+
+    attitude: Channel
+    gyro: Channel
+    integrating: np.ndarray
+    gyro_period: np.ndarray
+    bias_sigma: np.ndarray
+    drift_sigma: np.ndarray
+    bias_time: np.ndarray
+    control_dt: float
+
+    @property
+    def rest_rate_sigma(self) -> np.ndarray:
+        """rad/s, (B,): the 1-sigma of one gyro sample of a spacecraft at rest (white
+        noise, fast instability and the unknown bias)."""
+        return np.sqrt(self.gyro.sigma**2 + self.bias_sigma**2)
+
+
+def _period_steps(period: float, control_dt: float) -> int:
+    if period == 0.0:
+        return 1
+    steps = round(period / control_dt)
+    if steps < 1 or abs(steps * control_dt - period) > _MULTIPLE_RTOL * period:
+        raise ParameterError(
+            f"sample_period = {period!r} s must be a whole multiple of the control period "
+            f"{control_dt!r} s"
+        )
+    return steps
+
+
+def _run_channels(sensors: SensorParams, control_dt: float) -> tuple[float, ...]:
+    """One run's (steps, delay steps, sigma_a, sigma_g, integrating, T_s, sigma_b,
+    sigma_bi, T_c) (module docstring)."""
+    steps = _period_steps(sensors.sample_period, control_dt)
+    period = steps * control_dt
+    b, t_c = sensors.gyro_bias_instability, sensors.gyro_bias_correlation_time
+    fast = slow = 0.0
+    if b:
+        if t_c <= _FAST_BIAS_SPAN * period:
+            raise ParameterError(
+                f"gyro_bias_correlation_time = {t_c!r} s must exceed {_FAST_BIAS_SPAN:g} "
+                f"sample periods ({_FAST_BIAS_SPAN * period!r} s) for the estimator"
+            )
+        fast = b * b * math.log(_FAST_BIAS_SPAN) / math.pi
+        slow = b * b * math.log(t_c / (_FAST_BIAS_SPAN * period)) / math.pi
+    sigma_a = math.sqrt(sensors.attitude_noise**2 + sensors.attitude_quantum**2 / 12.0)
+    sigma_g = math.sqrt(sensors.gyro_angle_random_walk**2 / period + fast)
+    return (
+        steps,
+        sensors.delay_samples * steps,
+        sigma_a,
+        sigma_g,
+        not sensors.is_ideal,
+        period,
+        math.sqrt(sensors.gyro_bias**2 + slow),
+        math.sqrt(slow),
+        t_c if b else math.inf,
+    )
+
+
+def channels_of(sensors: SensorParams | Sequence[SensorParams], control_dt: float) -> Channels:
+    """The channels of ``sensors`` (one run's, or one per run) at ``control_dt`` s: the one
+    place that reads :class:`~spaceslew.params.hardware.SensorParams` for the filter.
+
+    Raises:
+        ParameterError: a sample period not a whole multiple of ``control_dt``, or a
+            bias correlation time too short (module docstring).
+    """
+    runs = [sensors] if isinstance(sensors, SensorParams) else list(sensors)
+    if not runs or not all(isinstance(s, SensorParams) for s in runs):
+        raise ParameterError(
+            f"channels_of needs SensorParams (or a non-empty list), got {sensors!r}"
+        )
+    if not (math.isfinite(control_dt) and control_dt > 0.0):
+        raise ParameterError(f"control_dt must be > 0 s, got {control_dt!r}")
+    cols = [np.array(c) for c in zip(*(_run_channels(s, control_dt) for s in runs), strict=True)]
+    steps, delay = cols[0].astype(np.int64), cols[1].astype(np.int64)
+    return Channels(
+        attitude=Channel(steps, delay, cols[2]),
+        gyro=Channel(steps, delay, cols[3]),
+        integrating=cols[4].astype(bool),
+        gyro_period=cols[5],
+        bias_sigma=cols[6],
+        drift_sigma=cols[7],
+        bias_time=cols[8],
+        control_dt=float(control_dt),
+    )
+
+
+def _rows2(value: Any, width: int | None = None) -> np.ndarray:
+    """``value`` as a float array with a leading run axis (1 when shared): a number
+    repeated ``width`` times, a ``(k,)`` row, or ``(nsim, k)`` as given."""
+    array = np.asarray(value, dtype=float)
+    if array.ndim == 0 and width is not None:
+        array = np.full(width, float(array))
+    return array[None, :] if array.ndim == 1 else array
+
+
+class HubEstimator:
+    """The filter of the module docstring.
+
+    Args:
+        omega: rad/s, ``(n+1,)`` or ``(nsim, n+1)``, rigid mode first (0).
+        gain: 1/(kg^0.5*m), the modal gains ``b_k``, same shape (``gain[..., 0]**2 = 1/I``).
+        zeta: 1, the flexible modes' damping ratios in ``[0, 1)``, ``(n,)``, ``(nsim, n)``
+            or a number.
+        channels: the sensors (:func:`channels_of`).
+        max_torque: N*m, ``u0`` (float or ``(nsim,)``): scales the model-error and
+            truncated-mode terms.
+        truncated: ``(omega, gain)`` of the design model's modes above ``n`` (rad/s,
+            1/(kg^0.5*m); ``(r,)`` or ``(nsim, r)``), or None.
+        model_error: 1, the relative error ``epsilon`` of the model (module docstring).
+
+    Call :meth:`reset` at the start, then :meth:`update` at every control step (the
+    start's own step is a no-op); read :attr:`estimate`.
+    """
+
+    def __init__(
+        self,
+        omega: Any,
+        gain: Any,
+        zeta: Any,
+        channels: Channels,
+        max_torque: Any,
+        *,
+        truncated: tuple[Any, Any] | None = None,
+        model_error: float = DEFAULT_MODEL_ERROR,
+    ) -> None:
+        self.channels = channels
+        self.control_dt = channels.control_dt
+        self.max_torque = np.asarray(max_torque, dtype=float)
+        self.model_error = float(model_error)
+        if not (math.isfinite(self.model_error) and self.model_error >= 0.0):
+            raise ParameterError(f"model_error must be >= 0 (relative), got {model_error!r}")
+        if not np.all(np.isfinite(self.max_torque) & (self.max_torque > 0.0)):
+            raise ParameterError(f"max_torque must be > 0 N*m, got {max_torque!r}")
+        self._truncated = truncated
+        self._delay = np.maximum(channels.attitude.delay_steps, channels.gyro.delay_steps)
+        self._gap = int(
+            max(channels.attitude.period_steps.max(), channels.gyro.period_steps.max())
+        )
+        self._span = int(self._delay.max()) + self._gap
+        self._x: np.ndarray | None = None
+        self._build(omega, gain, zeta)
+
+    # ------------------------------------------------------------------ model
+    def _build(self, omega: Any, gain: Any, zeta: Any) -> None:
+        """The model's tables, measurement rows and noise (module docstring)."""
+        w, b = _rows2(omega), _rows2(gain)
+        if w.ndim != 2 or w.shape != b.shape or w.shape[1] < 1:
+            raise ParameterError(
+                f"omega and gain must be (n+1,) or (nsim, n+1) alike, got {w.shape}, {b.shape}"
+            )
+        if not (np.all(w[:, 0] == 0.0) and np.all(w[:, 1:] > 0.0) and np.all(np.isfinite(b))):
+            raise ParameterError(
+                f"omega must be 0 (rigid) then > 0 rad/s and gain finite, got {omega!r}, {gain!r}"
+            )
+        n = w.shape[1] - 1
+        z = _rows2(zeta, n)
+        if z.shape[-1] != n or np.any((z < 0.0) | (z >= 1.0)):
+            raise ParameterError(f"zeta must be {n} ratio(s) in [0, 1), got {zeta!r}")
+        self.n_flexible, self._m = n, state_size(n)
+        self._omega, self._gain, self._zeta = w, b, np.broadcast_to(z, (w.shape[0], n)) * 1.0
+        ch, h, m = self.channels, self.control_dt, self._m
+        batch = max(w.shape[0], z.shape[0], ch.gyro_period.shape[0], self.max_torque.size)
+        density = self._densities(batch)
+        bias_time = np.broadcast_to(ch.bias_time, (batch,))
+        full = (batch, n + 1)
+        self._phi, self._q = transition_tables(
+            np.broadcast_to(w, full), np.broadcast_to(self._zeta, (batch, n)), bias_time,
+            density, h, self._span,
+        )  # fmt: skip
+        from spaceslew.control.modal_discrete import torque_response
+
+        self._gamma = torque_response(
+            np.broadcast_to(w, full),
+            np.broadcast_to(b, full),
+            np.broadcast_to(self._zeta, (batch, n)),
+            h,
+        )
+        angle_row, rate_row = np.zeros((batch, m)), np.zeros((batch, m))
+        angle_row[:, 0], rate_row[:, 1] = 1.0, 1.0
+        angle_row[:, 2 : m - 2 : 2] = b[:, 1:]
+        rate_row[:, 3 : m - 2 : 2] = b[:, 1:]
+        self._angle_row, self._rate_row = angle_row, rate_row
+        gyro = (angle_row - np.eye(m)[m - 1]) / ch.gyro_period[:, None]
+        gyro = np.where(ch.integrating[:, None], gyro, rate_row) + np.eye(m)[m - 2]
+        self._gyro_row = np.broadcast_to(gyro, (batch, m)).copy()
+        trunc_a, trunc_g = self._truncated_sigmas()
+        self._r_attitude = np.broadcast_to(
+            ch.attitude.sigma**2 + trunc_a**2 + ATTITUDE_FLOOR**2, (batch,)
+        ).copy()
+        self._r_gyro = np.broadcast_to(
+            ch.gyro.sigma**2 + trunc_g**2 + RATE_FLOOR**2, (batch,)
+        ).copy()
+
+    def _densities(self, batch: int) -> np.ndarray:
+        """(batch, m): the white densities ``q_r, q_k, q_beta`` of the state's derivatives."""
+        ch, eps, u0 = self.channels, self.model_error, self.max_torque
+        b = np.broadcast_to(self._gain, (batch, self._gain.shape[1]))
+        ts = np.broadcast_to(ch.gyro_period, (batch,))
+        density = np.zeros((batch, self._m))
+        density[:, 1] = (eps * b[:, 0] ** 2 * u0) ** 2 * ts
+        density[:, 3 : self._m - 2 : 2] = (5.0 * eps * np.abs(b[:, 1:]) * u0[..., None]) ** 2 * ts[
+            :, None
+        ]
+        finite = np.isfinite(ch.bias_time)
+        tc = np.where(finite, ch.bias_time, 1.0)
+        density[:, self._m - 2] = np.where(finite, 2.0 * ch.drift_sigma**2 / tc, 0.0)
+        return density
+
+    def _truncated_sigmas(self) -> tuple[Any, Any]:
+        """(rad, rad/s): the truncated modes' 1-sigma on the attitude and the gyro."""
+        if self._truncated is None:
+            return 0.0, 0.0
+        w, b = (_rows2(v) for v in self._truncated)
+        u0, ts = self.max_torque[..., None], self.channels.gyro_period[:, None]
+        attenuation = np.where(
+            self.channels.integrating[:, None], np.abs(np.sinc(w * ts / (2 * np.pi))), 1.0
+        )
+        angle = np.sum(2.0 * u0 * b**2 / w**2, axis=-1)
+        rate = np.sum(2.0 * u0 * b**2 / w * attenuation, axis=-1)
+        return angle, rate
+
+    # ------------------------------------------------------------------ helpers
+    def _b(self, rows: Any, array: np.ndarray) -> Any:
+        """The model batch index of ``rows`` for ``array`` (leading axis 1: shared)."""
+        return rows if array.shape[0] > 1 else np.zeros_like(rows)
+
+    def _table(self, table: np.ndarray, periods: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """(r, m, m): ``table[periods[i]]`` of run ``rows[i]``."""
+        return table[periods, self._b(rows, table[0])]
+
+    def _propagated(self, p: np.ndarray, periods: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        phi = self._table(self._phi, periods, rows)
+        return phi @ p @ np.swapaxes(phi, 1, 2) + self._table(self._q, periods, rows)
+
+    def _out(self, value: np.ndarray) -> Any:
+        return float(value[0]) if self._scalar else value
+
+    def _require_reset(self) -> None:
+        if self._x is None:
+            raise SimulationError("HubEstimator used before reset()")
+
+    # ------------------------------------------------------------------ start
+    def reset(self, t0: float, measurement: Measurement, at_rest: bool) -> None:
+        """Start at ``t0`` s from the first samples ``measurement`` (taken ``d T_s`` earlier).
+
+        ``at_rest``: the spacecraft is taken at rest (rate prior 0, 1-sigma
+        :data:`REST_PRIOR_RATE_SIGMA`; the first gyro sample then informs the bias), else
+        the first gyro sample is its rate (the sensors' rigid coast before the start).
+        """
+        self._scalar = not any(
+            isinstance(v, np.ndarray) for v in (measurement.angle, measurement.rate)
+        )
+        angle, rate = (
+            np.atleast_1d(np.asarray(v, dtype=float))
+            for v in (measurement.angle, measurement.rate)
+        )
+        nsim = max(angle.size, rate.size, self._phi.shape[1], self._delay.size)
+        if not (np.all(np.isfinite(angle)) and np.all(np.isfinite(rate)) and math.isfinite(t0)):
+            raise ParameterError(
+                f"HubEstimator.reset needs a finite start, got t0 = {t0!r} s, {measurement!r}"
+            )
+        for name, size in (("measurement", angle.size), ("model", self._phi.shape[1])):
+            if size not in (1, nsim):
+                raise ParameterError(f"the {name} has {size} runs, the batch {nsim}")
+        self.nsim, self._t0, self._k = nsim, float(t0), 0
+        rows = np.arange(nsim)
+        self._delay = np.broadcast_to(self._delay, (nsim,)).copy()
+        angle, rate = np.broadcast_to(angle, (nsim,)), np.broadcast_to(rate, (nsim,))
+        self._x, self._p = self._prior(rows, angle, rate, at_rest)
+        self._last = -self._delay
+        self._ring = int(self._delay.max()) + 2
+        self._torques = np.zeros((nsim, self._ring))
+        self._samples = np.full((2, nsim, self._ring), np.nan)
+        self._clone_ok = np.ones(nsim, dtype=bool)
+        self._now = np.einsum("rij,rj->ri", self._table(self._phi, self._delay, rows), self._x)
+
+    def _prior(
+        self, rows: np.ndarray, angle: np.ndarray, rate: np.ndarray, at_rest: bool
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The state and covariance at the first samples' instant (hub angle ``angle``)."""
+        m, n = self._m, self.n_flexible
+        r_a, r_g = (
+            self._r_attitude[self._b(rows, self._r_attitude)],
+            self._r_gyro[self._b(rows, self._r_gyro)],
+        )
+        b = self._gain[self._b(rows, self._gain), 1:]
+        w = self._omega[self._b(rows, self._omega), 1:]
+        s_eta = np.sqrt(r_a)[:, None] / np.where(
+            b != 0.0, np.abs(b), 1.0
+        )  # vibration below the noise
+        s_rate = w * s_eta
+        bias = np.broadcast_to(self.channels.bias_sigma, rows.shape) ** 2 + RATE_FLOOR**2
+        x, p = np.zeros((rows.size, m)), np.zeros((rows.size, m, m))
+        i = 2 + 2 * np.arange(n)
+        p[:, i, i], p[:, i + 1, i + 1], p[:, m - 2, m - 2] = s_eta**2, s_rate**2, bias
+        x[:, 0] = angle  # theta_r = a - sum b eta - v_a
+        p[:, 0, 0] = r_a + np.sum(b**2 * s_eta**2, axis=1)
+        p[:, 0, i] = p[:, i, 0] = -b * s_eta**2
+        if at_rest:
+            p[:, 1, 1] = REST_PRIOR_RATE_SIGMA**2
+        else:  # theta_r_dot = g - sum b eta_dot - beta - v_g
+            x[:, 1] = rate
+            p[:, 1, 1] = r_g + np.sum(b**2 * s_rate**2, axis=1) + bias
+            p[:, 1, i + 1] = p[:, i + 1, 1] = -b * s_rate**2
+            p[:, 1, m - 2] = p[:, m - 2, 1] = -bias
+        self._x, self._p = x, p
+        if at_rest:
+            row = self._rate_row[self._b(rows, self._rate_row)] + np.eye(m)[m - 2]
+            self._update_rows(rows, row, rate, r_g)
+        self._clone(rows)
+        return self._x, self._p
+
+    # ------------------------------------------------------------------ steps
+    def update(self, t: Any, measurement: Measurement, torque: Any) -> None:
+        """Take control step ``t`` (s): ``torque`` (N*m) was commanded over the step
+        before, ``measurement`` is what the sensors show now. A second call at the same
+        step does nothing.
+
+        Raises:
+            SimulationError: before :meth:`reset`, or a step that skips control steps.
+        """
+        self._require_reset()
+        k = round((float(np.max(t)) - self._t0) / self.control_dt)
+        if k == self._k:
+            return
+        if k != self._k + 1:
+            raise SimulationError(f"HubEstimator at control step {self._k} was given step {k}")
+        rows = np.arange(self.nsim)
+        u = np.broadcast_to(np.asarray(torque, dtype=float), (self.nsim,))
+        self._torques[:, (k - 1) % self._ring] = u
+        one = np.ones(self.nsim, dtype=np.int64)
+        phi1, gamma = self._table(self._phi, one, rows), self._gamma[self._b(rows, self._gamma)]
+        self._now = np.einsum("rij,rj->ri", phi1, self._now) + gamma * u[:, None]
+        lag = k - self._delay
+        lagged_u = np.where(lag >= 1, self._torques[rows, (lag - 1) % self._ring], 0.0)
+        self._x = np.einsum("rij,rj->ri", phi1, self._x) + gamma * lagged_u[:, None]
+        self._k = k
+        self._store(k, measurement)
+        self._fuse(lag)
+
+    def _store(self, k: int, measurement: Measurement) -> None:
+        """Keep the samples that arrive at step ``k``, by the step of their instant."""
+        ch = self.channels
+        for c, (channel, value) in enumerate(
+            ((ch.attitude, measurement.angle), (ch.gyro, measurement.rate))
+        ):
+            instant = k - np.broadcast_to(channel.delay_steps, (self.nsim,))
+            fresh = np.flatnonzero(
+                instant % np.broadcast_to(channel.period_steps, (self.nsim,)) == 0
+            )
+            values = np.broadcast_to(np.asarray(value, dtype=float), (self.nsim,))
+            self._samples[c, fresh, instant[fresh] % self._ring] = values[fresh]
+
+    def _fuse(self, lag: np.ndarray) -> None:
+        """Fuse the samples taken at each run's lagged step ``lag``; carry the correction to now."""
+        slot = lag % self._ring
+        everyone = np.arange(self.nsim)
+        values = self._samples[:, everyone, slot]
+        due = np.isfinite(values)
+        rows = np.flatnonzero(due[0] | due[1])
+        if rows.size == 0:
+            return
+        self._p[rows] = self._propagated(self._p[rows], lag[rows] - self._last[rows], rows)
+        prior = self._x[rows].copy()
+        att = rows[due[0, rows]]
+        self._update_rows(
+            att,
+            self._angle_row[self._b(att, self._angle_row)],
+            values[0, att],
+            self._r_attitude[self._b(att, self._r_attitude)],
+        )
+        gyro = rows[due[1, rows]]
+        fused = gyro[self._clone_ok[gyro]]
+        self._update_rows(
+            fused,
+            self._gyro_row[self._b(fused, self._gyro_row)],
+            values[1, fused],
+            self._r_gyro[self._b(fused, self._r_gyro)],
+        )
+        self._clone(gyro)
+        self._clone_ok[gyro] = True
+        self._samples[:, rows, slot[rows]] = np.nan
+        self._last[rows] = lag[rows]
+        phi = self._table(self._phi, self._delay[rows], rows)
+        self._now[rows] += np.einsum("rij,rj->ri", phi, self._x[rows] - prior)
+
+    def _update_rows(self, rows: np.ndarray, h: np.ndarray, y: np.ndarray, r: np.ndarray) -> None:
+        """The scalar Kalman update ``y = h x + v`` (variance ``r``) of ``rows`` (Joseph form)."""
+        if rows.size == 0:
+            return
+        p, x = self._p[rows], self._x[rows]
+        ph = np.einsum("rij,rj->ri", p, h)
+        gain = ph / (np.einsum("ri,ri->r", h, ph) + r)[:, None]
+        x = x + gain * (y - np.einsum("ri,ri->r", h, x))[:, None]
+        keep = np.eye(self._m) - gain[:, :, None] * h[:, None, :]
+        p = (
+            keep @ p @ np.swapaxes(keep, 1, 2)
+            + r[:, None, None] * gain[:, :, None] * gain[:, None, :]
+        )
+        self._x[rows], self._p[rows] = x, p
+
+    def _clone(self, rows: np.ndarray) -> None:
+        """Set the clone of ``rows`` to their hub angle now (mean and covariance)."""
+        if rows.size == 0:
+            return
+        h, p, m = self._angle_row[self._b(rows, self._angle_row)], self._p[rows], self._m
+        hp = np.einsum("ri,rij->rj", h, p)
+        hp[:, m - 1] = np.einsum("rj,rj->r", hp, h)
+        p[:, m - 1, :], p[:, :, m - 1] = hp, hp
+        self._p[rows] = p
+        self._x[rows, m - 1] = np.einsum("ri,ri->r", h, self._x[rows])
+
+    # ------------------------------------------------------------------ outputs
+    @property
+    def estimate(self) -> tuple[Any, Any]:
+        """(rad, rad/s): the hub's angle and rate now (floats for one run)."""
+        self._require_reset()
+        rows = np.arange(self.nsim)
+        angle = np.einsum("ri,ri->r", self._angle_row[self._b(rows, self._angle_row)], self._now)
+        rate = np.einsum("ri,ri->r", self._rate_row[self._b(rows, self._rate_row)], self._now)
+        return self._out(angle), self._out(rate)
+
+    @property
+    def mean(self) -> np.ndarray:
+        """The state now (module docstring order, ``m = 3 + 2 n``): ``(m,)`` or ``(nsim, m)``."""
+        self._require_reset()
+        x = self._now[:, : self._m - 1].copy()
+        return x[0] if self._scalar else x
+
+    def _covariance_now(self) -> np.ndarray:
+        rows = np.arange(self.nsim)
+        periods = self._delay + (self._k - self._delay - self._last)
+        return self._propagated(self._p, periods, rows)
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """The state's covariance now: ``(m, m)`` or ``(nsim, m, m)``."""
+        self._require_reset()
+        p = self._covariance_now()[:, : self._m - 1, : self._m - 1]
+        return p[0] if self._scalar else p
+
+    @property
+    def hub_covariance(self) -> np.ndarray:
+        """The covariance of the (angle rad, rate rad/s) estimate now: ``(2, 2)`` or
+        ``(nsim, 2, 2)``."""
+        self._require_reset()
+        rows = np.arange(self.nsim)
+        h = np.stack(
+            [
+                self._angle_row[self._b(rows, self._angle_row)],
+                self._rate_row[self._b(rows, self._rate_row)],
+            ],
+            axis=1,
+        )
+        p = h @ self._covariance_now() @ np.swapaxes(h, 1, 2)
+        return p[0] if self._scalar else p
+
+    # ------------------------------------------------------------------ model switch
+    def reinitialise(self, omega: Any, gain: Any, zeta: Any, mean: Any, covariance: Any) -> None:
+        """Go on with another model (the shared arrays, any ``n``) from the state ``mean``
+        ``(m,)``/``(nsim, m)`` and ``covariance`` now (that model's order and units).
+
+        The filter's lagged state is the given one propagated back over the delay on the
+        new model with the logged torques (its covariance without that span's process
+        noise: the covariance now comes back slightly larger); the gyro's next sample only
+        re-seeds its clone (its interval straddles the switch).
+        """
+        self._require_reset()
+        self._build(omega, gain, zeta)
+        m, rows = self._m, np.arange(self.nsim)
+        x = np.broadcast_to(np.asarray(mean, dtype=float), (self.nsim, m - 1))
+        p = np.broadcast_to(np.asarray(covariance, dtype=float), (self.nsim, m - 1, m - 1))
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(p))):
+            raise ParameterError("HubEstimator.reinitialise needs a finite mean and covariance")
+        now, p_now = np.zeros((self.nsim, m)), np.zeros((self.nsim, m, m))
+        now[:, :-1], p_now[:, :-1, :-1] = x, p
+        lag = self._k - self._delay
+        forced = np.zeros((self.nsim, m))
+        one = np.ones(self.nsim, dtype=np.int64)
+        phi1, gamma = self._table(self._phi, one, rows), self._gamma[self._b(rows, self._gamma)]
+        for j in range(self._k - int(self._delay.max()), self._k):
+            u = self._torques[:, j % self._ring] if j >= 0 else np.zeros(self.nsim)
+            stepped = np.einsum("rij,rj->ri", phi1, forced) + gamma * u[:, None]
+            forced = np.where((j >= lag)[:, None], stepped, forced)
+        phi = self._table(self._phi, self._delay, rows)
+        self._x = np.linalg.solve(phi, (now - forced)[..., None])[..., 0]
+        back = np.linalg.inv(phi)
+        self._p = back @ p_now @ np.swapaxes(back, 1, 2)
+        self._p[:, m - 1, m - 1] = 1.0  # the clone is re-seeded before it is used
+        self._last, self._now = lag.copy(), now
+        self._clone_ok[:] = False
