@@ -53,6 +53,9 @@ def test_run_is_bit_identical_to_before_the_move(name: str) -> None:
     # the truth.
     for measured, truth in (("measured_angle", "hub_angle"), ("measured_rate", "hub_rate")):
         assert digests.pop(measured) == digests[truth]
+    # A law without an estimator records what it read as its estimate.
+    for estimated, truth in (("estimated_angle", "hub_angle"), ("estimated_rate", "hub_rate")):
+        assert digests.pop(estimated) == digests[truth]
     assert np.array_equal(arrays["torque_command"], arrays["torque"])
     digests.pop("torque_command"), digests.pop("wheel_speed")
     assert digests == golden["arrays"]

@@ -33,6 +33,11 @@ DEFAULT_CONTROL_DT = 1e-3
 #: settling rule's rate tolerance (0.05 deg/s, ``spaceslew.sim.results``), so that a gyro's
 #: noise on a spacecraft at rest does not refuse the slew.
 REST_RATE_TOL = math.radians(0.05)
+#: The probability that a spacecraft at rest is refused for its gyro's noise.
+REST_FALSE_ALARM = 1e-6
+#: The two-sided normal quantile of :data:`REST_FALSE_ALARM`
+#: (``scipy.stats.norm.isf(REST_FALSE_ALARM / 2)``).
+REST_FALSE_ALARM_SIGMAS = 4.891638475698591
 
 
 @dataclass(frozen=True)
@@ -174,6 +179,8 @@ class ErrorFeedback:
 
     name: str = "error-feedback"
     needs_modal_state: bool = False  # hub-only sensing (Controller protocol)
+    #: The law plans a rest-to-rest slew (its estimator starts from rest).
+    rest_to_rest: bool = False
 
     def __init__(self, inertia: float, max_torque: float) -> None:
         self.inertia = checked_positive("inertia", inertia)
@@ -182,6 +189,19 @@ class ErrorFeedback:
         self._t0 = 0.0
         self.target_torque = 0.0
         self._inputs_xp = ops_of()  # the namespace of the planned inputs, set by plan
+        #: The hub estimator the law plans from (None: it reads the sensors raw);
+        #: :meth:`attach_estimator`.
+        self.estimator: Any = None
+        self.rest_rate_sigma = 0.0  # rad/s, a gyro sample's 1-sigma at rest (rest_rate)
+        self._last_torque: Any = 0.0
+
+    def attach_estimator(self, estimator: Any) -> None:
+        """Plan from ``estimator`` (a :class:`~spaceslew.control.estimator.HubEstimator`):
+        it is reset at :meth:`plan` (at rest for a rest-to-rest law), the start's error is
+        its estimate, and it is updated at every call with the torque of the step before
+        (what the loop records as ``estimated_angle`` and ``estimated_rate``)."""
+        self.estimator = estimator
+        self.rest_rate_sigma = float(np.max(estimator.channels.rest_rate_sigma))
 
     def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
         """Check the start and the target, then plan from the initial error (e0, e_dot0).
@@ -195,7 +215,12 @@ class ErrorFeedback:
         self._target = target
         values = (measurement.angle, measurement.rate, target.angle, target.rate, t0)
         self._inputs_xp = ops_of(*values, target.acceleration, self.inertia)
-        self._plan(*self.error(self._t0, measurement))
+        e0, e_dot0 = self.error(self._t0, measurement)
+        if self.estimator is not None:
+            self.estimator.reset(self._t0, measurement, at_rest=self.rest_to_rest)
+            self._last_torque = 0.0
+            e0 = self.error(self._t0, Measurement(*self.estimator.estimate))[0]
+        self._plan(e0, e_dot0)
 
     def error(self, t: float, measurement: Measurement) -> tuple[float, float]:
         """(e rad, e_dot rad/s) at time ``t`` s, eqs (23)-(24)."""
@@ -212,7 +237,11 @@ class ErrorFeedback:
 
     def __call__(self, t: float, measurement: Measurement) -> float:
         e, e_dot = self.error(t, measurement)
-        return self._torque(t - self._t0, e, e_dot)
+        if self.estimator is None:
+            return self._torque(t - self._t0, e, e_dot)
+        self.estimator.update(t, measurement, self._last_torque)
+        self._last_torque = self._torque(t - self._t0, e, e_dot)
+        return self._last_torque
 
     def settings(self) -> dict[str, float | str | bool]:
         return {"law": self.name, "inertia": self.inertia, "max_torque": self.max_torque}
@@ -224,18 +253,24 @@ class ErrorFeedback:
         raise NotImplementedError
 
 
-def rest_rate(name: str, e_dot0: float) -> float:
-    """The initial error rate a rest-to-rest law ``name`` plans with: 0 (rest) when the
-    measured ``e_dot0`` (rad/s) is within :data:`REST_RATE_TOL`, else NotAtRestError.
+def rest_rate(name: str, e_dot0: float, rate_sigma: float = 0.0) -> float:
+    """The initial error rate a rest-to-rest law ``name`` plans with: 0 (rest), or
+    NotAtRestError when the measured ``e_dot0`` (rad/s) is inconsistent with a start at
+    rest within :data:`REST_RATE_TOL`.
 
-    The true start of a run is checked exactly before the run
-    (:func:`spaceslew.sim.simulate.check_rest_start`); this tolerance is for what the
-    sensors show of a spacecraft at rest (a gyro's noise)."""
-    if abs(e_dot0) > REST_RATE_TOL:
+    The spacecraft is taken at rest (the prior); a gyro sample of 1-sigma ``rate_sigma``
+    (rad/s: its white noise and unknown bias, :attr:`spaceslew.control.estimator.Channels.
+    rest_rate_sigma`; 0 for ideal sensors) refutes that only beyond ``REST_RATE_TOL +
+    REST_FALSE_ALARM_SIGMAS rate_sigma``: a spacecraft whose rate is within the tolerance
+    is refused with probability at most :data:`REST_FALSE_ALARM`. The true start of a run
+    is checked exactly before the run (:func:`spaceslew.sim.simulate.check_rest_start`)."""
+    bound = REST_RATE_TOL + REST_FALSE_ALARM_SIGMAS * rate_sigma
+    if abs(e_dot0) > bound:
         raise NotAtRestError(
             f"{name} is a rest-to-rest law: the measured initial error rate must be 0 rad/s "
-            f"(within {REST_RATE_TOL:.3g} rad/s, the settling tolerance), got {e_dot0!r} rad/s "
-            "(a noisy gyro at rest: filter the rate, or fly a law that is not rest-to-rest)"
+            f"(within {bound:.3g} rad/s: the settling tolerance {REST_RATE_TOL:.3g} rad/s "
+            f"plus {REST_FALSE_ALARM_SIGMAS:.2f} x the gyro's {rate_sigma:.3g} rad/s "
+            f"1-sigma), got {e_dot0!r} rad/s (fly a law that is not rest-to-rest)"
         )
     return 0.0
 

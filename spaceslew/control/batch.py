@@ -27,11 +27,19 @@ from spaceslew.control.base import (
     ModalMeasurement,
     Target,
 )
-from spaceslew.control.registry import build_controller, law_entry, shaper_keys
+from spaceslew.control.registry import IDEAL_SENSORS, build_controller, law_entry, shaper_keys
 from spaceslew.errors import NotAtRestError, ParameterError
-from spaceslew.params import SpacecraftParams
+from spaceslew.params import SensorParams, SpacecraftParams
+from spaceslew.params.hardware import per_run
 
-__all__ = ["BatchDesign", "LoopedBatch", "build_batch_controller", "merged_settings", "run_of"]
+__all__ = [
+    "BatchDesign",
+    "LoopedBatch",
+    "build_batch_controller",
+    "estimated_hub",
+    "merged_settings",
+    "run_of",
+]
 
 
 @dataclass(frozen=True)
@@ -96,9 +104,11 @@ def build_batch_controller(
     designs: Sequence[SpacecraftParams],
     settings: Sequence[Mapping[str, Any]],
     control_dt: float,
+    sensors: SensorParams | Sequence[SensorParams] = IDEAL_SENSORS,
 ) -> Any:
     """The controller ``law`` for a batch of ``len(designs)`` runs, run ``i`` designed on
-    ``designs[i]`` with ``settings[i]``, sampled every ``control_dt`` s.
+    ``designs[i]`` with ``settings[i]``, sampled every ``control_dt`` s, reading
+    ``sensors`` (every run's, or one per run; default ideal).
 
     Raises:
         ParameterError: unknown law, a setting it does not take, mismatched lengths.
@@ -111,15 +121,17 @@ def build_batch_controller(
     for run in settings:
         law_entry(law, run)
     merged = merged_settings(settings)
+    flown = per_run(sensors, len(designs))
     if not _natively_batched(law, designs, merged):
-        runs = zip(designs, settings, strict=True)
-        return LoopedBatch([build_controller(law, d, s, control_dt) for d, s in runs])
+        runs = zip(designs, settings, flown, strict=True)
+        return LoopedBatch([build_controller(law, d, s, control_dt, f) for d, s, f in runs])
     design: Any = designs[0]
     if any(d != designs[0] for d in designs):
         design = BatchDesign(
             np.array([d.total_inertia for d in designs]), np.array([d.max_torque for d in designs])
         )
-    return law_entry(law).builder(design, merged, control_dt)
+    shared = flown[0] if all(f == flown[0] for f in flown) else flown
+    return law_entry(law).builder(design, merged, control_dt, shared)
 
 
 def _item(value: Any, i: int) -> Any:
@@ -181,3 +193,18 @@ class LoopedBatch:
 
     def settings(self) -> dict[str, float | str | bool]:
         return self.controllers[0].settings()
+
+
+def estimated_hub(controller: Any, measurement: Measurement) -> tuple[Any, Any]:
+    """(rad, rad/s): the hub state ``controller`` holds after its call on ``measurement``:
+    its estimator's estimate, or ``measurement``'s for a law without one (or not started);
+    of a :class:`LoopedBatch`, each run's, as ``(nsim,)`` arrays."""
+    if isinstance(controller, LoopedBatch):
+        runs = [
+            estimated_hub(c, run_of(measurement, i)) for i, c in enumerate(controller.controllers)
+        ]
+        return np.array([a for a, _ in runs]), np.array([r for _, r in runs])
+    estimator = getattr(controller, "estimator", None)
+    if estimator is None or not estimator.started:
+        return measurement.angle, measurement.rate
+    return estimator.estimate  # type: ignore[no-any-return]

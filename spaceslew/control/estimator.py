@@ -80,9 +80,11 @@ from typing import Any
 import numpy as np
 
 from spaceslew.control.base import REST_RATE_TOL, Measurement
-from spaceslew.control.modal_discrete import state_size, transition_tables
+from spaceslew.control.estimator_model import filter_model
 from spaceslew.errors import ParameterError, SimulationError
+from spaceslew.params import SpacecraftParams
 from spaceslew.params.hardware import SensorParams
+from spaceslew.reference.modal import DEFAULT_N_MODES, build_modal_model
 
 __all__ = [
     "ATTITUDE_FLOOR",
@@ -94,6 +96,7 @@ __all__ = [
     "Channels",
     "HubEstimator",
     "channels_of",
+    "design_estimator",
 ]
 
 #: Flexible modes the estimator carries by default.
@@ -229,15 +232,6 @@ def channels_of(sensors: SensorParams | Sequence[SensorParams], control_dt: floa
     )
 
 
-def _rows2(value: Any, width: int | None = None) -> np.ndarray:
-    """``value`` as a float array with a leading run axis (1 when shared): a number
-    repeated ``width`` times, a ``(k,)`` row, or ``(nsim, k)`` as given."""
-    array = np.asarray(value, dtype=float)
-    if array.ndim == 0 and width is not None:
-        array = np.full(width, float(array))
-    return array[None, :] if array.ndim == 1 else array
-
-
 class HubEstimator:
     """The filter of the module docstring.
 
@@ -288,81 +282,17 @@ class HubEstimator:
     # ------------------------------------------------------------------ model
     def _build(self, omega: Any, gain: Any, zeta: Any) -> None:
         """The model's tables, measurement rows and noise (module docstring)."""
-        w, b = _rows2(omega), _rows2(gain)
-        if w.ndim != 2 or w.shape != b.shape or w.shape[1] < 1:
-            raise ParameterError(
-                f"omega and gain must be (n+1,) or (nsim, n+1) alike, got {w.shape}, {b.shape}"
-            )
-        if not (np.all(w[:, 0] == 0.0) and np.all(w[:, 1:] > 0.0) and np.all(np.isfinite(b))):
-            raise ParameterError(
-                f"omega must be 0 (rigid) then > 0 rad/s and gain finite, got {omega!r}, {gain!r}"
-            )
-        n = w.shape[1] - 1
-        z = _rows2(zeta, n)
-        if z.shape[-1] != n or np.any((z < 0.0) | (z >= 1.0)):
-            raise ParameterError(f"zeta must be {n} ratio(s) in [0, 1), got {zeta!r}")
-        self.n_flexible, self._m = n, state_size(n)
-        self._omega, self._gain, self._zeta = w, b, np.broadcast_to(z, (w.shape[0], n)) * 1.0
-        ch, h, m = self.channels, self.control_dt, self._m
-        batch = max(w.shape[0], z.shape[0], ch.gyro_period.shape[0], self.max_torque.size)
-        density = self._densities(batch)
-        bias_time = np.broadcast_to(ch.bias_time, (batch,))
-        full = (batch, n + 1)
-        self._phi, self._q = transition_tables(
-            np.broadcast_to(w, full), np.broadcast_to(self._zeta, (batch, n)), bias_time,
-            density, h, self._span,
+        model = filter_model(
+            omega, gain, zeta, self.channels, self.max_torque, self._span, self._truncated,
+            self.model_error, (ATTITUDE_FLOOR, RATE_FLOOR),
         )  # fmt: skip
-        from spaceslew.control.modal_discrete import torque_response
-
-        self._gamma = torque_response(
-            np.broadcast_to(w, full),
-            np.broadcast_to(b, full),
-            np.broadcast_to(self._zeta, (batch, n)),
-            h,
-        )
-        angle_row, rate_row = np.zeros((batch, m)), np.zeros((batch, m))
-        angle_row[:, 0], rate_row[:, 1] = 1.0, 1.0
-        angle_row[:, 2 : m - 2 : 2] = b[:, 1:]
-        rate_row[:, 3 : m - 2 : 2] = b[:, 1:]
-        self._angle_row, self._rate_row = angle_row, rate_row
-        gyro = (angle_row - np.eye(m)[m - 1]) / ch.gyro_period[:, None]
-        gyro = np.where(ch.integrating[:, None], gyro, rate_row) + np.eye(m)[m - 2]
-        self._gyro_row = np.broadcast_to(gyro, (batch, m)).copy()
-        trunc_a, trunc_g = self._truncated_sigmas()
-        self._r_attitude = np.broadcast_to(
-            ch.attitude.sigma**2 + trunc_a**2 + ATTITUDE_FLOOR**2, (batch,)
-        ).copy()
-        self._r_gyro = np.broadcast_to(
-            ch.gyro.sigma**2 + trunc_g**2 + RATE_FLOOR**2, (batch,)
-        ).copy()
-
-    def _densities(self, batch: int) -> np.ndarray:
-        """(batch, m): the white densities ``q_r, q_k, q_beta`` of the state's derivatives."""
-        ch, eps, u0 = self.channels, self.model_error, self.max_torque
-        b = np.broadcast_to(self._gain, (batch, self._gain.shape[1]))
-        ts = np.broadcast_to(ch.gyro_period, (batch,))
-        density = np.zeros((batch, self._m))
-        density[:, 1] = (eps * b[:, 0] ** 2 * u0) ** 2 * ts
-        density[:, 3 : self._m - 2 : 2] = (5.0 * eps * np.abs(b[:, 1:]) * u0[..., None]) ** 2 * ts[
-            :, None
-        ]
-        finite = np.isfinite(ch.bias_time)
-        tc = np.where(finite, ch.bias_time, 1.0)
-        density[:, self._m - 2] = np.where(finite, 2.0 * ch.drift_sigma**2 / tc, 0.0)
-        return density
-
-    def _truncated_sigmas(self) -> tuple[Any, Any]:
-        """(rad, rad/s): the truncated modes' 1-sigma on the attitude and the gyro."""
-        if self._truncated is None:
-            return 0.0, 0.0
-        w, b = (_rows2(v) for v in self._truncated)
-        u0, ts = self.max_torque[..., None], self.channels.gyro_period[:, None]
-        attenuation = np.where(
-            self.channels.integrating[:, None], np.abs(np.sinc(w * ts / (2 * np.pi))), 1.0
-        )
-        angle = np.sum(2.0 * u0 * b**2 / w**2, axis=-1)
-        rate = np.sum(2.0 * u0 * b**2 / w * attenuation, axis=-1)
-        return angle, rate
+        self.model, self.n_flexible, self._m = model, model.n_flexible, model.m
+        self._phi, self._gamma = model.phi, model.gamma
+        self._angle_row, self._rate_row, self._gyro_row = (
+            model.angle_row, model.rate_row, model.gyro_row,
+        )  # fmt: skip
+        self._r_attitude, self._r_gyro = model.r_attitude, model.r_gyro
+        self._omega, self._gain = model.omega, model.gain
 
     # ------------------------------------------------------------------ helpers
     def _b(self, rows: Any, array: np.ndarray) -> Any:
@@ -373,9 +303,23 @@ class HubEstimator:
         """(r, m, m): ``table[periods[i]]`` of run ``rows[i]``."""
         return table[periods, self._b(rows, table[0])]
 
-    def _propagated(self, p: np.ndarray, periods: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    def _propagated(
+        self, p: np.ndarray, start: np.ndarray, stop: np.ndarray, rows: np.ndarray
+    ) -> np.ndarray:
+        """``p`` of ``rows`` at their steps ``start`` carried to ``stop``: ``Phi p Phi^T``
+        plus the process noise's parts weighted by the mean squared commanded torque of
+        those steps and each mode's squared deflection (estimate and variance)."""
+        periods = stop - start
+        steps = start[:, None] + np.arange(self._span)[None, :]
+        logged = (steps < stop[:, None]) & (steps >= 0) & (steps < self._k)
+        torques = np.where(logged, self._torques[rows[:, None], steps % self._ring], 0.0)
+        mean_square = np.sum(torques**2, axis=1) / np.maximum(periods, 1)
+        modes = slice(2, self._m - 2, 2)
+        deflection = self._x[rows][:, modes] ** 2 + np.diagonal(p, axis1=1, axis2=2)[:, modes]
+        weights = np.concatenate([np.ones((rows.size, 1)), mean_square[:, None], deflection], 1)
+        parts = self.model.q_parts[:, periods, self._b(rows, self._phi[0])]
         phi = self._table(self._phi, periods, rows)
-        return phi @ p @ np.swapaxes(phi, 1, 2) + self._table(self._q, periods, rows)
+        return phi @ p @ np.swapaxes(phi, 1, 2) + np.einsum("rp,prij->rij", weights, parts)
 
     def _out(self, value: np.ndarray) -> Any:
         return float(value[0]) if self._scalar else value
@@ -413,7 +357,7 @@ class HubEstimator:
         angle, rate = np.broadcast_to(angle, (nsim,)), np.broadcast_to(rate, (nsim,))
         self._x, self._p = self._prior(rows, angle, rate, at_rest)
         self._last = -self._delay
-        self._ring = int(self._delay.max()) + 2
+        self._ring = self._span + 2
         self._torques = np.zeros((nsim, self._ring))
         self._samples = np.full((2, nsim, self._ring), np.nan)
         self._clone_ok = np.ones(nsim, dtype=bool)
@@ -497,7 +441,7 @@ class HubEstimator:
             self._samples[c, fresh, instant[fresh] % self._ring] = values[fresh]
 
     def _fuse(self, lag: np.ndarray) -> None:
-        """Fuse the samples taken at each run's lagged step ``lag``; carry the correction to now."""
+        """Fuse the samples taken at the runs' lagged steps ``lag``; carry the correction on."""
         slot = lag % self._ring
         everyone = np.arange(self.nsim)
         values = self._samples[:, everyone, slot]
@@ -505,7 +449,7 @@ class HubEstimator:
         rows = np.flatnonzero(due[0] | due[1])
         if rows.size == 0:
             return
-        self._p[rows] = self._propagated(self._p[rows], lag[rows] - self._last[rows], rows)
+        self._p[rows] = self._propagated(self._p[rows], self._last[rows], lag[rows], rows)
         prior = self._x[rows].copy()
         att = rows[due[0, rows]]
         self._update_rows(
@@ -557,6 +501,11 @@ class HubEstimator:
 
     # ------------------------------------------------------------------ outputs
     @property
+    def started(self) -> bool:
+        """Whether :meth:`reset` was called."""
+        return self._x is not None
+
+    @property
     def estimate(self) -> tuple[Any, Any]:
         """(rad, rad/s): the hub's angle and rate now (floats for one run)."""
         self._require_reset()
@@ -574,8 +523,7 @@ class HubEstimator:
 
     def _covariance_now(self) -> np.ndarray:
         rows = np.arange(self.nsim)
-        periods = self._delay + (self._k - self._delay - self._last)
-        return self._propagated(self._p, periods, rows)
+        return self._propagated(self._p, self._last, np.full(self.nsim, self._k), rows)
 
     @property
     def covariance(self) -> np.ndarray:
@@ -598,6 +546,8 @@ class HubEstimator:
             axis=1,
         )
         p = h @ self._covariance_now() @ np.swapaxes(h, 1, 2)
+        unmodelled = self.model.unmodelled[self._b(rows, self.model.unmodelled)]
+        p[:, [0, 1], [0, 1]] += unmodelled
         return p[0] if self._scalar else p
 
     # ------------------------------------------------------------------ model switch
@@ -634,3 +584,23 @@ class HubEstimator:
         self._p[:, m - 1, m - 1] = 1.0  # the clone is re-seeded before it is used
         self._last, self._now = lag.copy(), now
         self._clone_ok[:] = False
+
+
+def design_estimator(
+    design: SpacecraftParams,
+    sensors: SensorParams | Sequence[SensorParams],
+    control_dt: float,
+    n_flexible: int = DEFAULT_N_FLEXIBLE,
+    model_error: float = DEFAULT_MODEL_ERROR,
+) -> HubEstimator:
+    """The estimator of the ``design`` spacecraft's first ``n_flexible`` modes (undamped:
+    the design knows no damping), its further modes of the default modal model as the
+    truncated ones, on ``sensors`` at ``control_dt`` s."""
+    model = build_modal_model(design, n_modes=max(DEFAULT_N_MODES, n_flexible + 2))
+    keep = slice(0, n_flexible + 1)
+    rest = slice(n_flexible + 1, None)
+    return HubEstimator(
+        model.omega[keep], model.modal_input[keep], 0.0, channels_of(sensors, control_dt),
+        design.max_torque, truncated=(model.omega[rest], model.modal_input[rest]),
+        model_error=model_error,
+    )  # fmt: skip

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from spaceslew.control.base import DEFAULT_CONTROL_DT, Controller
+from spaceslew.control.estimator import design_estimator
 from spaceslew.control.lqr import LQR_SETTINGS, TerminalLQRModal
 from spaceslew.control.rigid import BangBang
 from spaceslew.control.shaping import (
@@ -59,8 +60,11 @@ from spaceslew.control.smooth import SmoothSlew
 from spaceslew.control.time_optimal import TimeOptimalBangBang
 from spaceslew.control.tracked import TRACKED_SETTINGS, TrackedTimeOptimal
 from spaceslew.errors import ParameterError, require_int
-from spaceslew.params import SpacecraftParams
+from spaceslew.params import SensorParams, SpacecraftParams
 from spaceslew.reference.modal import build_modal_model
+
+#: The paper's sensors: the true hub state at every control step.
+IDEAL_SENSORS = SensorParams()
 
 __all__ = [
     "BATCH_KINDS",
@@ -76,8 +80,8 @@ __all__ = [
     "takes_smooth_settings",
 ]
 
-#: (design spacecraft, law settings, control period s) -> controller.
-Builder = Callable[[SpacecraftParams, Mapping[str, Any], float], Controller]
+#: (design spacecraft, law settings, control period s, the flown sensors) -> controller.
+Builder = Callable[[SpacecraftParams, Mapping[str, Any], float, Any], Controller]
 
 #: The smooth law's setting keys (:class:`~spaceslew.control.smooth.SmoothSlew`).
 SMOOTH_SETTINGS = frozenset({"T1", "alpha", "beta", "phi", "tanh_unit", "feedforward"})
@@ -119,7 +123,10 @@ def design_shaper_for(kind: str, design: SpacecraftParams, settings: Mapping[str
 
 
 def _bang_bang(
-    design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+    design: SpacecraftParams,
+    settings: Mapping[str, Any],
+    control_dt: float,
+    sensors: Any = IDEAL_SENSORS,
 ) -> Controller:
     # The sampled-data form: the torque held over each step is the step-average of the
     # continuous law (7)-(8), so the sampled loop switches once.
@@ -127,18 +134,29 @@ def _bang_bang(
 
 
 def _smooth(
-    design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+    design: SpacecraftParams,
+    settings: Mapping[str, Any],
+    control_dt: float,
+    sensors: Any = IDEAL_SENSORS,
 ) -> Controller:
     return SmoothSlew(design.total_inertia, design.max_torque, **settings)
 
 
-def _lqr(design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float) -> Controller:
+def _lqr(
+    design: SpacecraftParams,
+    settings: Mapping[str, Any],
+    control_dt: float,
+    sensors: Any = IDEAL_SENSORS,
+) -> Controller:
     return TerminalLQRModal.from_params(design, **settings)  # type: ignore[return-value]
 
 
 def _shaped_bang_bang(kind: str) -> Builder:
     def build(
-        design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+        design: SpacecraftParams,
+        settings: Mapping[str, Any],
+        control_dt: float,
+        sensors: Any = IDEAL_SENSORS,
     ) -> Controller:
         shaper = design_shaper_for(kind, design, settings)
         return ShapedBangBang(design.total_inertia, design.max_torque, shaper)
@@ -148,7 +166,10 @@ def _shaped_bang_bang(kind: str) -> Builder:
 
 def _shaped_smooth(kind: str) -> Builder:
     def build(
-        design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+        design: SpacecraftParams,
+        settings: Mapping[str, Any],
+        control_dt: float,
+        sensors: Any = IDEAL_SENSORS,
     ) -> Controller:
         smooth = {key: value for key, value in settings.items() if key in SMOOTH_SETTINGS}
         law = SmoothSlew(design.total_inertia, design.max_torque, **smooth)
@@ -159,21 +180,39 @@ def _shaped_smooth(kind: str) -> Builder:
 
 def _time_optimal(robust: bool) -> Builder:
     def build(
-        design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+        design: SpacecraftParams,
+        settings: Mapping[str, Any],
+        control_dt: float,
+        sensors: Any = IDEAL_SENSORS,
     ) -> Controller:
         n_modes = require_int("n_modes", settings.get("n_modes", 1), minimum=int(robust))
         omega = build_modal_model(design, n_modes=max(2, 1 + n_modes)).omega[1 : 1 + n_modes]
-        return TimeOptimalBangBang(
+        law = TimeOptimalBangBang(
             design.total_inertia, design.max_torque, omega, robust, control_step=control_dt
         )
+        return with_estimator(law, design, sensors, control_dt)
 
     return build
 
 
 def _tracked(
-    design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+    design: SpacecraftParams,
+    settings: Mapping[str, Any],
+    control_dt: float,
+    sensors: Any = IDEAL_SENSORS,
 ) -> Controller:
-    return TrackedTimeOptimal(build_modal_model(design), **settings, control_step=control_dt)
+    law = TrackedTimeOptimal(build_modal_model(design), **settings, control_step=control_dt)
+    return with_estimator(law, design, sensors, control_dt)
+
+
+def with_estimator(law: Any, design: Any, sensors: Any, control_dt: float) -> Any:
+    """``law`` planning from the design estimator of ``sensors``
+    (:func:`~spaceslew.control.estimator.design_estimator`) when they are not ideal; with
+    ideal sensors it reads them raw, as it always has."""
+    runs = [sensors] if isinstance(sensors, SensorParams) else list(sensors)
+    if not all(s.is_ideal for s in runs):
+        law.attach_estimator(design_estimator(design, sensors, control_dt))
+    return law
 
 
 #: Every law by name.
@@ -211,15 +250,17 @@ def build_controller(
     design: SpacecraftParams,
     settings: Mapping[str, Any] | None = None,
     control_dt: float = DEFAULT_CONTROL_DT,
+    sensors: SensorParams = IDEAL_SENSORS,
 ) -> Controller:
     """The controller ``law`` designed on ``design`` with ``settings``, for a loop
-    sampled every ``control_dt`` s (zero-order hold).
+    sampled every ``control_dt`` s (zero-order hold), reading ``sensors`` (the flown
+    ones: a law that plans from an estimator builds it on them; default ideal).
 
     Raises:
         ParameterError: unknown law, or a setting the law does not take.
     """
     entry = law_entry(law, settings)
-    return entry.builder(design, dict(settings or {}), control_dt)
+    return entry.builder(design, dict(settings or {}), control_dt, sensors)
 
 
 def law_entry(law: str, settings: Mapping[str, Any] | None = None) -> Law:

@@ -506,6 +506,8 @@ class TimeOptimalBangBang(ErrorFeedback):
         control_step: s, the hold, or None to take it from the calls' spacing.
     """
 
+    rest_to_rest = True
+
     def __init__(
         self,
         inertia: float,
@@ -529,7 +531,7 @@ class TimeOptimalBangBang(ErrorFeedback):
         super().plan(t0, measurement, fixed_target(self.name, target))
 
     def _plan(self, e0: float, e_dot0: float) -> None:
-        rest_rate(self.name, e_dot0)  # planned from rest
+        rest_rate(self.name, e_dot0, self.rest_rate_sigma)  # planned from rest
         self._last, self._hold, self.profile = None, 0.0, None
         if e0 != 0.0:
             self.profile = time_optimal_profile(

@@ -140,6 +140,7 @@ class TrackedTimeOptimal(ErrorFeedback):
     """
 
     name = "tracked-time-optimal"
+    rest_to_rest = True
 
     def __init__(
         self,
@@ -186,7 +187,7 @@ class TrackedTimeOptimal(ErrorFeedback):
         super().plan(t0, measurement, fixed_target(self.name, target))
 
     def _plan(self, e0: float, e_dot0: float) -> None:
-        rest_rate(self.name, e_dot0)  # planned from rest
+        rest_rate(self.name, e_dot0, self.rest_rate_sigma)  # planned from rest
         self._e0, self.profile = e0, None
         if e0 != 0.0:
             profile = time_optimal_profile(

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from spaceslew.control.base import Measurement, ModalMeasurement, Target
+from spaceslew.control.batch import estimated_hub
 from spaceslew.control.rigid import arc_times
 from spaceslew.reference.modal import ModalModel
 from spaceslew.sim.loop import control_steps
@@ -194,6 +195,8 @@ def run_batch(
                 "elastic_energy": energy, "tip_deflection": plant.tip_deflection(),
                 "torque_command": torque, "wheel_speed": plant.wheel_speed(),
                 "measured_angle": angle, "measured_rate": rate,
+                **dict(zip(("estimated_angle", "estimated_rate"), estimated_hub(
+                    controller, Measurement(angle, rate)), strict=True)),
             }  # fmt: skip
             for name in SERIES:
                 series[name][k] = np.broadcast_to(values[name], (nsim,))[:keep]

@@ -41,6 +41,9 @@ SERIES = (
     "wheel_speed",  # rad/s, the reaction wheel relative to the hub at t_k
     "measured_angle",  # rad, the hub angle the law saw (sensors: spaceslew.sim.sensors)
     "measured_rate",  # rad/s, the hub rate the law saw
+    "estimated_angle",  # rad, the hub angle of the law's estimator
+    # (:mod:`spaceslew.control.estimator`); of a law without one, what it read (measured_angle)
+    "estimated_rate",  # rad/s, the hub rate of the law's estimator (or measured_rate)
 )
 #: The series a result saved before the actuator model lacks (:func:`load_result`
 #: rebuilds them: its actuator was ideal and its wheel started at rest on the hub).
@@ -48,6 +51,11 @@ ACTUATOR_SERIES = ("torque_command", "wheel_speed")
 #: Series a result saved before the sensors existed lacks, and what stands for each:
 #: its sensors were ideal, so the law saw the true hub state.
 _MEASURED_BEFORE_SENSORS = {"measured_angle": "hub_angle", "measured_rate": "hub_rate"}
+#: Series a result saved before the estimator existed lacks: its law read the sensors.
+_ESTIMATED_BEFORE_ESTIMATOR = {
+    "estimated_angle": "measured_angle",
+    "estimated_rate": "measured_rate",
+}
 #: Names of the generalised-coordinate array, by plant: shape (n_samples, n_coords).
 COORDINATE_NAMES = ("qpos", "eta")
 
@@ -293,7 +301,7 @@ def load_result(path: str | Path) -> SlewResult:
     if coordinate_name is None:
         raise ParameterError(f"{str(npz)!r} holds no generalised coordinates {COORDINATE_NAMES}")
     coordinates = arrays.pop(coordinate_name)
-    for name, truth in _MEASURED_BEFORE_SENSORS.items():
+    for name, truth in (_MEASURED_BEFORE_SENSORS | _ESTIMATED_BEFORE_ESTIMATOR).items():
         if name not in arrays and truth in arrays:
             arrays[name] = arrays[truth]
     _check_finite(npz, {**arrays, coordinate_name: coordinates})

@@ -3,7 +3,9 @@
 The controller is called with the plant's hub measurement at every control step (through
 the sensors of :mod:`spaceslew.sim.sensors` when they are not ideal). The result records
 the true hub state (``hub_angle``, ``hub_rate``, ``error``, ``error_rate``: what the
-metrics judge) and the measured one (``measured_angle``, ``measured_rate``).
+metrics judge), the measured one (``measured_angle``, ``measured_rate``) and the law's
+estimate of it (``estimated_angle``, ``estimated_rate``: its estimator's, or the
+measurement for a law without one).
 
 A controller with ``needs_modal_state = True`` (the LQR baseline, the one law allowed
 privileged information) receives a :class:`~spaceslew.control.base.ModalMeasurement`
@@ -21,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from spaceslew.control.base import Controller, Measurement, ModalMeasurement, Target
+from spaceslew.control.batch import estimated_hub
 from spaceslew.control.registry import build_controller, law_entry
 from spaceslew.control.rigid import minimum_time
 from spaceslew.errors import ParameterError, SimulationError
@@ -84,6 +87,7 @@ def slew(
     def record(k: int, t: float, m: Measurement, torque: float, sample: PlantSample) -> None:
         target_angle, target_rate, _ = target.state(t)
         angle, rate = (m.angle, m.rate) if sample.hub is None else sample.hub  # the truth
+        estimate = estimated_hub(controller, m)
         for name, value in (
             ("torque_command", torque),
             ("wheel_speed", sample.wheel_speed),
@@ -98,6 +102,8 @@ def slew(
             ("tip_deflection", sample.tip_deflection),
             ("measured_angle", m.angle),
             ("measured_rate", m.rate),
+            ("estimated_angle", estimate[0]),
+            ("estimated_rate", estimate[1]),
         ):
             series[name][k] = value
 
@@ -160,8 +166,9 @@ def run(scenario: Scenario, progress: bool | Callable[[float], None] = False) ->
     duration, n_steps = check_before_build(scenario)
     target = scenario.target()
     controller = build_controller(
-        scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
-    )
+        scenario.law, scenario.design_params, scenario.settings, scenario.control_dt,
+        scenario.hardware.sensors,
+    )  # fmt: skip
     plant = build_plant(scenario, target)
     check_cost(plant_cost(plant, n_steps), wall_limit_s(scenario.force))
     basis = None
@@ -223,8 +230,9 @@ def check_sampled_law(scenario: Scenario) -> None:
     Only a law with a sampled-stability limit (``max_stable_step``) is planned.
     """
     controller = build_controller(
-        scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
-    )
+        scenario.law, scenario.design_params, scenario.settings, scenario.control_dt,
+        scenario.hardware.sensors,
+    )  # fmt: skip
     if getattr(controller, "max_stable_step", None) is None:
         return
     controller.plan(0.0, scenario.start(), scenario.target())

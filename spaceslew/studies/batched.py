@@ -88,8 +88,9 @@ def _run_group(group: Sequence[Scenario], duration: float, threads: int | None) 
     n = len(group)
     design = first.design_params
     controller = build_batch_controller(
-        first.law, [design] * n, [dict(s.settings) for s in group], first.control_dt
-    )
+        first.law, [design] * n, [dict(s.settings) for s in group], first.control_dt,
+        [s.hardware.sensors for s in group],
+    )  # fmt: skip
     target = Target(acceleration=np.array([s.target_acceleration for s in group]))
     basis = build_modal_model(design) if controller.needs_modal_state else None
     inertia = np.array([s.spacecraft.total_inertia for s in group])

@@ -87,8 +87,9 @@ def run_chunk(
         hardware = [spec.hardware_of(i, v) for i, v in zip(indices, values, strict=True)]
         n = len(crafts)
         controller = build_batch_controller(
-            law, [spec.design] * n, [spec.law_settings(law)] * n, spec.control_dt
-        )
+            law, [spec.design] * n, [spec.law_settings(law)] * n, spec.control_dt,
+            [h.sensors for h in hardware],
+        )  # fmt: skip
         basis = build_modal_model(spec.design) if controller.needs_modal_state else None
         plant = _plant(spec, law, crafts, hardware, draws, threads, basis, duration)
         accel = draws.get("target_acceleration", spec.initial["target_acceleration"])

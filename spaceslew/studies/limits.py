@@ -94,7 +94,9 @@ def residual_energy(metrics: Mapping[str, Any]) -> float:
 
 def design_time(entry: Entry, base: Scenario) -> float | None:
     """s, the manoeuvre the law plans for ``base``'s slew (None: no planned duration)."""
-    law = build_controller(entry.law, base.design_params, entry.settings, base.control_dt)
+    law = build_controller(
+        entry.law, base.design_params, entry.settings, base.control_dt, base.hardware.sensors
+    )
     if not hasattr(law, "manoeuvre_time"):
         return None
     law.plan(0.0, Measurement(base.initial_error, base.initial_error_rate), Target())
