@@ -47,12 +47,17 @@ control period ``dt`` for ideal sensors):
   (B^2/pi) ln(T_c / (10 T_s))``, is the bias state's Gauss-Markov process of correlation
   time ``T_c`` (density ``q_beta = 2 sigma_bi^2 / T_c``). The constant bias ``b`` is
   unknown to the law: the bias prior has ``sigma_b^2 = b^2 + sigma_bi^2``.
-* Truncated modes (the design model's modes above ``n``, when given): a torque step
-  ``Delta u`` rings mode ``k`` on the hub with angle ``Delta u b_k^2 / omega_k^2 (1 - cos
-  omega_k t)`` and rate ``Delta u b_k^2 sin(omega_k t) / omega_k``. With ``|Delta u| <=
-  2 u0`` they add ``sigma_ta = sum 2 u0 b_k^2 / omega_k^2`` to the attitude and ``sigma_tg =
-  sum 2 u0 (b_k^2 / omega_k) |sinc(omega_k T_s / 2)|`` to the gyro (its interval mean
-  attenuates a sinusoid by ``sinc``; 1 for ideal sensors): bounds taken as 1-sigma.
+* Truncated modes (the design model's modes above ``n``, when given): a step ``Delta u_j``
+  of the commanded torque rings mode ``k`` on the hub with angle amplitude ``|Delta u_j|
+  b_k^2 / omega_k^2`` and rate amplitude ``|Delta u_j| b_k^2 / omega_k``; undamped (the
+  design knows no damping) and of unrelated phases, the rings add in power: variance
+  ``S sum_k (b_k^2 / omega_k^2)^2`` on the attitude (plus the static deflection under
+  the torque held, ``u^2`` in place of ``S``) and ``S sum_k (b_k^2 / omega_k |sinc(omega_k
+  T_s / 2)|)^2`` on the gyro (its interval mean attenuates a sinusoid by the sinc; 1 for
+  ideal sensors), ``S = sum_j Delta u_j^2 / 2`` over the torque commanded so far: white
+  measurement noise growing with the manoeuvre. The estimate is of the modelled hub
+  motion (rigid and ``n`` modes): the truncated modes' own motion, bounded by those
+  amplitudes, is left out of it and of its covariance.
 * Model error, a stated relative error ``epsilon`` (``model_error``) on the modal gains
   ``b_k^2`` and frequencies: the rigid acceleration is off by at most ``epsilon b_0^2 u0``;
   a mode's by ``epsilon |b_k| u0`` (gain) plus ``2 epsilon omega_k^2 |eta_k|`` (frequency)
@@ -72,6 +77,7 @@ arrays.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -101,8 +107,11 @@ __all__ = [
 
 #: Flexible modes the estimator carries by default.
 DEFAULT_N_FLEXIBLE = 3
-#: 1, the stated relative error of the design model's modal gains and frequencies.
-DEFAULT_MODEL_ERROR = 0.01
+#: 1, the relative error of the model's modal gains and frequencies the design estimator
+#: states: 0, the design model being the design plant's own (its truncated modes are
+#: modelled apart); a law flying a plant it knows less well states its own (module
+#: docstring).
+DEFAULT_MODEL_ERROR = 0.0
 #: rad and rad/s, the measurement-noise floors (module docstring).
 ATTITUDE_FLOOR = 1e-9
 RATE_FLOOR = 1e-9
@@ -218,7 +227,10 @@ def channels_of(sensors: SensorParams | Sequence[SensorParams], control_dt: floa
         )
     if not (math.isfinite(control_dt) and control_dt > 0.0):
         raise ParameterError(f"control_dt must be > 0 s, got {control_dt!r}")
-    cols = [np.array(c) for c in zip(*(_run_channels(s, control_dt) for s in runs), strict=True)]
+    specs = [_run_channels(s, control_dt) for s in runs]
+    if all(spec == specs[0] for spec in specs):
+        specs = specs[:1]  # the runs differ in their seeds only: one channel set for all
+    cols = [np.array(c) for c in zip(*specs, strict=True)]
     steps, delay = cols[0].astype(np.int64), cols[1].astype(np.int64)
     return Channels(
         attitude=Channel(steps, delay, cols[2]),
@@ -230,6 +242,14 @@ def channels_of(sensors: SensorParams | Sequence[SensorParams], control_dt: floa
         bias_time=cols[8],
         control_dt=float(control_dt),
     )
+
+
+def _congruence(p: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """``phi p phi^T`` of every (m, m) ``p`` of a stack (r, m, m), one ``phi``, as two
+    matrix products of the stacked rows."""
+    r, m, _ = p.shape
+    right = (p.reshape(r * m, m) @ phi.T).reshape(r, m, m)  # p phi^T
+    return (np.swapaxes(right, 1, 2).reshape(r * m, m) @ phi.T).reshape(r, m, m).swapaxes(1, 2)
 
 
 class HubEstimator:
@@ -292,6 +312,8 @@ class HubEstimator:
             model.angle_row, model.rate_row, model.gyro_row,
         )  # fmt: skip
         self._r_attitude, self._r_gyro = model.r_attitude, model.r_gyro
+        self._phi1 = model.phi[1]
+        self._outputs = np.stack([model.angle_row, model.rate_row], axis=1)  # (B, 2, m)
         self._omega, self._gain = model.omega, model.gain
 
     # ------------------------------------------------------------------ helpers
@@ -317,6 +339,10 @@ class HubEstimator:
         modes = slice(2, self._m - 2, 2)
         deflection = self._x[rows][:, modes] ** 2 + np.diagonal(p, axis1=1, axis2=2)[:, modes]
         weights = np.concatenate([np.ones((rows.size, 1)), mean_square[:, None], deflection], 1)
+        if self._phi.shape[1] == 1 and np.all(periods == periods[0]):  # one model, one gap
+            g, (r, m, _) = int(periods[0]), p.shape
+            parts = self.model.q_parts[:, g, 0].reshape(-1, m * m)
+            return _congruence(p, self._phi[g, 0]) + (weights @ parts).reshape(r, m, m)
         parts = self.model.q_parts[:, periods, self._b(rows, self._phi[0])]
         phi = self._table(self._phi, periods, rows)
         return phi @ p @ np.swapaxes(phi, 1, 2) + np.einsum("rp,prij->rij", weights, parts)
@@ -361,6 +387,10 @@ class HubEstimator:
         self._torques = np.zeros((nsim, self._ring))
         self._samples = np.full((2, nsim, self._ring), np.nan)
         self._clone_ok = np.ones(nsim, dtype=bool)
+        self._uniform = self._schedule()
+        self._zeros = np.zeros(nsim)
+        self._previous = np.zeros(nsim)  # N*m, the torque of the step before
+        self._ringing_power = np.zeros(nsim)  # (N*m)^2, half the sum of its squared steps
         self._now = np.einsum("rij,rj->ri", self._table(self._phi, self._delay, rows), self._x)
 
     def _prior(
@@ -409,42 +439,72 @@ class HubEstimator:
             SimulationError: before :meth:`reset`, or a step that skips control steps.
         """
         self._require_reset()
-        k = round((float(np.max(t)) - self._t0) / self.control_dt)
+        now = float(np.max(t)) if isinstance(t, np.ndarray) else float(t)
+        k = round((now - self._t0) / self.control_dt)
         if k == self._k:
             return
         if k != self._k + 1:
             raise SimulationError(f"HubEstimator at control step {self._k} was given step {k}")
-        rows = np.arange(self.nsim)
         u = np.broadcast_to(np.asarray(torque, dtype=float), (self.nsim,))
+        if not np.all(np.isfinite(u)):
+            raise ParameterError(f"HubEstimator.update needs a finite torque, got {torque!r} N*m")
         self._torques[:, (k - 1) % self._ring] = u
-        one = np.ones(self.nsim, dtype=np.int64)
-        phi1, gamma = self._table(self._phi, one, rows), self._gamma[self._b(rows, self._gamma)]
-        self._now = np.einsum("rij,rj->ri", phi1, self._now) + gamma * u[:, None]
-        lag = k - self._delay
-        lagged_u = np.where(lag >= 1, self._torques[rows, (lag - 1) % self._ring], 0.0)
-        self._x = np.einsum("rij,rj->ri", phi1, self._x) + gamma * lagged_u[:, None]
+        self._ringing_power += 0.5 * (u - self._previous) ** 2
+        self._previous = u
+        self._now = self._advance(self._now, u)
+        if self._uniform is not None:
+            lag = k - self._uniform[4]
+            lagged_u = self._torques[:, (lag - 1) % self._ring] if lag >= 1 else self._zeros
+        else:
+            lag = k - self._delay
+            lagged_u = np.where(
+                lag >= 1, self._torques[np.arange(self.nsim), (lag - 1) % self._ring], 0.0
+            )
+        self._x = self._advance(self._x, lagged_u)
         self._k = k
         self._store(k, measurement)
         self._fuse(lag)
 
+    def _advance(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The mean ``x`` (nsim, m) one control period on under the torques ``u``."""
+        if self._phi1.shape[0] == 1:
+            return x @ self._phi1[0].T + u[:, None] * self._gamma[0]
+        return np.einsum("rij,rj->ri", self._phi1, x) + u[:, None] * self._gamma
+
+    def _schedule(self) -> tuple[int, int, int, int, int] | None:
+        """(n_a, D_a, n_g, D_g, L) when every run samples alike, else None."""
+        ch, values = self.channels, []
+        for v in (ch.attitude.period_steps, ch.attitude.delay_steps, ch.gyro.period_steps,
+                  ch.gyro.delay_steps, self._delay):  # fmt: skip
+            if np.any(v != v.flat[0]):
+                return None
+            values.append(int(v.flat[0]))
+        return tuple(values)  # type: ignore[return-value]
+
     def _store(self, k: int, measurement: Measurement) -> None:
         """Keep the samples that arrive at step ``k``, by the step of their instant."""
-        ch = self.channels
-        for c, (channel, value) in enumerate(
-            ((ch.attitude, measurement.angle), (ch.gyro, measurement.rate))
-        ):
-            instant = k - np.broadcast_to(channel.delay_steps, (self.nsim,))
-            fresh = np.flatnonzero(
-                instant % np.broadcast_to(channel.period_steps, (self.nsim,)) == 0
-            )
-            values = np.broadcast_to(np.asarray(value, dtype=float), (self.nsim,))
-            self._samples[c, fresh, instant[fresh] % self._ring] = values[fresh]
+        ch, values = self.channels, (measurement.angle, measurement.rate)
+        for c, channel in enumerate((ch.attitude, ch.gyro)):
+            if self._uniform is not None:
+                instant = k - self._uniform[2 * c + 1]
+                if instant % self._uniform[2 * c] == 0:
+                    self._samples[c, :, instant % self._ring] = values[c]
+                continue
+            instants = k - np.broadcast_to(channel.delay_steps, (self.nsim,))
+            periods = np.broadcast_to(channel.period_steps, (self.nsim,))
+            fresh = np.flatnonzero(instants % periods == 0)
+            value = np.broadcast_to(np.asarray(values[c], dtype=float), (self.nsim,))
+            self._samples[c, fresh, instants[fresh] % self._ring] = value[fresh]
 
-    def _fuse(self, lag: np.ndarray) -> None:
+    def _fuse(self, lag: Any) -> None:
         """Fuse the samples taken at the runs' lagged steps ``lag``; carry the correction on."""
+        if self._uniform is not None:
+            n_a, _, n_g, _, _ = self._uniform
+            if lag % n_a and lag % n_g:
+                return
+            lag = np.full(self.nsim, lag)
         slot = lag % self._ring
-        everyone = np.arange(self.nsim)
-        values = self._samples[:, everyone, slot]
+        values = self._samples[:, np.arange(self.nsim), slot]
         due = np.isfinite(values)
         rows = np.flatnonzero(due[0] | due[1])
         if rows.size == 0:
@@ -452,20 +512,12 @@ class HubEstimator:
         self._p[rows] = self._propagated(self._p[rows], self._last[rows], lag[rows], rows)
         prior = self._x[rows].copy()
         att = rows[due[0, rows]]
-        self._update_rows(
-            att,
-            self._angle_row[self._b(att, self._angle_row)],
-            values[0, att],
-            self._r_attitude[self._b(att, self._r_attitude)],
-        )
+        angle_row = self._angle_row[self._b(att, self._angle_row)]
+        self._update_rows(att, angle_row, values[0, att], self._noise(att, 0))
         gyro = rows[due[1, rows]]
         fused = gyro[self._clone_ok[gyro]]
-        self._update_rows(
-            fused,
-            self._gyro_row[self._b(fused, self._gyro_row)],
-            values[1, fused],
-            self._r_gyro[self._b(fused, self._r_gyro)],
-        )
+        gyro_row = self._gyro_row[self._b(fused, self._gyro_row)]
+        self._update_rows(fused, gyro_row, values[1, fused], self._noise(fused, 1))
         self._clone(gyro)
         self._clone_ok[gyro] = True
         self._samples[:, rows, slot[rows]] = np.nan
@@ -473,20 +525,25 @@ class HubEstimator:
         phi = self._table(self._phi, self._delay[rows], rows)
         self._now[rows] += np.einsum("rij,rj->ri", phi, self._x[rows] - prior)
 
+    def _noise(self, rows: np.ndarray, channel: int) -> np.ndarray:
+        """The measurement variance of ``rows``' attitude (0) or gyro (1) sample: the
+        sensor's and the truncated modes' ringing (module docstring)."""
+        base = (self._r_attitude, self._r_gyro)[channel]
+        ringing = self.model.ringing[self._b(rows, self.model.ringing), channel]
+        power = self._ringing_power[rows] + (self._previous[rows] ** 2 if channel == 0 else 0.0)
+        return base[self._b(rows, base)] + ringing * power
+
     def _update_rows(self, rows: np.ndarray, h: np.ndarray, y: np.ndarray, r: np.ndarray) -> None:
-        """The scalar Kalman update ``y = h x + v`` (variance ``r``) of ``rows`` (Joseph form)."""
+        """The scalar Kalman update ``y = h x + v`` (variance ``r``) of ``rows``:
+        ``P - P h h^T P / (h^T P h + r)``, kept symmetric."""
         if rows.size == 0:
             return
         p, x = self._p[rows], self._x[rows]
         ph = np.einsum("rij,rj->ri", p, h)
-        gain = ph / (np.einsum("ri,ri->r", h, ph) + r)[:, None]
-        x = x + gain * (y - np.einsum("ri,ri->r", h, x))[:, None]
-        keep = np.eye(self._m) - gain[:, :, None] * h[:, None, :]
-        p = (
-            keep @ p @ np.swapaxes(keep, 1, 2)
-            + r[:, None, None] * gain[:, :, None] * gain[:, None, :]
-        )
-        self._x[rows], self._p[rows] = x, p
+        innovation_var = np.einsum("ri,ri->r", h, ph) + r
+        x = x + ph * ((y - np.einsum("ri,ri->r", h, x)) / innovation_var)[:, None]
+        p = p - ph[:, :, None] * (ph / innovation_var[:, None])[:, None, :]
+        self._x[rows], self._p[rows] = x, 0.5 * (p + np.swapaxes(p, 1, 2))
 
     def _clone(self, rows: np.ndarray) -> None:
         """Set the clone of ``rows`` to their hub angle now (mean and covariance)."""
@@ -509,10 +566,13 @@ class HubEstimator:
     def estimate(self) -> tuple[Any, Any]:
         """(rad, rad/s): the hub's angle and rate now (floats for one run)."""
         self._require_reset()
-        rows = np.arange(self.nsim)
-        angle = np.einsum("ri,ri->r", self._angle_row[self._b(rows, self._angle_row)], self._now)
-        rate = np.einsum("ri,ri->r", self._rate_row[self._b(rows, self._rate_row)], self._now)
-        return self._out(angle), self._out(rate)
+        if self._outputs.shape[0] == 1:
+            hub = self._now @ self._outputs[0].T
+        else:
+            hub = np.einsum("rki,ri->rk", self._outputs, self._now)
+        if self._scalar:
+            return float(hub[0, 0]), float(hub[0, 1])
+        return hub[:, 0], hub[:, 1]
 
     @property
     def mean(self) -> np.ndarray:
@@ -546,8 +606,6 @@ class HubEstimator:
             axis=1,
         )
         p = h @ self._covariance_now() @ np.swapaxes(h, 1, 2)
-        unmodelled = self.model.unmodelled[self._b(rows, self.model.unmodelled)]
-        p[:, [0, 1], [0, 1]] += unmodelled
         return p[0] if self._scalar else p
 
     # ------------------------------------------------------------------ model switch
@@ -586,6 +644,12 @@ class HubEstimator:
         self._clone_ok[:] = False
 
 
+@functools.lru_cache(maxsize=8)
+def _design_model(design: SpacecraftParams, n_modes: int) -> Any:
+    """The design spacecraft's modal model (cached: every run of a batch builds its law)."""
+    return build_modal_model(design, n_modes=n_modes)
+
+
 def design_estimator(
     design: SpacecraftParams,
     sensors: SensorParams | Sequence[SensorParams],
@@ -596,7 +660,7 @@ def design_estimator(
     """The estimator of the ``design`` spacecraft's first ``n_flexible`` modes (undamped:
     the design knows no damping), its further modes of the default modal model as the
     truncated ones, on ``sensors`` at ``control_dt`` s."""
-    model = build_modal_model(design, n_modes=max(DEFAULT_N_MODES, n_flexible + 2))
+    model = _design_model(design, max(DEFAULT_N_MODES, n_flexible + 2))
     keep = slice(0, n_flexible + 1)
     rest = slice(n_flexible + 1, None)
     return HubEstimator(

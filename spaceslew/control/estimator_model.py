@@ -165,8 +165,8 @@ class FilterModel:
         gamma: (B, m), one period's state change per N*m held.
         angle_row, rate_row, gyro_row: (B, m), the hub angle, the hub rate and the gyro.
         r_attitude, r_gyro: (B,), the measurement variances, rad^2 and (rad/s)^2.
-        unmodelled: (B, 2), the truncated modes' variance on the hub's true angle and
-            rate (rad^2, (rad/s)^2): the estimate of the hub leaves them out.
+        ringing: (B, 2), the truncated modes' variance on the attitude and on the gyro per
+            (N*m)^2 of ringing torque power (rad^2, (rad/s)^2 per (N*m)^2).
     """
 
     n_flexible: int
@@ -181,7 +181,7 @@ class FilterModel:
     gyro_row: np.ndarray
     r_attitude: np.ndarray
     r_gyro: np.ndarray
-    unmodelled: np.ndarray
+    ringing: np.ndarray
 
     @property
     def m(self) -> int:
@@ -228,19 +228,20 @@ def _densities(
     return [drift, torque, *modes]
 
 
-def _truncated_sigmas(truncated: Any, channels: Any, max_torque: np.ndarray) -> tuple[Any, ...]:
-    """(rad, rad/s, rad/s): the truncated modes' 1-sigma on the attitude, on the gyro and
-    on the hub's instantaneous rate."""
+def _ringing(truncated: Any, channels: Any, batch: int) -> np.ndarray:
+    """(B, 2): ``sum_k (b_k^2 / omega_k^2)^2`` (rad^2 per (N*m)^2, the attitude) and
+    ``sum_k (b_k^2 / omega_k |sinc(omega_k T_s / 2)|)^2`` ((rad/s)^2 per (N*m)^2, the
+    gyro; the sinc is 1 for ideal sensors) of the truncated modes."""
     if truncated is None:
-        return 0.0, 0.0, 0.0
+        return np.zeros((batch, 2))
     w, b = (batched(v) for v in truncated)
-    u0, ts = max_torque.reshape(-1, 1), channels.gyro_period[:, None]
+    ts = channels.gyro_period[:, None]
     attenuation = np.where(
         channels.integrating[:, None], np.abs(np.sinc(w * ts / (2.0 * np.pi))), 1.0
     )
-    angle = np.sum(2.0 * u0 * b**2 / w**2, axis=-1)
-    rate = np.sum(2.0 * u0 * b**2 / w * attenuation, axis=-1)
-    return angle, rate, np.sum(2.0 * u0 * b**2 / w, axis=-1)
+    angle = np.sum((b**2 / w**2) ** 2, axis=-1)
+    rate = np.sum((b**2 / w * attenuation) ** 2, axis=-1)
+    return np.stack(np.broadcast_arrays(angle, rate), axis=-1) * np.ones((batch, 1))
 
 
 def _rows(gain: np.ndarray, channels: Any, m: int) -> tuple[np.ndarray, ...]:
@@ -288,14 +289,12 @@ def filter_model(
         for density in _densities(w, b, ch, model_error, m)
     ]
     phi, q_parts = tables[0][0], np.stack([q for _, q in tables])
-    trunc_a, trunc_g, trunc_rate = _truncated_sigmas(truncated, ch, u0)
-    unmodelled = np.stack(np.broadcast_arrays(trunc_a**2, trunc_rate**2, np.zeros(batch)), 1)
-    r_a = ch.attitude_sigma**2 + trunc_a**2 + floors[0] ** 2
-    r_g = ch.gyro_sigma**2 + trunc_g**2 + floors[1] ** 2
+    r_a = ch.attitude_sigma**2 + floors[0] ** 2
+    r_g = ch.gyro_sigma**2 + floors[1] ** 2
     return FilterModel(
         n, w, b, z, phi, q_parts, torque_response(w, b, z, ch.control_dt),
         *_rows(b, ch, m), np.broadcast_to(r_a, (batch,)).copy(),
-        np.broadcast_to(r_g, (batch,)).copy(), unmodelled[:, :2].copy(),
+        np.broadcast_to(r_g, (batch,)).copy(), _ringing(truncated, ch, batch),
     )  # fmt: skip
 
 
