@@ -190,7 +190,7 @@ class FilterModel:
 
 def _checked_model(omega: Any, gain: Any, zeta: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     w, b = batched(omega), batched(gain)
-    if w.ndim != 2 or w.shape != b.shape or w.shape[1] < 1:
+    if w.ndim != 2 or b.ndim != 2 or w.shape[1] != b.shape[1] or w.shape[1] < 1:
         raise ParameterError(
             f"omega and gain must be (n+1,) or (nsim, n+1) alike, got {w.shape}, {b.shape}"
         )
@@ -198,6 +198,8 @@ def _checked_model(omega: Any, gain: Any, zeta: Any) -> tuple[np.ndarray, np.nda
         raise ParameterError(
             f"omega must be 0 (rigid) then > 0 rad/s and gain finite, got {omega!r}, {gain!r}"
         )
+    if w.shape[0] != b.shape[0] and 1 not in (w.shape[0], b.shape[0]):
+        raise ParameterError(f"omega and gain have {w.shape[0]} and {b.shape[0]} runs")
     n = w.shape[1] - 1
     z = batched(zeta, n)
     if z.ndim != 2 or z.shape[1] != n or np.any((z < 0.0) | (z >= 1.0)):
@@ -276,7 +278,7 @@ def filter_model(
     """
     w, b, z = _checked_model(omega, gain, zeta)
     u0 = np.asarray(max_torque, dtype=float).reshape(-1)
-    sizes = {w.shape[0], z.shape[0], channels.gyro_period.shape[0], u0.size} - {1}
+    sizes = {w.shape[0], b.shape[0], z.shape[0], channels.gyro_period.shape[0], u0.size} - {1}
     if len(sizes) > 1:
         raise ParameterError(f"the model, sensors and u0 have different run counts {sizes}")
     batch, n = max(sizes | {1}), w.shape[1] - 1
