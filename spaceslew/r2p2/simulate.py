@@ -100,6 +100,8 @@ def _record(
         "tip_deflection": sample.tip_deflection,
         "measured_angle": m.theta_b,  # the two-body plants' sensors are ideal
         "measured_rate": m.rate_b,
+        "estimated_angle": m.theta_b,  # its laws read the sensors
+        "estimated_rate": m.rate_b,
         "theta_a": m.theta_a,
         "rate_a": m.rate_a,
         "phi": m.phi,

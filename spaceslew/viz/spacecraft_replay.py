@@ -227,13 +227,26 @@ def _series(result: SlewResult) -> dict[str, tuple[np.ndarray, str]]:
 
 
 def _flown(result: SlewResult) -> dict[str, tuple[np.ndarray, str]]:
-    """The measured error and the torque command, where they differ from the truth and
-    the applied torque (none with the ideal hardware)."""
+    """The measured error and rate, the law's estimate of them and the torque command,
+    where they differ from the truth, the measurement and the applied torque (none with
+    the ideal hardware)."""
     series = result.series
     flown = {}
+    target = series["target_angle"]
     if not np.array_equal(series["measured_angle"], series["hub_angle"]):
-        measured = np.degrees(series["measured_angle"] - series["target_angle"])
+        measured = np.degrees(series["measured_angle"] - target)
         flown["/plots/error/measured_e_deg"] = (measured, "error the law saw (deg)")
+        flown["/plots/rate/measured_rate_deg_s"] = (
+            np.degrees(series["measured_rate"]),
+            "gyro rate the law saw (deg/s)",
+        )
+    if not np.array_equal(series["estimated_angle"], series["measured_angle"]):
+        estimated = np.degrees(series["estimated_angle"] - target)
+        flown["/plots/error/estimated_e_deg"] = (estimated, "error the law estimated (deg)")
+        flown["/plots/rate/estimated_rate_deg_s"] = (
+            np.degrees(series["estimated_rate"]),
+            "hub rate the law estimated (deg/s)",
+        )
     if not np.array_equal(series["torque_command"], series["torque"]):
         flown["/plots/torque/command_Nm"] = (series["torque_command"], "torque command (N·m)")
     return flown
