@@ -184,3 +184,26 @@ def test_bad_sensors_and_calls_are_refused() -> None:
     estimator.reset(0.0, Measurement(0.0, 0.0), at_rest=True)
     with pytest.raises(SimulationError, match="given step 2"):
         estimator.update(2 * DT_S, Measurement(0.0, 0.0), 0.0)
+
+
+def test_a_noisy_run_records_the_estimate_and_its_replay_plots_it(tmp_path) -> None:
+    from spaceslew.params.hardware import Hardware
+    from spaceslew.sim.results import load_result, save_result
+    from spaceslew.sim.scenario import rest_to_rest
+    from spaceslew.sim.simulate import run
+    from spaceslew.viz.spacecraft_replay import _series
+
+    scenario = rest_to_rest(
+        15.0, plant="modal", law="time-optimal", settings={"n_modes": 3}, duration=3.0,
+        hardware=Hardware(sensors=DESIGN_SENSORS),
+    )  # fmt: skip
+    result = run(scenario)
+    s = result.series
+    raw, estimated = s["measured_rate"] - s["hub_rate"], s["estimated_rate"] - s["hub_rate"]
+    assert np.sqrt(np.mean(estimated**2)) < np.sqrt(np.mean(raw**2)) / 3.0
+    save_result(result, tmp_path)
+    loaded = load_result(tmp_path)
+    assert np.array_equal(loaded.series["estimated_angle"], s["estimated_angle"])
+    paths = set(_series(loaded))
+    assert {"/plots/error/estimated_e_deg", "/plots/rate/estimated_rate_deg_s",
+            "/plots/rate/measured_rate_deg_s"} <= paths  # fmt: skip
