@@ -42,6 +42,11 @@ def main() -> None:
             f"{math.degrees(angle) * 3600:.3g} arcsec (attitude "
             f"{math.degrees(attitude) * 3600:.3g}, ratio {angle / attitude:.3f})"
         )
+        modelled = result.rate_rms[f"modelled_{window}"]
+        print(
+            f"      against the modes it carries (rigid, 1-3): hub rate "
+            f"{math.degrees(modelled):.3g} deg/s (ratio to the gyro {modelled / gyro:.3f})"
+        )
 
 
 if __name__ == "__main__":

@@ -40,6 +40,9 @@ def test_nees_stays_in_its_95_percent_band(measured) -> None:
 def test_estimate_removes_two_thirds_of_the_gyro_error(measured) -> None:
     rms = measured.rate_rms
     assert rms["estimate_run"] <= rms["gyro_run"] / 3.0
+    # At rest the truncated modes' own ringing (which the filter leaves out) dominates
+    # what is left; against the modes it carries the estimate is far below a third.
+    assert rms["modelled_rest"] <= rms["gyro_rest"] / 3.0
     assert measured.angle_rms["estimate_run"] <= measured.angle_rms["attitude_run"] / 3.0
 
 

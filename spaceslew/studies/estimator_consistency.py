@@ -15,8 +15,8 @@ a consistent filter each is chi-square with 2 degrees of freedom, and their mean
 ``seeds`` runs lies in ``[chi2(0.025, 2 s), chi2(0.975, 2 s)] / s`` at 95 %
 (Bar-Shalom, Li and Kirubarajan, *Estimation with Applications to Tracking and
 Navigation*, 2001, sec. 5.4.2). It also reports the RMS of the hub-rate error of the
-estimate and of the raw (held, delayed) gyro, over the whole run and over the rest after
-the manoeuvre.
+estimate (against the true hub, and against the modes it carries) and of the raw (held,
+delayed) gyro, over the whole run and over the rest after the manoeuvre.
 """
 
 from __future__ import annotations
@@ -52,7 +52,8 @@ class Consistency:
         mean_nees: the mean NEES over the runs at each, (k,).
         band: the 95 % band of that mean (chi-square, 2 x runs degrees of freedom).
         rate_rms: rad/s, the RMS hub-rate error of the estimate and of the raw gyro,
-            over the whole run and over the rest after the manoeuvre.
+            over the whole run and over the rest after the manoeuvre (``estimate_*``,
+            ``gyro_*``), and of the estimate against the modes it carries (``modelled_*``).
         angle_rms: rad, the same for the hub angle (estimate, raw attitude).
         manoeuvre_s: s, the profile's duration.
     """
@@ -81,7 +82,8 @@ def fly(
 ) -> dict[str, np.ndarray]:
     """The runs of the module docstring: (steps + 1, seeds) arrays ``t``, ``angle``,
     ``rate`` (true hub), ``measured_angle``, ``measured_rate``, ``estimated_angle``,
-    ``estimated_rate``, ``nees`` (NaN between sample instants), and the scalar
+    ``estimated_rate``, ``modelled_angle``, ``modelled_rate`` (the true hub motion of the
+    modes the filter carries), ``nees`` (NaN between sample instants), and the scalar
     ``manoeuvre_s``."""
     law = build_controller("time-optimal", design, {"n_modes": 3}, control_dt)
     law.plan(0.0, Measurement(-SLEW_RAD, 0.0), Target())
@@ -94,7 +96,8 @@ def fly(
     )  # fmt: skip
     steps = round(duration_s / control_dt)
     out = {k: np.empty((steps + 1, seeds)) for k in ("angle", "rate", "measured_angle",
-           "measured_rate", "estimated_angle", "estimated_rate", "nees")}  # fmt: skip
+           "measured_rate", "estimated_angle", "estimated_rate", "modelled_angle",
+           "modelled_rate", "nees")}  # fmt: skip
     measured = plant.reset()
     estimator.reset(0.0, Measurement(*measured), at_rest=True)
     period = int(estimator.channels.gyro.period_steps.max())
@@ -107,10 +110,10 @@ def fly(
         torque = float(law(t, Measurement(0.0, 0.0)))
         truth = plant.hub_state()
         estimate = estimator.estimate
-        for name, value in zip(out, (*truth, *measured, *estimate), strict=False):
+        modelled = tuple(row @ basis.modal_input for row in plant.modal_state(basis))
+        for name, value in zip(out, (*truth, *measured, *estimate, *modelled), strict=False):
             out[name][k] = value
-        modelled = (row @ basis.modal_input for row in plant.modal_state(basis))
-        out["nees"][k] = _nees(estimator, tuple(modelled), estimate) if k % period == 0 else np.nan
+        out["nees"][k] = _nees(estimator, modelled, estimate) if k % period == 0 else np.nan
     out["t"] = np.arange(steps + 1) * control_dt
     out["manoeuvre_s"] = np.array(law.manoeuvre_time)
     return out
@@ -137,6 +140,7 @@ def consistency(seeds: int = 50, duration_s: float = 8.0, **kwargs) -> Consisten
     for label, window in (("run", slice(None)), ("rest", rest)):
         rate[f"estimate_{label}"] = _rms((runs["estimated_rate"] - runs["rate"])[window])
         rate[f"gyro_{label}"] = _rms((runs["measured_rate"] - runs["rate"])[window])
+        rate[f"modelled_{label}"] = _rms((runs["estimated_rate"] - runs["modelled_rate"])[window])
         angle[f"estimate_{label}"] = _rms((runs["estimated_angle"] - runs["angle"])[window])
         angle[f"attitude_{label}"] = _rms((runs["measured_angle"] - runs["angle"])[window])
     dof = 2 * seeds
