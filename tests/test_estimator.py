@@ -51,11 +51,13 @@ def _model(n: int = 3):
     return np.array(model.omega), np.array(model.modal_input)
 
 
-def _drive(estimator: HubEstimator, steps: int, rng: np.random.Generator, nsim: int | None):
-    """Feed random held samples and torques; the estimates at every step."""
+def _drive(
+    estimator: HubEstimator, steps: int, rng: np.random.Generator, nsim: int | None, first=1
+):
+    """Feed random held samples and torques from step ``first``; the estimates."""
     shape = () if nsim is None else (nsim,)
     out = []
-    for k in range(1, steps + 1):
+    for k in range(first, first + steps):
         angle, rate = rng.normal(0.0, 1e-4, shape), rng.normal(0.0, 1e-3, shape)
         torque = rng.uniform(-5.0, 5.0, shape)
         if nsim is None:
@@ -210,3 +212,17 @@ def test_a_noisy_run_records_the_estimate_and_its_replay_plots_it(tmp_path) -> N
     paths = set(_series(loaded))
     assert {"/plots/error/estimated_e_deg", "/plots/rate/estimated_rate_deg_s",
             "/plots/rate/measured_rate_deg_s"} <= paths  # fmt: skip
+
+
+def test_reinitialise_on_the_same_model_keeps_the_state_and_goes_on() -> None:
+    omega, gain = _model()
+    estimator = HubEstimator(omega, gain, 0.0, channels_of(DESIGN_SENSORS, DT_S), 5.0)
+    estimator.reset(0.0, Measurement(0.1, 0.0), at_rest=True)
+    rng = np.random.default_rng(5)
+    _drive(estimator, 35, rng, None)
+    mean, covariance = estimator.mean, estimator.covariance
+    estimator.reinitialise(omega, gain, 0.0, mean, covariance)
+    np.testing.assert_allclose(estimator.mean, mean, rtol=1e-9, atol=1e-15)
+    grown = np.diag(estimator.covariance) - np.diag(covariance)  # no process noise lost
+    assert np.all(grown >= -1e-12 * np.abs(np.diag(covariance)))
+    assert np.all(np.isfinite(_drive(estimator, 40, rng, None, first=36)))

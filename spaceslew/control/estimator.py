@@ -13,14 +13,14 @@ input/output gains ``b_k`` 1/(kg^0.5*m), ``zeta`` the flexible modes' damping ra
 the state ``[theta_r, theta_r_dot, eta_1, eta_dot_1, ..., eta_n, eta_dot_n, beta]`` (rad,
 rad/s, kg^0.5*m, kg^0.5*m/s, rad/s: ``theta_r = b_0 eta_0``, hub angle ``theta = theta_r +
 sum b_k eta_k``, ``beta`` the gyro bias), plus inside the filter a clone of the hub angle
-at the gyro's previous sample (:mod:`spaceslew.control.modal_discrete`, exact
-discretisation).
+at the gyro's previous sample (:mod:`spaceslew.control.estimator_model`, exact
+discretisation). :attr:`HubEstimator.mean` and :attr:`HubEstimator.covariance` are in
+that order (``m = 3 + 2 n``), and :meth:`HubEstimator.reinitialise` takes it.
 
 Measurements, as the sensors make them. Sample ``j`` of a channel is taken at ``t_j = j
 T_s`` and read from ``t_j + d T_s``:
 
-* attitude ``a_j = theta(t_j) + v_a``, ``R_a = sigma_a^2 + q^2 / 12`` (white noise and
-  the quantum ``q`` as uniform rounding noise);
+* attitude ``a_j = theta(t_j) + v_a``;
 * gyro ``g_j = (theta(t_j) - theta(t_{j-1})) / T_s + beta + v_g``: the interval's mean
   rate is a difference of hub angles, exact with the clone (``(theta - c) / T_s``); with
   ideal sensors (bypassed: the law reads the instantaneous true rate) the gyro row is the
@@ -32,47 +32,31 @@ covariance only at a sample instant, by the multi-step transition ``Phi_g, Q_g``
 steps since the last one), fuses each sample at the instant it was taken, and the
 correction ``delta`` it makes is carried to now as ``Phi_L delta`` (linear dynamics, the
 same known torques): the "now" mean is exactly the lagged posterior propagated with the
-commanded torques, at the cost of two ``m x m`` products a step and no state
-augmentation (lagged states would multiply the state by ``d T_s / dt`` for one product per
-sample). Channels with different delays are fused in instant order at the longest delay.
+commanded torques, for two ``m``-vector products a step (lagged states would multiply the
+state's size by ``d T_s / dt``). Channels with different delays are fused in instant
+order at the longest delay.
 
-Noise model (each term a 1-sigma; derivations below; ``T_s`` the gyro's sample period, the
-control period ``dt`` for ideal sensors):
-
-* Gyro white noise, per sample: ``sigma_w = N / sqrt(T_s)`` (ARW ``N``).
-* Bias instability ``B`` (flicker, two-sided PSD ``B^2 / (2 pi f)``): its variance in the
-  band ``1/(2 pi T_c) .. 1/(2 pi T_s)`` is ``int 2 B^2/(2 pi f) df = (B^2/pi) ln(T_c/T_s)``.
-  The part of the decade above ``1/(2 pi 10 T_s)``, ``(B^2/pi) ln 10``, decorrelates within
-  a few samples and is added to the gyro's white variance; the rest, ``sigma_bi^2 =
-  (B^2/pi) ln(T_c / (10 T_s))``, is the bias state's Gauss-Markov process of correlation
-  time ``T_c`` (density ``q_beta = 2 sigma_bi^2 / T_c``). The constant bias ``b`` is
-  unknown to the law: the bias prior has ``sigma_b^2 = b^2 + sigma_bi^2``.
-* Truncated modes (the design model's modes above ``n``, when given): a step ``Delta u_j``
-  of the commanded torque rings mode ``k`` on the hub with angle amplitude ``|Delta u_j|
-  b_k^2 / omega_k^2`` and rate amplitude ``|Delta u_j| b_k^2 / omega_k``; undamped (the
-  design knows no damping) and of unrelated phases, the rings add in power: variance
-  ``S sum_k (b_k^2 / omega_k^2)^2`` on the attitude (plus the static deflection under
-  the torque held, ``u^2`` in place of ``S``) and ``S sum_k (b_k^2 / omega_k |sinc(omega_k
-  T_s / 2)|)^2`` on the gyro (its interval mean attenuates a sinusoid by the sinc; 1 for
-  ideal sensors), ``S = sum_j Delta u_j^2 / 2`` over the torque commanded so far: white
-  measurement noise growing with the manoeuvre. The estimate is of the modelled hub
-  motion (rigid and ``n`` modes): the truncated modes' own motion, bounded by those
-  amplitudes, is left out of it and of its covariance.
-* Model error, a stated relative error ``epsilon`` (``model_error``) on the modal gains
-  ``b_k^2`` and frequencies: the rigid acceleration is off by at most ``epsilon b_0^2 u0``;
-  a mode's by ``epsilon |b_k| u0`` (gain) plus ``2 epsilon omega_k^2 |eta_k|`` (frequency)
-  with ``|eta_k| <= 2 |b_k| u0 / omega_k^2`` (a step's peak), in all ``5 epsilon |b_k| u0``.
-  An acceleration error ``a`` that the measurements correct every sample is modelled as
-  white noise of density ``a^2 T_s`` (its velocity error over one sample, ``a T_s``, has
-  the variance of the white noise's): ``q_r = (epsilon b_0^2 u0)^2 T_s``, ``q_k = (5
-  epsilon b_k u0)^2 T_s``.
-* Floors: ``1e-9`` rad and rad/s, far below any sensor, so that ideal sensors (no noise)
-  keep the filter well posed.
+Noise: the sensors' own (white noise, quantisation, the gyro's bias and bias instability,
+derived in :mod:`spaceslew.control.sensor_channels`); the truncated modes' ringing as
+measurement noise growing with the commanded torque's steps, and a stated model error
+``model_error`` as process noise scaled by the torque and by each mode's deflection
+(derived in :mod:`spaceslew.control.estimator_model`); floors of ``1e-9`` rad and rad/s,
+far below any sensor, so that ideal sensors (no noise) keep the filter well posed. The
+estimate is of the modelled hub motion (rigid and ``n`` modes): the truncated modes' own
+motion is left out of it and of its covariance.
 
 Every array takes a leading run axis: the model arrays ``(n+1,)`` or ``(nsim, n+1)``, the
-channels one run's or ``nsim`` runs' (:func:`channels_of` of a sequence of sensors),
-``u0`` a float or ``(nsim,)``; the measurement floats (one run: floats out) or ``(nsim,)``
-arrays.
+channels one run's or ``nsim`` runs' (:func:`channels_of` of a sequence of sensors; runs
+that differ in their seed only share one set), ``u0`` a float or ``(nsim,)``; the
+measurement floats (one run: floats out) or ``(nsim,)`` arrays. Per step the mean is
+propagated (two ``m``-vector products a run); the covariance only when a sample is fused.
+
+Use (a law): :func:`design_estimator` (or :class:`HubEstimator` on any model arrays),
+``reset(t0, measurement, at_rest)`` at the start, ``update(t, measurement, torque)`` at
+every control step with the torque commanded over the step before, then ``estimate`` ->
+(angle rad, rate rad/s); ``hub_covariance`` is that estimate's 2 x 2 covariance.
+:meth:`spaceslew.control.base.ErrorFeedback.attach_estimator` does this for an
+error-feedback law.
 """
 
 from __future__ import annotations
@@ -80,13 +64,13 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from spaceslew.control.base import REST_RATE_TOL, Measurement
-from spaceslew.control.estimator_model import filter_model
+from spaceslew.control.estimator_model import congruence, filter_model, start_prior
+from spaceslew.control.sensor_channels import Channel, Channels, channels_of
 from spaceslew.errors import ParameterError, SimulationError
 from spaceslew.params import SpacecraftParams
 from spaceslew.params.hardware import SensorParams
@@ -118,138 +102,6 @@ RATE_FLOOR = 1e-9
 #: rad/s, the prior 1-sigma of the rate of a spacecraft taken at rest: uniform within
 #: the settling rule's rate tolerance, ``REST_RATE_TOL / sqrt(3)``.
 REST_PRIOR_RATE_SIGMA = REST_RATE_TOL / math.sqrt(3.0)
-#: Sample periods within which the fastest part of the bias instability decorrelates
-#: (module docstring): that part is white gyro noise.
-_FAST_BIAS_SPAN = 10.0
-_MULTIPLE_RTOL = 1e-9
-
-
-@dataclass(frozen=True)
-class Channel:
-    """One sensor channel as the filter models it, per run (``(B,)`` arrays, B = 1 or nsim).
-
-    Attributes:
-        period_steps: control periods per sample.
-        delay_steps: control periods from a sample's instant to its first use.
-        sigma: rad or rad/s, the sensor's own 1-sigma noise per sample.
-    """
-
-    period_steps: np.ndarray
-    delay_steps: np.ndarray
-    sigma: np.ndarray
-
-
-@dataclass(frozen=True)
-class Channels:
-    """What the filter knows of the sensors (:func:`channels_of`), per run (``(B,)``).
-
-    Attributes:
-        attitude, gyro: the two channels.
-        integrating: the gyro reports its interval's mean rate (a sensor model is flown),
-            else the instantaneous rate (ideal sensors, bypassed).
-        gyro_period: s, the gyro's sample period ``T_s``.
-        bias_sigma: rad/s, the bias prior's 1-sigma (constant bias and slow instability).
-        drift_sigma: rad/s, the slow bias instability's stationary 1-sigma.
-        bias_time: s, its correlation time (``inf`` without instability).
-        control_dt: s, the control period.
-    """
-
-    attitude: Channel
-    gyro: Channel
-    integrating: np.ndarray
-    gyro_period: np.ndarray
-    bias_sigma: np.ndarray
-    drift_sigma: np.ndarray
-    bias_time: np.ndarray
-    control_dt: float
-
-    @property
-    def rest_rate_sigma(self) -> np.ndarray:
-        """rad/s, (B,): the 1-sigma of one gyro sample of a spacecraft at rest (white
-        noise, fast instability and the unknown bias)."""
-        return np.sqrt(self.gyro.sigma**2 + self.bias_sigma**2)
-
-
-def _period_steps(period: float, control_dt: float) -> int:
-    if period == 0.0:
-        return 1
-    steps = round(period / control_dt)
-    if steps < 1 or abs(steps * control_dt - period) > _MULTIPLE_RTOL * period:
-        raise ParameterError(
-            f"sample_period = {period!r} s must be a whole multiple of the control period "
-            f"{control_dt!r} s"
-        )
-    return steps
-
-
-def _run_channels(sensors: SensorParams, control_dt: float) -> tuple[float, ...]:
-    """One run's (steps, delay steps, sigma_a, sigma_g, integrating, T_s, sigma_b,
-    sigma_bi, T_c) (module docstring)."""
-    steps = _period_steps(sensors.sample_period, control_dt)
-    period = steps * control_dt
-    b, t_c = sensors.gyro_bias_instability, sensors.gyro_bias_correlation_time
-    fast = slow = 0.0
-    if b:
-        if t_c <= _FAST_BIAS_SPAN * period:
-            raise ParameterError(
-                f"gyro_bias_correlation_time = {t_c!r} s must exceed {_FAST_BIAS_SPAN:g} "
-                f"sample periods ({_FAST_BIAS_SPAN * period!r} s) for the estimator"
-            )
-        fast = b * b * math.log(_FAST_BIAS_SPAN) / math.pi
-        slow = b * b * math.log(t_c / (_FAST_BIAS_SPAN * period)) / math.pi
-    sigma_a = math.sqrt(sensors.attitude_noise**2 + sensors.attitude_quantum**2 / 12.0)
-    sigma_g = math.sqrt(sensors.gyro_angle_random_walk**2 / period + fast)
-    return (
-        steps,
-        sensors.delay_samples * steps,
-        sigma_a,
-        sigma_g,
-        not sensors.is_ideal,
-        period,
-        math.sqrt(sensors.gyro_bias**2 + slow),
-        math.sqrt(slow),
-        t_c if b else math.inf,
-    )
-
-
-def channels_of(sensors: SensorParams | Sequence[SensorParams], control_dt: float) -> Channels:
-    """The channels of ``sensors`` (one run's, or one per run) at ``control_dt`` s: the one
-    place that reads :class:`~spaceslew.params.hardware.SensorParams` for the filter.
-
-    Raises:
-        ParameterError: a sample period not a whole multiple of ``control_dt``, or a
-            bias correlation time too short (module docstring).
-    """
-    runs = [sensors] if isinstance(sensors, SensorParams) else list(sensors)
-    if not runs or not all(isinstance(s, SensorParams) for s in runs):
-        raise ParameterError(
-            f"channels_of needs SensorParams (or a non-empty list), got {sensors!r}"
-        )
-    if not (math.isfinite(control_dt) and control_dt > 0.0):
-        raise ParameterError(f"control_dt must be > 0 s, got {control_dt!r}")
-    specs = [_run_channels(s, control_dt) for s in runs]
-    if all(spec == specs[0] for spec in specs):
-        specs = specs[:1]  # the runs differ in their seeds only: one channel set for all
-    cols = [np.array(c) for c in zip(*specs, strict=True)]
-    steps, delay = cols[0].astype(np.int64), cols[1].astype(np.int64)
-    return Channels(
-        attitude=Channel(steps, delay, cols[2]),
-        gyro=Channel(steps, delay, cols[3]),
-        integrating=cols[4].astype(bool),
-        gyro_period=cols[5],
-        bias_sigma=cols[6],
-        drift_sigma=cols[7],
-        bias_time=cols[8],
-        control_dt=float(control_dt),
-    )
-
-
-def _congruence(p: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    """``phi p phi^T`` of every (m, m) ``p`` of a stack (r, m, m), one ``phi``, as two
-    matrix products of the stacked rows."""
-    r, m, _ = p.shape
-    right = (p.reshape(r * m, m) @ phi.T).reshape(r, m, m)  # p phi^T
-    return (np.swapaxes(right, 1, 2).reshape(r * m, m) @ phi.T).reshape(r, m, m).swapaxes(1, 2)
 
 
 class HubEstimator:
@@ -299,7 +151,6 @@ class HubEstimator:
         self._x: np.ndarray | None = None
         self._build(omega, gain, zeta)
 
-    # ------------------------------------------------------------------ model
     def _build(self, omega: Any, gain: Any, zeta: Any) -> None:
         """The model's tables, measurement rows and noise (module docstring)."""
         model = filter_model(
@@ -316,7 +167,6 @@ class HubEstimator:
         self._outputs = np.stack([model.angle_row, model.rate_row], axis=1)  # (B, 2, m)
         self._omega, self._gain = model.omega, model.gain
 
-    # ------------------------------------------------------------------ helpers
     def _b(self, rows: Any, array: np.ndarray) -> Any:
         """The model batch index of ``rows`` for ``array`` (leading axis 1: shared)."""
         return rows if array.shape[0] > 1 else np.zeros_like(rows)
@@ -342,7 +192,7 @@ class HubEstimator:
         if self._phi.shape[1] == 1 and np.all(periods == periods[0]):  # one model, one gap
             g, (r, m, _) = int(periods[0]), p.shape
             parts = self.model.q_parts[:, g, 0].reshape(-1, m * m)
-            return _congruence(p, self._phi[g, 0]) + (weights @ parts).reshape(r, m, m)
+            return congruence(p, self._phi[g, 0]) + (weights @ parts).reshape(r, m, m)
         parts = self.model.q_parts[:, periods, self._b(rows, self._phi[0])]
         phi = self._table(self._phi, periods, rows)
         return phi @ p @ np.swapaxes(phi, 1, 2) + np.einsum("rp,prij->rij", weights, parts)
@@ -354,7 +204,6 @@ class HubEstimator:
         if self._x is None:
             raise SimulationError("HubEstimator used before reset()")
 
-    # ------------------------------------------------------------------ start
     def reset(self, t0: float, measurement: Measurement, at_rest: bool) -> None:
         """Start at ``t0`` s from the first samples ``measurement`` (taken ``d T_s`` earlier).
 
@@ -397,31 +246,12 @@ class HubEstimator:
         self, rows: np.ndarray, angle: np.ndarray, rate: np.ndarray, at_rest: bool
     ) -> tuple[np.ndarray, np.ndarray]:
         """The state and covariance at the first samples' instant (hub angle ``angle``)."""
-        m, n = self._m, self.n_flexible
-        r_a, r_g = (
-            self._r_attitude[self._b(rows, self._r_attitude)],
-            self._r_gyro[self._b(rows, self._r_gyro)],
-        )
-        b = self._gain[self._b(rows, self._gain), 1:]
-        w = self._omega[self._b(rows, self._omega), 1:]
-        s_eta = np.sqrt(r_a)[:, None] / np.where(
-            b != 0.0, np.abs(b), 1.0
-        )  # vibration below the noise
-        s_rate = w * s_eta
-        bias = np.broadcast_to(self.channels.bias_sigma, rows.shape) ** 2 + RATE_FLOOR**2
-        x, p = np.zeros((rows.size, m)), np.zeros((rows.size, m, m))
-        i = 2 + 2 * np.arange(n)
-        p[:, i, i], p[:, i + 1, i + 1], p[:, m - 2, m - 2] = s_eta**2, s_rate**2, bias
-        x[:, 0] = angle  # theta_r = a - sum b eta - v_a
-        p[:, 0, 0] = r_a + np.sum(b**2 * s_eta**2, axis=1)
-        p[:, 0, i] = p[:, i, 0] = -b * s_eta**2
-        if at_rest:
-            p[:, 1, 1] = REST_PRIOR_RATE_SIGMA**2
-        else:  # theta_r_dot = g - sum b eta_dot - beta - v_g
-            x[:, 1] = rate
-            p[:, 1, 1] = r_g + np.sum(b**2 * s_rate**2, axis=1) + bias
-            p[:, 1, i + 1] = p[:, i + 1, 1] = -b * s_rate**2
-            p[:, 1, m - 2] = p[:, m - 2, 1] = -bias
+        m, index = self._m, self._b(rows, self._gain)
+        r_g = self._r_gyro[self._b(rows, self._r_gyro)]
+        r_a, bias = self._r_attitude[self._b(rows, self._r_attitude)], self.channels.bias_sigma
+        x, p = start_prior(self._gain[index], self._omega[index], r_a, r_g,
+                           np.broadcast_to(bias, rows.shape) ** 2 + RATE_FLOOR**2, angle, rate,
+                           REST_PRIOR_RATE_SIGMA if at_rest else None)  # fmt: skip
         self._x, self._p = x, p
         if at_rest:
             row = self._rate_row[self._b(rows, self._rate_row)] + np.eye(m)[m - 2]
@@ -429,7 +259,6 @@ class HubEstimator:
         self._clone(rows)
         return self._x, self._p
 
-    # ------------------------------------------------------------------ steps
     def update(self, t: Any, measurement: Measurement, torque: Any) -> None:
         """Take control step ``t`` (s): ``torque`` (N*m) was commanded over the step
         before, ``measurement`` is what the sensors show now. A second call at the same
@@ -556,7 +385,6 @@ class HubEstimator:
         self._p[rows] = p
         self._x[rows, m - 1] = np.einsum("ri,ri->r", h, self._x[rows])
 
-    # ------------------------------------------------------------------ outputs
     @property
     def started(self) -> bool:
         """Whether :meth:`reset` was called."""
@@ -608,16 +436,14 @@ class HubEstimator:
         p = h @ self._covariance_now() @ np.swapaxes(h, 1, 2)
         return p[0] if self._scalar else p
 
-    # ------------------------------------------------------------------ model switch
     def reinitialise(self, omega: Any, gain: Any, zeta: Any, mean: Any, covariance: Any) -> None:
         """Go on with another model (the shared arrays, any ``n``) from the state ``mean``
         ``(m,)``/``(nsim, m)`` and ``covariance`` now (that model's order and units).
 
-        The filter's lagged state is the given one propagated back over the delay on the
-        new model with the logged torques (its covariance without that span's process
-        noise: the covariance now comes back slightly larger); the gyro's next sample only
-        re-seeds its clone (its interval straddles the switch).
-        """
+        The lagged state is the given one taken back over the delay on the new model and
+        the logged torques (its covariance without that span's process noise, so the
+        covariance now comes back slightly larger); the gyro's next sample only re-seeds
+        its clone (its interval straddles the switch). The truncated modes stay."""
         self._require_reset()
         self._build(omega, gain, zeta)
         m, rows = self._m, np.arange(self.nsim)

@@ -31,6 +31,34 @@ Q_h`` (:func:`transition_tables`). The densities that scale with the torque (the
 model's gain error) are tabulated per unit torque squared, and an interval's are scaled
 by its mean squared commanded torque. Every array has a leading batch axis (1 when every
 run shares the model).
+
+Noise the model adds to the sensors' own (:mod:`spaceslew.control.sensor_channels`;
+``T_s`` the gyro's sample period, the control period for ideal sensors):
+
+* Truncated modes (the design model's modes above ``n``, when given): a step ``Delta u_j``
+  of the commanded torque rings mode ``k`` on the hub with angle amplitude ``|Delta u_j|
+  b_k^2 / omega_k^2`` and rate amplitude ``|Delta u_j| b_k^2 / omega_k``; undamped (the
+  design knows no damping) and of unrelated phases, the rings add in power: variance
+  ``S sum_k (b_k^2 / omega_k^2)^2`` on the attitude (plus the static deflection under
+  the torque held, ``u^2`` in place of ``S``) and ``S sum_k (b_k^2 / omega_k |sinc(omega_k
+  T_s / 2)|)^2`` on the gyro (its interval mean attenuates a sinusoid by the sinc; 1 for
+  ideal sensors), ``S = sum_j Delta u_j^2 / 2`` over the torque commanded so far: white
+  measurement noise growing with the manoeuvre. The estimate is of the modelled hub
+  motion (rigid and ``n`` modes): the truncated modes' own motion, bounded by those
+  amplitudes, is left out of it and of its covariance.
+* Model error, a stated relative error ``epsilon`` (``model_error``) of the modal gains
+  ``b_k^2`` and frequencies, as accelerations the model misses: ``epsilon b_0^2 u`` on the
+  rigid mode and ``epsilon b_k u`` on mode ``k`` (the gain error, under the torque ``u``
+  commanded) and ``2 epsilon omega_k^2 eta_k`` (the frequency error, from ``omega^2 (1 +
+  epsilon)^2``, on the mode's deflection). An acceleration error ``a`` that the
+  measurements correct every sample is modelled as white noise of density ``a^2 T_s``
+  (the velocity error it makes over one sample, ``a T_s``, has the variance of that
+  noise's): ``q_r = (epsilon b_0^2)^2 T_s u^2``, ``q_k = epsilon^2 T_s (b_k^2 u^2 + 4
+  omega_k^4 eta_k^2)``, with an interval's mean squared commanded torque for ``u^2`` and
+  the mode's estimated ``eta_k^2`` plus its variance. The design estimator states
+  ``epsilon = 0`` (:data:`DEFAULT_MODEL_ERROR`): on the design plant its model is exact
+  but for the truncated modes above, and with that the filter is consistent
+  (``docs/estimator.md``); a law flying a plant it knows less well states its own.
 """
 
 from __future__ import annotations
@@ -45,7 +73,9 @@ from spaceslew.errors import ParameterError
 __all__ = [
     "FilterModel",
     "batched",
+    "congruence",
     "filter_model",
+    "start_prior",
     "state_size",
     "torque_response",
     "transition",
@@ -314,3 +344,47 @@ class _Broadcast:
             full(channels.attitude.sigma),
             full(channels.gyro.sigma),
         )
+
+
+def congruence(p: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """``phi p phi^T`` of every (m, m) ``p`` of a stack (r, m, m), one ``phi``, as two
+    matrix products of the stacked rows."""
+    r, m, _ = p.shape
+    right = (p.reshape(r * m, m) @ phi.T).reshape(r, m, m)  # p phi^T
+    return (np.swapaxes(right, 1, 2).reshape(r * m, m) @ phi.T).reshape(r, m, m).swapaxes(1, 2)
+
+
+def start_prior(
+    gain: np.ndarray,
+    omega: np.ndarray,
+    r_attitude: np.ndarray,
+    r_gyro: np.ndarray,
+    bias_var: np.ndarray,
+    angle: np.ndarray,
+    rate: np.ndarray,
+    rest_sigma: float | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(r, m) and (r, m, m): the state and covariance at the first samples' instant of
+    ``r`` runs (the model's rows of them, ``r_*`` and ``bias_var`` their variances), from
+    their attitude ``angle`` (rad): ``theta_r = a - sum b eta - v_a``; the modes at rest
+    with a hub-angle 1-sigma of the attitude noise; the rate 0 with 1-sigma
+    ``rest_sigma`` (rad/s) when taken at rest, else the gyro's ``rate`` (the rigid
+    coast): ``theta_r_dot = g - sum b eta_dot - beta - v_g``. The clone is left 0."""
+    m, n = state_size(gain.shape[1] - 1), gain.shape[1] - 1
+    b, w = gain[:, 1:], omega[:, 1:]
+    s_eta = np.sqrt(r_attitude)[:, None] / np.where(b != 0.0, np.abs(b), 1.0)
+    s_rate = w * s_eta
+    x, p = np.zeros((angle.size, m)), np.zeros((angle.size, m, m))
+    i = 2 + 2 * np.arange(n)
+    p[:, i, i], p[:, i + 1, i + 1], p[:, m - 2, m - 2] = s_eta**2, s_rate**2, bias_var
+    x[:, 0] = angle
+    p[:, 0, 0] = r_attitude + np.sum(b**2 * s_eta**2, axis=1)
+    p[:, 0, i] = p[:, i, 0] = -b * s_eta**2
+    if rest_sigma is not None:
+        p[:, 1, 1] = rest_sigma**2
+        return x, p
+    x[:, 1] = rate
+    p[:, 1, 1] = r_gyro + np.sum(b**2 * s_rate**2, axis=1) + bias_var
+    p[:, 1, i + 1] = p[:, i + 1, 1] = -b * s_rate**2
+    p[:, 1, m - 2] = p[:, m - 2, 1] = -bias_var
+    return x, p
