@@ -226,3 +226,31 @@ def test_reinitialise_on_the_same_model_keeps_the_state_and_goes_on() -> None:
     grown = np.diag(estimator.covariance) - np.diag(covariance)  # no process noise lost
     assert np.all(grown >= -1e-12 * np.abs(np.diag(covariance)))
     assert np.all(np.isfinite(_drive(estimator, 40, rng, None, first=36)))
+
+
+def test_a_looped_batch_shares_one_estimator_and_reproduces_each_run() -> None:
+    """tracked-time-optimal on noisy sensors: one batched estimator behind the looped
+    laws; each run's series equals its single run (the seed reproduces it alone)."""
+    from spaceslew.control.base import Target
+    from spaceslew.control.batch import build_batch_controller
+    from spaceslew.params.hardware import Hardware
+    from spaceslew.sim.batch_loop import run_batch
+    from spaceslew.sim.batch_modal import BatchModalPlant
+    from spaceslew.sim.scenario import rest_to_rest
+    from spaceslew.sim.simulate import run
+
+    runs = [replace(DESIGN_SENSORS, seed=s) for s in (0, 2)]
+    e0 = np.full(2, -math.radians(15.0))
+    plant = BatchModalPlant([DEFAULT_SPACECRAFT] * 2, e0, np.zeros(2), DT_S, sensors=runs)
+    law = build_batch_controller("tracked-time-optimal", [DEFAULT_SPACECRAFT] * 2, [{}] * 2,
+                                 DT_S, runs)  # fmt: skip
+    assert law.estimator is not None and all(c.estimator is None for c in law.controllers)
+    inertia = np.full(2, DEFAULT_SPACECRAFT.total_inertia)
+    outcome = run_batch(plant, law, Target(), 1.0, DEFAULT_SPACECRAFT.max_torque, inertia, keep=2)
+    for i, sensors in enumerate(runs):
+        single = run(rest_to_rest(15.0, plant="modal", law="tracked-time-optimal", settings={},
+                                  duration=1.0, hardware=Hardware(sensors=sensors)))  # fmt: skip
+        for name in ("estimated_angle", "estimated_rate", "torque", "hub_angle"):
+            np.testing.assert_allclose(
+                outcome.series[name][:, i], single.series[name], rtol=1e-9, atol=1e-12
+            )

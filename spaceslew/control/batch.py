@@ -27,6 +27,7 @@ from spaceslew.control.base import (
     ModalMeasurement,
     Target,
 )
+from spaceslew.control.estimator import design_estimator
 from spaceslew.control.registry import IDEAL_SENSORS, build_controller, law_entry, shaper_keys
 from spaceslew.errors import NotAtRestError, ParameterError
 from spaceslew.params import SensorParams, SpacecraftParams
@@ -123,8 +124,7 @@ def build_batch_controller(
     merged = merged_settings(settings)
     flown = per_run(sensors, len(designs))
     if not _natively_batched(law, designs, merged):
-        runs = zip(designs, settings, flown, strict=True)
-        return LoopedBatch([build_controller(law, d, s, control_dt, f) for d, s, f in runs])
+        return _looped(law, designs, settings, flown, control_dt)
     design: Any = designs[0]
     if any(d != designs[0] for d in designs):
         design = BatchDesign(
@@ -132,6 +132,29 @@ def build_batch_controller(
         )
     shared = flown[0] if all(f == flown[0] for f in flown) else flown
     return law_entry(law).builder(design, merged, control_dt, shared)
+
+
+def _looped(
+    law: str,
+    designs: Sequence[SpacecraftParams],
+    settings: Sequence[Mapping[str, Any]],
+    sensors: Sequence[SensorParams],
+    control_dt: float,
+) -> LoopedBatch:
+    """One scalar controller per run; a rest-to-rest law on one design with sensors that
+    are not ideal shares one batched design estimator (one update a step for every run)."""
+    shared = all(d == designs[0] for d in designs) and law_entry(law).rest_to_rest
+    if not shared or all(s.is_ideal for s in sensors):
+        runs = zip(designs, settings, sensors, strict=True)
+        return LoopedBatch([build_controller(law, d, s, control_dt, f) for d, s, f in runs])
+    estimator = design_estimator(designs[0], sensors, control_dt)
+    sigma = np.broadcast_to(estimator.channels.rest_rate_sigma, (len(designs),))
+    controllers = [
+        build_controller(law, d, s, control_dt) for d, s in zip(designs, settings, strict=True)
+    ]
+    for controller, rate_sigma in zip(controllers, sigma, strict=True):
+        controller.rest_rate_sigma = float(rate_sigma)  # type: ignore[attr-defined]
+    return LoopedBatch(controllers, estimator)
 
 
 def _item(value: Any, i: int) -> Any:
@@ -162,11 +185,16 @@ def _target_of(target: Target, i: int) -> Target:
 class LoopedBatch:
     """One scalar controller per run behind the batch interface (a Python loop over runs).
 
-    ``settings()`` is run 0's.
+    ``settings()`` is run 0's. With ``estimator`` (a batched
+    :class:`~spaceslew.control.estimator.HubEstimator` of every run, for rest-to-rest
+    laws): it is reset at rest at :meth:`plan`, each run plans from its estimated angle
+    (and its measured rate, for the start test), and it is updated at every call.
     """
 
-    def __init__(self, controllers: Sequence[Controller]) -> None:
+    def __init__(self, controllers: Sequence[Controller], estimator: Any = None) -> None:
         self.controllers = list(controllers)
+        self.estimator = estimator
+        self._last: Any = 0.0
         self.name = self.controllers[0].name
         self.needs_modal_state = self.controllers[0].needs_modal_state
         #: Runs whose law refused to start on what it measured (index -> why); they
@@ -175,6 +203,11 @@ class LoopedBatch:
 
     def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
         self.failures = {}
+        if self.estimator is not None:
+            start = float(np.max(t0))
+            self.estimator.reset(start, measurement, at_rest=True)
+            self._last = 0.0
+            measurement = Measurement(self.estimator.estimate[0], measurement.rate)
         for i, controller in enumerate(self.controllers):
             try:
                 controller.plan(float(_item(t0, i)), run_of(measurement, i), _target_of(target, i))
@@ -182,7 +215,9 @@ class LoopedBatch:
                 self.failures[i] = str(refusal)
 
     def __call__(self, t: float, measurement: Measurement) -> np.ndarray:
-        return np.array(
+        if self.estimator is not None:
+            self.estimator.update(t, measurement, self._last)
+        self._last = np.array(
             [
                 0.0
                 if i in self.failures
@@ -190,6 +225,7 @@ class LoopedBatch:
                 for i, controller in enumerate(self.controllers)
             ]
         )
+        return self._last
 
     def settings(self) -> dict[str, float | str | bool]:
         return self.controllers[0].settings()
@@ -199,7 +235,7 @@ def estimated_hub(controller: Any, measurement: Measurement) -> tuple[Any, Any]:
     """(rad, rad/s): the hub state ``controller`` holds after its call on ``measurement``:
     its estimator's estimate, or ``measurement``'s for a law without one (or not started);
     of a :class:`LoopedBatch`, each run's, as ``(nsim,)`` arrays."""
-    if isinstance(controller, LoopedBatch):
+    if isinstance(controller, LoopedBatch) and controller.estimator is None:
         runs = [
             estimated_hub(c, run_of(measurement, i)) for i, c in enumerate(controller.controllers)
         ]
