@@ -1,5 +1,12 @@
 """The hub-only state estimator: a discrete Kalman filter on the design modal model.
 
+Interface, as agreed with the laws that use it, and where it differs: the constructor
+takes the model arrays, ``channels_of(sensors, control_dt)`` (defined in
+:mod:`spaceslew.control.sensor_channels`, re-exported here) and also ``max_torque`` (u0,
+N*m: it scales the truncated modes' and the model error's noise); ``estimate`` is a
+property; a law builder is called ``builder(design, settings, control_dt, sensors)`` (the
+flown :class:`~spaceslew.params.hardware.SensorParams`, one or one per run).
+
 ==============  ======================================================================  ==========
 input           each control step: the held attitude and gyro values the law reads      rad, rad/s
                 (:mod:`spaceslew.sim.sensors`) and the torque it commanded over the
@@ -51,12 +58,9 @@ that differ in their seed only share one set), ``u0`` a float or ``(nsim,)``; th
 measurement floats (one run: floats out) or ``(nsim,)`` arrays. Per step the mean is
 propagated (two ``m``-vector products a run); the covariance only when a sample is fused.
 
-Use (a law): :func:`design_estimator` (or :class:`HubEstimator` on any model arrays),
-``reset(t0, measurement, at_rest)`` at the start, ``update(t, measurement, torque)`` at
-every control step with the torque commanded over the step before, then ``estimate`` ->
-(angle rad, rate rad/s); ``hub_covariance`` is that estimate's 2 x 2 covariance.
-:meth:`spaceslew.control.base.ErrorFeedback.attach_estimator` does this for an
-error-feedback law.
+Use: ``reset(t0, measurement, at_rest)``, then ``update(t, measurement, torque)`` every
+control step (the torque commanded over the step before), ``estimate`` -> (rad, rad/s)
+and ``hub_covariance`` its 2 x 2 covariance (``ErrorFeedback.attach_estimator``).
 """
 
 from __future__ import annotations
