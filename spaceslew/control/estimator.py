@@ -74,7 +74,7 @@ import numpy as np
 
 from spaceslew.control.base import REST_RATE_TOL, Measurement
 from spaceslew.control.estimator_model import congruence, filter_model, start_prior
-from spaceslew.control.sensor_channels import Channel, Channels, channels_of
+from spaceslew.control.sensor_channels import Channel, Channels, channels_of, uniform_schedule
 from spaceslew.errors import ParameterError, SimulationError
 from spaceslew.params import SpacecraftParams
 from spaceslew.params.hardware import SensorParams
@@ -201,9 +201,6 @@ class HubEstimator:
         phi = self._table(self._phi, periods, rows)
         return phi @ p @ np.swapaxes(phi, 1, 2) + np.einsum("rp,prij->rij", weights, parts)
 
-    def _out(self, value: np.ndarray) -> Any:
-        return float(value[0]) if self._scalar else value
-
     def _require_reset(self) -> None:
         if self._x is None:
             raise SimulationError("HubEstimator used before reset()")
@@ -240,7 +237,7 @@ class HubEstimator:
         self._torques = np.zeros((nsim, self._ring))
         self._samples = np.full((2, nsim, self._ring), np.nan)
         self._clone_ok = np.ones(nsim, dtype=bool)
-        self._uniform = self._schedule()
+        self._uniform = uniform_schedule(self.channels)
         self._zeros = np.zeros(nsim)
         self._previous = np.zeros(nsim)  # N*m, the torque of the step before
         self._ringing_power = np.zeros(nsim)  # (N*m)^2, half the sum of its squared steps
@@ -304,16 +301,6 @@ class HubEstimator:
             return x @ self._phi1[0].T + u[:, None] * self._gamma[0]
         return np.einsum("rij,rj->ri", self._phi1, x) + u[:, None] * self._gamma
 
-    def _schedule(self) -> tuple[int, int, int, int, int] | None:
-        """(n_a, D_a, n_g, D_g, L) when every run samples alike, else None."""
-        ch, values = self.channels, []
-        for v in (ch.attitude.period_steps, ch.attitude.delay_steps, ch.gyro.period_steps,
-                  ch.gyro.delay_steps, self._delay):  # fmt: skip
-            if np.any(v != v.flat[0]):
-                return None
-            values.append(int(v.flat[0]))
-        return tuple(values)  # type: ignore[return-value]
-
     def _store(self, k: int, measurement: Measurement) -> None:
         """Keep the samples that arrive at step ``k``, by the step of their instant."""
         ch, values = self.channels, (measurement.angle, measurement.rate)
@@ -342,8 +329,9 @@ class HubEstimator:
         rows = np.flatnonzero(due[0] | due[1])
         if rows.size == 0:
             return
-        self._p[rows] = self._propagated(self._p[rows], self._last[rows], lag[rows], rows)
-        prior = self._x[rows].copy()
+        sel = self._sel(rows)
+        self._p[sel] = self._propagated(self._p[sel], self._last[sel], lag[sel], rows)
+        prior = self._x[sel].copy()
         att = rows[due[0, rows]]
         angle_row = self._angle_row[self._b(att, self._angle_row)]
         self._update_rows(att, angle_row, values[0, att], self._noise(att, 0))
@@ -354,9 +342,12 @@ class HubEstimator:
         self._clone(gyro)
         self._clone_ok[gyro] = True
         self._samples[:, rows, slot[rows]] = np.nan
-        self._last[rows] = lag[rows]
-        phi = self._table(self._phi, self._delay[rows], rows)
-        self._now[rows] += np.einsum("rij,rj->ri", phi, self._x[rows] - prior)
+        self._last[sel] = lag[sel]
+        if isinstance(sel, slice) and self._phi.shape[1] == 1 and self._uniform is not None:
+            self._now += (self._x - prior) @ self._phi[self._uniform[4], 0].T
+        else:
+            phi = self._table(self._phi, self._delay[rows], rows)
+            self._now[sel] += np.einsum("rij,rj->ri", phi, self._x[sel] - prior)
 
     def _noise(self, rows: np.ndarray, channel: int) -> np.ndarray:
         """The measurement variance of ``rows``' attitude (0) or gyro (1) sample: the
@@ -371,23 +362,29 @@ class HubEstimator:
         ``P - P h h^T P / (h^T P h + r)``, kept symmetric."""
         if rows.size == 0:
             return
-        p, x = self._p[rows], self._x[rows]
+        sel = self._sel(rows)
+        p, x = self._p[sel], self._x[sel]
         ph = np.einsum("rij,rj->ri", p, h)
         innovation_var = np.einsum("ri,ri->r", h, ph) + r
         x = x + ph * ((y - np.einsum("ri,ri->r", h, x)) / innovation_var)[:, None]
-        p = p - ph[:, :, None] * (ph / innovation_var[:, None])[:, None, :]
-        self._x[rows], self._p[rows] = x, 0.5 * (p + np.swapaxes(p, 1, 2))
+        g = ph / np.sqrt(innovation_var)[:, None]  # g g^T: symmetric to the last bit
+        self._x[sel], self._p[sel] = x, p - g[:, :, None] * g[:, None, :]
+
+    def _sel(self, rows: np.ndarray) -> Any:
+        """An index of ``rows`` (sorted, unique): a slice when they are every run."""
+        return slice(None) if rows.size == self.nsim else rows
 
     def _clone(self, rows: np.ndarray) -> None:
         """Set the clone of ``rows`` to their hub angle now (mean and covariance)."""
         if rows.size == 0:
             return
-        h, p, m = self._angle_row[self._b(rows, self._angle_row)], self._p[rows], self._m
+        sel, m = self._sel(rows), self._m
+        h, p = self._angle_row[self._b(rows, self._angle_row)], self._p[sel]
         hp = np.einsum("ri,rij->rj", h, p)
         hp[:, m - 1] = np.einsum("rj,rj->r", hp, h)
         p[:, m - 1, :], p[:, :, m - 1] = hp, hp
-        self._p[rows] = p
-        self._x[rows, m - 1] = np.einsum("ri,ri->r", h, self._x[rows])
+        self._p[sel] = p
+        self._x[sel, m - 1] = np.einsum("ri,ri->r", h, self._x[sel])
 
     @property
     def started(self) -> bool:

@@ -33,7 +33,7 @@ import numpy as np
 from spaceslew.errors import ParameterError
 from spaceslew.params.hardware import SensorParams
 
-__all__ = ["Channel", "Channels", "channels_of"]
+__all__ = ["Channel", "Channels", "channels_of", "uniform_schedule"]
 
 #: Sample periods within which the fastest part of the bias instability decorrelates
 #: (module docstring): that part is white gyro noise.
@@ -159,3 +159,17 @@ def channels_of(sensors: SensorParams | Sequence[SensorParams], control_dt: floa
         bias_time=cols[8],
         control_dt=float(control_dt),
     )
+
+
+def uniform_schedule(channels: Channels) -> tuple[int, int, int, int, int] | None:
+    """``(n_a, D_a, n_g, D_g, L)`` in control periods (each channel's sample period and
+    delay, and the longest delay) when every run samples alike, else None."""
+    ch = channels
+    longest = np.maximum(ch.attitude.delay_steps, ch.gyro.delay_steps)
+    values = []
+    for v in (ch.attitude.period_steps, ch.attitude.delay_steps, ch.gyro.period_steps,
+              ch.gyro.delay_steps, longest):  # fmt: skip
+        if np.any(v != v.flat[0]):
+            return None
+        values.append(int(v.flat[0]))
+    return tuple(values)  # type: ignore[return-value]
