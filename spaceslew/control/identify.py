@@ -54,12 +54,16 @@ Refusal (``accepted`` False, the caller flies :data:`FALLBACK`, the design model
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from spaceslew.control.beam_family import beam_family
+from spaceslew.control.identify_fit import FitInputs, fit, summarise
+from spaceslew.errors import ParameterError, require_int, require_positive
 from spaceslew.params import SpacecraftParams
 
 FloatArray = NDArray[np.float64]
@@ -166,12 +170,39 @@ class Identification:
         deflection), so the design arrays equal ``build_modal_model``'s at the same
         ``n_elements``.
         """
-        raise NotImplementedError
+        accepted = np.atleast_1d(self.accepted)
+        design = self.design
+        hub, ei, rho = (
+            np.where(accepted, np.atleast_1d(value), fallback)
+            for value, fallback in (
+                (self.hub_inertia, design.hub_inertia),
+                (self.flexural_rigidity, design.flexural_rigidity),
+                (self.linear_density, design.linear_density),
+            )
+        )
+        omega, gain = beam_family(design, self.n_elements).modes(hub, ei, rho, n_modes)
+        ratio = np.where(accepted, np.maximum(np.atleast_1d(self.damping_ratio), 0.0), 0.0)
+        zeta = np.repeat(ratio[:, None], n_modes, axis=1)
+        if np.ndim(self.accepted) == 0:
+            return omega[0], gain[0], zeta[0]
+        return omega, gain, zeta
 
     def spacecraft(self, run: int | None = None) -> SpacecraftParams:
         """The identified spacecraft of one run (``run`` index for a batch; None for a
         single run): the design with the fitted hub inertia, EI and density."""
-        raise NotImplementedError
+        batch = np.ndim(self.accepted) > 0
+        if batch != (run is not None):
+            raise ParameterError(
+                f"run must be {'an index' if batch else 'None'} for this identification, "
+                f"got {run!r}"
+            )
+        pick = (lambda v: float(np.asarray(v)[run])) if batch else float
+        return replace(
+            self.design,
+            hub_inertia=pick(self.hub_inertia),
+            flexural_rigidity=pick(self.flexural_rigidity),
+            linear_density=pick(self.linear_density),
+        )
 
 
 def identify(
@@ -213,5 +244,125 @@ def identify(
         ParameterError: a malformed input (shapes, non-finite values, negative noise,
             times outside the torque's span), named in one line.
     """
-    raise NotImplementedError
+    inputs = _checked_inputs(
+        design, t, angle, torque, control_dt, angle_sigma, initial_rate, n_modes, n_elements
+    )
+    require_int("max_iterations", max_iterations, minimum=1)
+    short = _window_refusal(inputs)
+    values = fit(inputs, max_iterations, short is not None, STEP_TOLERANCE)
+    columns = summarise(inputs, values, _thresholds(), short)
+    single = np.ndim(angle) == 1
+    return _identification(design, n_elements, columns, single)
 
+
+def _thresholds() -> dict[str, float]:
+    return {
+        "model_error": MODEL_ERROR_RAD,
+        "chi2_sigmas": CHI2_SIGMAS,
+        "max_relative_std_error": MAX_RELATIVE_STD_ERROR,
+        "bound_factor": BOUND_FACTOR,
+        "max_damping_ratio": MAX_DAMPING_RATIO,
+    }
+
+
+def _window_refusal(inputs: FitInputs) -> str | None:
+    """Why the window is too short for any run (None: long enough)."""
+    t, design = inputs.t, inputs.family.design
+    omega, _ = inputs.family.modes(
+        design.hub_inertia, design.flexural_rigidity, design.linear_density, 1
+    )
+    period = 2.0 * math.pi / float(omega[1])
+    window = float(t[-1] - t[0]) if t.size else 0.0
+    if window < MIN_WINDOW_PERIODS * period:
+        return (
+            f"window {window:.3g} s is shorter than {MIN_WINDOW_PERIODS:g} design mode-1 "
+            f"periods ({MIN_WINDOW_PERIODS * period:.3g} s)"
+        )
+    needed = MIN_SAMPLES_PER_PARAMETER * len(PARAMETERS)
+    if t.size < needed:
+        return f"{t.size} samples, fewer than {needed} ({MIN_SAMPLES_PER_PARAMETER} per parameter)"
+    return None
+
+
+def _checked_inputs(
+    design: SpacecraftParams,
+    t: Any,
+    angle: Any,
+    torque: Any,
+    control_dt: float,
+    angle_sigma: Any,
+    initial_rate: Any,
+    n_modes: int,
+    n_elements: int,
+) -> FitInputs:
+    """The inputs as arrays of the batch shapes, each checked (one-line errors)."""
+    if not isinstance(design, SpacecraftParams):
+        raise ParameterError(f"design must be SpacecraftParams, got {type(design).__name__}")
+    dt = require_positive("control_dt", control_dt)
+    require_int("n_modes", n_modes, minimum=1)
+    require_int("n_elements", n_elements, minimum=1)
+    if n_modes > 2 * n_elements:
+        raise ParameterError(f"n_modes must be <= 2 n_elements = {2 * n_elements}, got {n_modes}")
+    times = _finite_array("t", t, ndim=(1,))
+    if np.any(np.diff(times) <= 0.0):
+        raise ParameterError("t must be strictly increasing")
+    samples = _finite_array("angle", angle, ndim=(1, 2))
+    if samples.shape[0] != times.size:
+        raise ParameterError(f"angle must have len(t) = {times.size} rows, got {samples.shape}")
+    samples = samples.reshape(times.size, -1)
+    nsim = samples.shape[1]
+    held = _finite_array("torque", torque, ndim=(1, 2)).reshape(np.shape(torque)[0], -1)
+    if held.shape[1] not in (1, nsim) or (np.ndim(torque) == 2) != (np.ndim(angle) == 2):
+        raise ParameterError(f"torque {np.shape(torque)} does not match angle {np.shape(angle)}")
+    held = np.broadcast_to(held, (held.shape[0], nsim))
+    end = held.shape[0] * dt
+    if times.size and (times[0] < 0.0 or times[-1] > end * (1.0 + 1e-12)):
+        raise ParameterError(f"t must lie in [0, {end!r}] s (the torque's span), got "
+                             f"{times[0]!r}..{times[-1]!r} s")  # fmt: skip
+    sigma = _per_run("angle_sigma", angle_sigma, nsim)
+    if np.any(sigma < 0.0):
+        raise ParameterError(f"angle_sigma must be >= 0 rad, got {angle_sigma!r}")
+    rate = _per_run("initial_rate", initial_rate, nsim)
+    family = beam_family(design, n_elements)
+    return FitInputs(family, times, samples.T.copy(), held, dt, sigma, rate, n_modes)
+
+
+def _finite_array(name: str, value: Any, ndim: tuple[int, ...]) -> FloatArray:
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be an array of real numbers, got {value!r}") from None
+    if array.ndim not in ndim:
+        raise ParameterError(f"{name} must have {' or '.join(map(str, ndim))} dimension(s), "
+                             f"got shape {array.shape}")  # fmt: skip
+    if array.size == 0 or not np.all(np.isfinite(array)):
+        raise ParameterError(f"{name} must be a non-empty array of finite values")
+    return array
+
+
+def _per_run(name: str, value: Any, nsim: int) -> FloatArray:
+    array = _finite_array(name, np.atleast_1d(value), ndim=(1,))
+    if array.size not in (1, nsim):
+        raise ParameterError(f"{name} must be a float or ({nsim},), got shape {array.shape}")
+    return np.broadcast_to(array, (nsim,)).astype(float)
+
+
+def _identification(
+    design: SpacecraftParams, n_elements: int, columns: dict[str, Any], single: bool
+) -> Identification:
+    """The :class:`Identification` of the fitted ``columns`` (floats for one run)."""
+    first: Any = (lambda v: v[0].item() if np.ndim(v[0]) == 0 else v[0]) if single else (lambda v: v)
+    errors = StandardErrors(**{k: first(v) for k, v in columns["std_error"].items()})
+    reason = columns["reason"]
+    return Identification(
+        design=design,
+        **{name: first(columns[name]) for name in (*PARAMETERS, "total_inertia", "first_frequency")},
+        std_error=errors,
+        correlation=first(columns["correlation"]),
+        reduced_chi2=first(columns["reduced_chi2"]),
+        residual_rms=first(columns["residual_rms"]),
+        iterations=first(columns["iterations"]),
+        accepted=first(columns["accepted"]),
+        reason=reason[0] if single else tuple(reason),
+        n_elements=n_elements,
+    )

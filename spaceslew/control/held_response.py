@@ -1,0 +1,108 @@
+"""Exact response of damped modes to a torque held over each control period, many runs.
+
+Each mode ``k`` of a modal model (rigid ``omega_0 = 0`` included) with hub gain ``b_k``
+obeys ``eta_k'' + 2 zeta_k omega_k eta_k' + omega_k^2 eta_k = b_k u(t)``; from rest,
+``eta_k = b_k x_k`` with the unit response
+
+.. math:: \\ddot x + 2\\zeta\\omega\\dot x + \\omega^2 x = u(t), \\qquad x(0) = \\dot x(0) = 0,
+
+and the hub angle is ``theta = sum_k b_k eta_k = sum_k b_k^2 x_k``. Over an interval of
+length ``tau`` with ``u`` constant (``a = zeta omega``, ``omega_d = omega sqrt(1 - zeta^2)``,
+``e = exp(-a tau)``, ``c, s = cos, sin(omega_d tau)``):
+
+.. math::
+
+    x(\\tau) = x_0 h_1 + v_0 h_2 + u\\,\\frac{1 - h_1}{\\omega^2}, \\quad
+    v(\\tau) = -x_0 \\omega^2 h_2 + v_0 g_2 + u h_2, \\quad
+    h_1 = e(c + \\tfrac{a}{\\omega_d}s),\\ h_2 = \\tfrac{e s}{\\omega_d},\\
+    g_2 = e(c - \\tfrac{a}{\\omega_d}s),
+
+with ``1 - h_1 = -expm1(-a tau) + 2 e sin^2(omega_d tau / 2) - e (a / omega_d) s``
+(no cancellation at small ``omega tau``) and, for the rigid mode, ``h_1 = g_2 = 1``,
+``h_2 = tau``, ``(1 - h_1) / omega^2 -> tau^2 / 2``. The torque is cut into the longest
+intervals over which it is constant in every run (one for a constant bang), the state is
+carried across them exactly, and each sample is evaluated from the start of its own.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from spaceslew.errors import ParameterError
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["held_segments", "unit_response"]
+
+
+def held_segments(torque: FloatArray, control_dt: float) -> tuple[FloatArray, FloatArray]:
+    """``(starts, values)``: s, the instants at which the held torque ``(m_steps, nsim)``
+    changes in some run (the first is 0), and N*m, ``(n_segments, nsim)``, its value from
+    each; the last segment ends at ``m_steps control_dt``."""
+    change = np.any(torque[1:] != torque[:-1], axis=1)
+    first = np.concatenate([[0], 1 + np.flatnonzero(change)])
+    return first * control_dt, torque[first]
+
+
+def unit_response(
+    omega: FloatArray,
+    zeta: FloatArray,
+    torque: FloatArray,
+    control_dt: float,
+    t: FloatArray,
+    initial_rate: FloatArray | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """``(x, v)``, ``(nsim, m, n)``: each mode's unit response (module docstring) and its
+    rate at the ``m`` instants ``t`` (s, in ``[0, m_steps control_dt]``).
+
+    Args:
+        omega: rad/s, ``(nsim, n)`` (0 for a rigid mode).
+        zeta: 1, ``(nsim, n)`` (ignored where ``omega = 0``).
+        torque: N*m, ``(m_steps, nsim)``, held over each control period.
+        control_dt: s.
+        t: s, ``(m,)``.
+        initial_rate: ``(nsim, n)`` initial ``x'`` of each mode (None: at rest).
+    """
+    starts, values = held_segments(torque, control_dt)
+    end = torque.shape[0] * control_dt
+    if t.size and (t[0] < 0.0 or t[-1] > end * (1.0 + 1e-12)):
+        raise ParameterError(f"sample instants must lie in [0, {end!r}] s, got {t[0]!r}..{t[-1]!r}")
+    x = np.zeros(omega.shape)
+    v = np.zeros(omega.shape) if initial_rate is None else np.array(initial_rate, dtype=float)
+    x_start, v_start = [], []
+    bounds = np.append(starts, end)
+    for j in range(starts.size):
+        x_start.append(x)
+        v_start.append(v)
+        x, v = _advance(omega, zeta, x, v, values[j][:, None], bounds[j + 1] - bounds[j])
+    segment = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, starts.size - 1)
+    tau = (t - starts[segment])[None, :, None]
+    x0 = np.stack(x_start, axis=1)[:, segment]
+    v0 = np.stack(v_start, axis=1)[:, segment]
+    u = values[segment].T[:, :, None]
+    return _advance(omega[:, None, :], zeta[:, None, :], x0, v0, u, tau)
+
+
+def _advance(
+    omega: FloatArray, zeta: FloatArray, x: FloatArray, v: FloatArray, u: FloatArray, tau: object
+) -> tuple[FloatArray, FloatArray]:
+    """The state ``(x, v)`` after ``tau`` s of the constant ``u`` (module docstring)."""
+    rigid = omega == 0.0
+    w = np.where(rigid, 1.0, omega)
+    a = zeta * w
+    wd = w * np.sqrt(1.0 - zeta * zeta)
+    e = np.exp(-a * tau)
+    c, s = np.cos(wd * tau), np.sin(wd * tau)
+    ratio = a / wd
+    h1 = e * (c + ratio * s)
+    h2 = e * s / wd
+    g2 = e * (c - ratio * s)
+    one_minus_h1 = -np.expm1(-a * tau) + 2.0 * e * np.sin(0.5 * wd * tau) ** 2 - e * ratio * s
+    step = one_minus_h1 / (w * w)
+    h1, g2 = np.where(rigid, 1.0, h1), np.where(rigid, 1.0, g2)
+    h2 = np.where(rigid, tau, h2)
+    step = np.where(rigid, 0.5 * tau * tau, step)
+    x_new = x * h1 + v * h2 + u * step
+    v_new = -x * (omega * omega) * h2 + v * g2 + u * h2
+    return x_new, v_new
