@@ -58,7 +58,7 @@ def unit_response(
 
     Args:
         omega: rad/s, ``(nsim, n)`` (0 for a rigid mode).
-        zeta: 1, ``(nsim, n)`` (ignored where ``omega = 0``).
+        zeta: 1, ``(nsim, n)`` (ignored for rigid modes), ``|zeta| < 1``.
         torque: N*m, ``(m_steps, nsim)``, held over each control period.
         control_dt: s.
         t: s, ``(m,)``.
@@ -89,20 +89,28 @@ def _advance(
 ) -> tuple[FloatArray, FloatArray]:
     """The state ``(x, v)`` after ``tau`` s of the constant ``u`` (module docstring)."""
     rigid = omega == 0.0
-    w = np.where(rigid, 1.0, omega)
-    a = zeta * w
-    wd = w * np.sqrt(1.0 - zeta * zeta)
-    e = np.exp(-a * tau)
-    c, s = np.cos(wd * tau), np.sin(wd * tau)
-    ratio = a / wd
-    h1 = e * (c + ratio * s)
-    h2 = e * s / wd
-    g2 = e * (c - ratio * s)
-    one_minus_h1 = -np.expm1(-a * tau) + 2.0 * e * np.sin(0.5 * wd * tau) ** 2 - e * ratio * s
-    step = one_minus_h1 / (w * w)
-    h1, g2 = np.where(rigid, 1.0, h1), np.where(rigid, 1.0, g2)
-    h2 = np.where(rigid, tau, h2)
-    step = np.where(rigid, 0.5 * tau * tau, step)
-    x_new = x * h1 + v * h2 + u * step
-    v_new = -x * (omega * omega) * h2 + v * g2 + u * h2
+    if not np.any(rigid):
+        return _advance_flexible(omega, zeta, x, v, u, tau)
+    flexible = _advance_flexible(np.where(rigid, 1.0, omega), zeta, x, v, u, tau)
+    coast = x + v * tau + u * (0.5 * tau * tau), v + u * tau
+    return np.where(rigid, coast[0], flexible[0]), np.where(rigid, coast[1], flexible[1])
+
+
+def _advance_flexible(
+    omega: FloatArray, zeta: FloatArray, x: FloatArray, v: FloatArray, u: FloatArray, tau: object
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`_advance` of modes with ``omega > 0``."""
+    a = zeta * omega
+    wd = omega * np.sqrt(1.0 - zeta * zeta)
+    em1 = np.expm1(-a * tau)
+    e = 1.0 + em1
+    half = 0.5 * wd * tau
+    sh, ch = np.sin(half), np.cos(half)
+    s, c = 2.0 * sh * ch, 1.0 - 2.0 * sh * sh
+    es_wd = e * s / wd  # h_2
+    a_es_wd = a * es_wd
+    step = (2.0 * e * sh * sh - em1 - a_es_wd) / (omega * omega)  # (1 - h_1) / omega^2
+    ec = e * c
+    x_new = x * (ec + a_es_wd) + v * es_wd + u * step
+    v_new = -x * (omega * omega) * es_wd + v * (ec - a_es_wd) + u * es_wd
     return x_new, v_new

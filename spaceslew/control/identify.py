@@ -32,10 +32,14 @@ follows exactly the iterations it takes alone). The Jacobian is analytic in ``th
 and through ``EI`` (``omega_k ~ sqrt(EI)``, ``b_k`` independent of EI) and central finite
 differences in ``omega_k``, ``zeta``, ``ln I_h`` and ``ln rho``.
 
-Standard errors. The covariance of ``q`` is ``sigma^2 (J^T J)^{-1}`` at the solution,
-``sigma = max(angle_sigma, MODEL_ERROR_RAD)`` (the measurement's variance; the model's own
-error for exact samples); those of the derived total inertia and first frequency follow
-by the delta method with the full covariance.
+Standard errors. The covariance of ``q`` is ``sigma^2 (J^T J)^{-1}`` at the solution, with
+``sigma^2 = angle_sigma^2 + delta^2 + MODEL_ERROR_RAD^2``: the measurement's variance and
+the model's own error, ``delta`` a bound on the hub angle of the modes left out, computed
+per run from the element model's other modes at the solution
+(:meth:`~spaceslew.control.identify_model.HubAngleModel.evaluate`; 8e-7 rad on the
+default spacecraft's first bang, 1.1e-5 rad on a long tip-mass one), so exact samples
+get standard errors that bound the truncation's bias. Those of the derived total inertia
+and first frequency follow by the delta method with the full covariance.
 
 Refusal (``accepted`` False, the caller flies :data:`FALLBACK`, the design model; its
 ``modal`` arrays are returned for refused runs), in this order, one reason per run:
@@ -43,8 +47,9 @@ Refusal (``accepted`` False, the caller flies :data:`FALLBACK`, the design model
 * a window shorter than :data:`MIN_WINDOW_PERIODS` of the design first-mode period, or
   fewer than :data:`MIN_SAMPLES_PER_PARAMETER` samples per parameter;
 * no convergence within ``max_iterations``;
-* a residual inconsistent with the stated noise: reduced chi-square above
-  ``1 + CHI2_SIGMAS sqrt(2 / nu)`` (``nu`` samples minus parameters);
+* a residual inconsistent with the stated noise: reduced chi-square (with ``sigma``
+  below) above ``1 + CHI2_SIGMAS sqrt(2 / nu)`` (``nu`` samples minus parameters); a
+  residual below the noise is not refused (its standard errors are then conservative);
 * an ill-conditioned fit: the standard error of the total inertia or of the first
   frequency above :data:`MAX_RELATIVE_STD_ERROR` of its value;
 * a parameter outside its physical bounds: ``I_h``, ``EI``, ``rho`` within a factor
@@ -83,11 +88,13 @@ PARAMETERS = ("hub_inertia", "flexural_rigidity", "linear_density", "damping_rat
 #: Flexible modes of the identification model (3: the 4th contributes about 3e-7 rad to
 #: the hub angle over the first bang of a 15 deg slew of the default spacecraft).
 DEFAULT_N_MODES = 3
-#: Hermite elements per appendage of the identification model (16: first three flexible
-#: frequencies within 3e-5 relative of the 120-element reference model).
-DEFAULT_N_ELEMENTS = 16
-#: rad, the model's own error, the noise floor of exact samples.
-MODEL_ERROR_RAD = 1e-6
+#: Hermite elements per appendage of the identification model. 10: the first three
+#: flexible frequencies within 1.1e-6, 3.3e-5 and 2.5e-4 relative of the 120-element
+#: reference model's, the hub gains within 3e-6 (default spacecraft; a tip-mass one does
+#: better); the batched eigen-solve of 1,000 runs then costs about 0.07 s (one thread).
+DEFAULT_N_ELEMENTS = 10
+#: rad, the model's round-off floor, added to the noise and the truncation bound.
+MODEL_ERROR_RAD = 1e-9
 #: Shortest window, as a fraction of the design first-mode period.
 MIN_WINDOW_PERIODS = 0.25
 #: Fewest samples per fitted parameter.
@@ -99,7 +106,7 @@ BOUND_FACTOR = 2.0
 MAX_DAMPING_RATIO = 0.3
 #: Iteration limit and the convergence rule (module docstring).
 DEFAULT_MAX_ITERATIONS = 40
-STEP_TOLERANCE = 1e-9
+STEP_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -135,6 +142,7 @@ class Identification:
         reduced_chi2: the fit quality, ``sum(residual^2) / (nu sigma^2)`` (about 1 for a
             fit consistent with the stated noise).
         residual_rms: rad, RMS of the residuals.
+        model_error: rad, the bound on the hub angle of the modes left out (``delta``).
         iterations: Levenberg-Marquardt iterations taken.
         accepted: True when the identified model may be flown.
         reason: ``""`` when accepted, else why not (one line).
@@ -154,13 +162,16 @@ class Identification:
     correlation: Any
     reduced_chi2: Any
     residual_rms: Any
+    model_error: Any
     iterations: Any
     accepted: Any
     reason: Any
     n_elements: int = DEFAULT_N_ELEMENTS
     fallback: str = FALLBACK
 
-    def modal(self, n_modes: int = DEFAULT_N_MODES) -> tuple[Any, Any, Any]:
+    def modal(
+        self, n_modes: int = DEFAULT_N_MODES, n_elements: int | None = None
+    ) -> tuple[Any, Any, Any]:
         """``(omega, gain, zeta)`` of the identified model with ``n_modes`` FLEXIBLE modes,
         rigid mode first, in the shared model description: ``omega`` rad/s and ``gain``
         1/(kg^0.5*m), ``(n_modes + 1,)`` or ``(nsim, n_modes + 1)``; ``zeta`` 1,
@@ -168,7 +179,8 @@ class Identification:
         run gets the design spacecraft's (undamped) model, :data:`FALLBACK`.
         Gains follow :mod:`spaceslew.reference.modal`'s sign convention (positive tip
         deflection), so the design arrays equal ``build_modal_model``'s at the same
-        ``n_elements``.
+        ``n_elements`` (default: the identification's, :attr:`n_elements`; more give
+        the higher modes more accurately, at one eigen-solve per run).
         """
         accepted = np.atleast_1d(self.accepted)
         design = self.design
@@ -180,7 +192,8 @@ class Identification:
                 (self.linear_density, design.linear_density),
             )
         )
-        omega, gain = beam_family(design, self.n_elements).modes(hub, ei, rho, n_modes)
+        family = beam_family(design, n_elements or self.n_elements)
+        omega, gain = family.modes(hub, ei, rho, n_modes)
         ratio = np.where(accepted, np.maximum(np.atleast_1d(self.damping_ratio), 0.0), 0.0)
         zeta = np.repeat(ratio[:, None], n_modes, axis=1)
         if np.ndim(self.accepted) == 0:
@@ -361,6 +374,7 @@ def _identification(
         correlation=first(columns["correlation"]),
         reduced_chi2=first(columns["reduced_chi2"]),
         residual_rms=first(columns["residual_rms"]),
+        model_error=first(columns["model_error"]),
         iterations=first(columns["iterations"]),
         accepted=first(columns["accepted"]),
         reason=reason[0] if single else tuple(reason),

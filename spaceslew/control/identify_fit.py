@@ -72,6 +72,7 @@ class _State:
         self.d_log_omega = point.d_log_omega
         self.omega = point.omega
         self.inertia = point.total_inertia
+        self.truncation = point.truncation
         self.residual = residual
         self.cost = np.sum(residual**2, axis=1)
 
@@ -81,6 +82,7 @@ class _State:
         self.d_log_omega[runs] = point.d_log_omega
         self.omega[runs] = point.omega
         self.inertia[runs] = point.total_inertia
+        self.truncation[runs] = point.truncation
         self.residual[runs] = residual
         self.cost[runs] = np.sum(residual**2, axis=1)
 
@@ -170,7 +172,7 @@ def summarise(
     """The columns of the :class:`~spaceslew.control.identify.Identification` of a fit."""
     state = fitted["state"]
     nsim, m = inputs.angle.shape
-    sigma = np.maximum(inputs.sigma, limits["model_error"])
+    sigma = np.sqrt(inputs.sigma**2 + state.truncation**2 + limits["model_error"] ** 2)
     cov, condition = covariance(state.jacobian, sigma)
     q = state.q
     values = np.exp(q[:, :3])
@@ -190,6 +192,7 @@ def summarise(
     columns = {name: (np.concatenate([values, q[:, 3:]], axis=1))[:, i]
                for i, name in enumerate(_NAMES)}  # fmt: skip
     columns.update(
+        model_error=state.truncation,
         total_inertia=total,
         first_frequency=first,
         std_error=errors,

@@ -29,14 +29,15 @@ whole spectrum:
 
 with ``dC/d ln I_h = I_h w w^T / I^2`` and ``dC/d ln rho = rho [A_rho - (a w^T + w a^T) / I
 + I_rho w w^T / I^2]`` (``a = dw/drho``, ``I_rho = dI/drho``). The responses' own
-derivatives in ``omega_k`` and ``zeta`` are central differences (steps
-:data:`LOG_OMEGA_STEP`, :data:`ZETA_STEP`; the responses are smooth, so their error is
-about ``step^2``, far below what the fit resolves). ``tests/test_identify.py`` checks the
+derivatives in ``omega_k`` and ``zeta`` are forward differences (steps
+:data:`LOG_OMEGA_STEP`, :data:`ZETA_STEP`: about 1e-8 relative error, far below what the
+fit resolves). ``tests/test_identify.py`` checks the
 whole Jacobian against finite differences of the model.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,9 +50,10 @@ FloatArray = NDArray[np.float64]
 
 __all__ = ["HubAngleModel", "ModelPoint"]
 
-#: Central-difference steps of the responses in ln omega and in zeta.
-LOG_OMEGA_STEP = 1e-6
-ZETA_STEP = 1e-6
+#: Forward-difference steps of the responses in ln omega and in zeta (about the square
+#: root of the round-off: derivatives good to about 1e-8 relative).
+LOG_OMEGA_STEP = 1e-8
+ZETA_STEP = 1e-8
 #: Columns of the fit vector.
 N_PARAMETERS = 5
 
@@ -60,13 +62,15 @@ N_PARAMETERS = 5
 class ModelPoint:
     """The model of ``k`` runs at one ``q``: ``angle`` rad ``(k, m)``, its Jacobian
     ``(k, m, 5)``, the flexible ``omega`` rad/s ``(k, n)`` and ``d ln omega / dq``
-    ``(k, n, 5)``, the total inertia kg*m^2 ``(k,)``."""
+    ``(k, n, 5)``, the total inertia kg*m^2 ``(k,)`` and ``truncation``, rad ``(k,)``, a
+    bound on the hub angle of the modes left out (:meth:`HubAngleModel.evaluate`)."""
 
     angle: FloatArray
     jacobian: FloatArray
     omega: FloatArray
     d_log_omega: FloatArray
     total_inertia: FloatArray
+    truncation: FloatArray
 
 
 class HubAngleModel:
@@ -96,10 +100,18 @@ class HubAngleModel:
             np.zeros((torque.shape[1], 1)), np.zeros((torque.shape[1], 1)), torque, control_dt, t
         )
         self.rigid = rigid[:, :, 0]  # (nsim, m), the torque's double integral
+        jumps = np.abs(np.diff(torque, axis=0, prepend=0.0))
+        self.variation = np.sum(jumps, axis=0)  # N*m, the torque's total variation from 0
         self.coast = initial_rate[:, None] * t[None, :]
 
     def evaluate(self, q: FloatArray, runs: FloatArray) -> ModelPoint:
-        """The model of runs ``runs`` (indices) at their ``q`` ``(k, 5)``."""
+        """The model of runs ``runs`` (indices) at their ``q`` ``(k, 5)``.
+
+        The truncation bound: a held-torque step ``du`` moves a mode's unit response by at
+        most ``2 |du| / omega^2`` (``zeta >= 0``), so the modes of the element model left
+        out move the hub by at most ``TV(u) sum_{k > n} 2 g_k / omega_k^2`` (``TV`` the
+        torque's total variation from rest; the continuum's higher modes add less still).
+        """
         hub, ei, rho = np.exp(q[:, 0]), np.exp(q[:, 1]), np.exp(q[:, 2])
         zeta, offset = q[:, 3], q[:, 4]
         n = self.n_modes
@@ -107,18 +119,15 @@ class HubAngleModel:
         beta = np.einsum("kj,kjm->km", w, phi)  # w . phi_j, every mode
         d_log_mu, d_log_g = self._spectral_derivatives(hub, rho, mu, phi, w, beta, inertia)
         omega = np.sqrt(ei[:, None] / mu[:, :n])
-        g = beta[:, :n] ** 2 / (mu[:, :n] * inertia[:, None] ** 2)
+        g_all = beta**2 / (mu * inertia[:, None] ** 2)
+        g = g_all[:, :n]
+        truncation = self.variation[runs] * 2.0 * np.sum(g_all[:, n:] * mu[:, n:], axis=1) / ei
         torque = self.torque[:, runs]
         zetas = np.broadcast_to(zeta[:, None], omega.shape)
         x = self._responses(omega, zetas, torque)
-        dx_log_omega = (
-            self._responses(omega * (1 + LOG_OMEGA_STEP), zetas, torque)
-            - self._responses(omega * (1 - LOG_OMEGA_STEP), zetas, torque)
-        ) / (2 * LOG_OMEGA_STEP)
-        dx_zeta = (
-            self._responses(omega, zetas + ZETA_STEP, torque)
-            - self._responses(omega, zetas - ZETA_STEP, torque)
-        ) / (2 * ZETA_STEP)
+        dx_log_omega = (self._responses(omega * math.exp(LOG_OMEGA_STEP), zetas, torque) - x)
+        dx_log_omega /= LOG_OMEGA_STEP
+        dx_zeta = (self._responses(omega, zetas + ZETA_STEP, torque) - x) / ZETA_STEP
         rigid = self.rigid[runs]
         angle = offset[:, None] + self.coast[runs] + rigid / inertia[:, None]
         angle = angle + np.einsum("kn,kmn->km", g, x)
@@ -133,7 +142,7 @@ class HubAngleModel:
         J[:, :, [0, 2]] -= (rigid / inertia[:, None] ** 2)[:, :, None] * d_inertia[:, None, :]
         J[:, :, 3] = np.einsum("kn,kmn->km", g, dx_zeta)
         J[:, :, 4] = 1.0
-        return ModelPoint(angle, J, omega, d_log_omega, inertia)
+        return ModelPoint(angle, J, omega, d_log_omega, inertia, truncation)
 
     def _responses(self, omega: FloatArray, zeta: FloatArray, torque: FloatArray) -> FloatArray:
         return unit_response(omega, zeta, torque, self.control_dt, self.t)[0]

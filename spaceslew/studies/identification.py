@@ -1,0 +1,182 @@
+"""How well the first bang identifies the flown spacecraft: errors against the truth.
+
+Each run flies the first bang of a rest-to-rest slew open loop, a constant torque
+``TORQUE_FRACTION u0`` of the design (the adaptive law's first bang), on the modal plant
+(:class:`~spaceslew.sim.batch_modal.BatchModalPlant`, the 7-mode, 120-element reference
+model of its own, dispersed, spacecraft, with modal damping ``zeta``) through the sensors
+as flown; at ``window`` s the attitude samples that have arrived by then (each dated when
+it was taken) and the torque are handed to :func:`spaceslew.control.identify.identify`.
+The identified total inertia and first-mode frequency are compared with the truth's
+(:func:`identification_errors`); :func:`corner_table` does so on the 8 corners of the
+robustness box (:data:`~spaceslew.studies.robustness.DISPERSION`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from spaceslew.control.base import DEFAULT_CONTROL_DT
+from spaceslew.control.identify import Identification, identify
+from spaceslew.params import SensorParams, SpacecraftParams, StructureParams
+from spaceslew.reference.modal import build_modal_model
+from spaceslew.sim.batch_modal import BatchModalPlant
+from spaceslew.sim.sensors import IDEAL_SENSORS, sample_steps
+from spaceslew.studies.robustness import DISPERSION, dispersed
+
+__all__ = [
+    "FirstBang",
+    "TORQUE_FRACTION",
+    "corner_plants",
+    "corner_table",
+    "fly_first_bang",
+    "identification_errors",
+]
+
+#: The first bang's torque, as a fraction of the design u0 (the adaptive law's).
+TORQUE_FRACTION = 0.97
+#: The study's slew, damping, windows and noise seeds.
+SLEW_DEG = 15.0
+DAMPING_RATIO = 0.005
+WINDOWS_S = (0.9, 0.5)
+SEEDS = 20
+
+
+@dataclass(frozen=True)
+class FirstBang:
+    """What a flight of the first bang gives :func:`identify`: ``t`` s ``(m,)``, ``angle``
+    rad ``(m, nsim)``, ``torque`` N*m ``(m_steps, nsim)``, ``angle_sigma`` rad ``(nsim,)``."""
+
+    t: np.ndarray
+    angle: np.ndarray
+    torque: np.ndarray
+    angle_sigma: np.ndarray
+
+    def identify(self, design: SpacecraftParams, control_dt: float, **kwargs: Any) -> Identification:
+        """:func:`~spaceslew.control.identify.identify` on these samples."""
+        return identify(design, self.t, self.angle, self.torque, control_dt, self.angle_sigma,
+                        **kwargs)  # fmt: skip
+
+
+def fly_first_bang(
+    design: SpacecraftParams,
+    truth: Sequence[SpacecraftParams],
+    window: float,
+    sensors: SensorParams | Sequence[SensorParams] = IDEAL_SENSORS,
+    damping_ratio: float = DAMPING_RATIO,
+    slew_deg: float = SLEW_DEG,
+    control_dt: float = DEFAULT_CONTROL_DT,
+) -> FirstBang:
+    """Fly ``truth``'s runs for ``window`` s at ``TORQUE_FRACTION`` of ``design``'s u0 and
+    keep the attitude samples that have arrived by then (module docstring)."""
+    nsim = len(truth)
+    per_run = [sensors] * nsim if isinstance(sensors, SensorParams) else list(sensors)
+    spec = per_run[0]
+    period = sample_steps(spec, control_dt)
+    plant = BatchModalPlant(
+        truth,
+        np.full(nsim, -math.radians(slew_deg)),
+        np.zeros(nsim),
+        control_dt,
+        structure=StructureParams(damping_ratio=(damping_ratio,)),
+        sensors=per_run,
+    )
+    n_steps = int(round(window / control_dt))
+    torque = np.full((n_steps, nsim), TORQUE_FRACTION * design.max_torque)
+    seen = [plant.reset()[0]]
+    for k in range(n_steps):
+        seen.append(plant.step(torque[k])[0])
+    delay = spec.delay_samples * period  # control steps from a sample to its use
+    used = np.arange(delay, n_steps + 1, period)  # the steps at which a new sample arrives
+    t = (used - delay) * control_dt
+    sigma = np.array([s.attitude_noise for s in per_run])
+    return FirstBang(t, np.array(seen)[used], torque, sigma)
+
+
+def identification_errors(
+    result: Identification, truth: Sequence[SpacecraftParams], damping_ratio: float
+) -> dict[str, np.ndarray]:
+    """Per run, each identified value minus the truth's and its z-score (error over the
+    stated standard error): ``{name: error}`` and ``{name + "_z": z}`` for the fitted
+    parameters, the total inertia and the first frequency (Hz)."""
+    true_values = {
+        "hub_inertia": [p.hub_inertia for p in truth],
+        "flexural_rigidity": [p.flexural_rigidity for p in truth],
+        "linear_density": [p.linear_density for p in truth],
+        "damping_ratio": [damping_ratio] * len(truth),
+        "total_inertia": [p.total_inertia for p in truth],
+        "first_frequency": [first_frequency_hz(p) for p in truth],
+    }
+    out = {}
+    for name, values in true_values.items():
+        error = np.atleast_1d(getattr(result, name)) - np.array(values)
+        out[name] = error
+        out[name + "_z"] = error / np.atleast_1d(getattr(result.std_error, name))
+        out[name + "_true"] = np.array(values)
+    return out
+
+
+def first_frequency_hz(spacecraft: SpacecraftParams) -> float:
+    """Hz, the first flexible mode of the reference model (120 elements)."""
+    return float(build_modal_model(spacecraft, n_modes=2).frequencies_hz[1])
+
+
+def corner_plants(
+    nominal: SpacecraftParams, dispersion: Mapping[str, float] = DISPERSION
+) -> list[tuple[dict[str, float], SpacecraftParams]]:
+    """The 2^n corners of the box: ``(factors, spacecraft)``."""
+    corners = itertools.product(*[(1.0 - d, 1.0 + d) for d in dispersion.values()])
+    out = []
+    for combo in corners:
+        factors = dict(zip(dispersion, combo, strict=True))
+        out.append((factors, dispersed(nominal, factors)))
+    return out
+
+
+def corner_table(
+    design: SpacecraftParams,
+    reference: SensorParams,
+    windows: Sequence[float] = WINDOWS_S,
+    seeds: int = SEEDS,
+    damping_ratio: float = DAMPING_RATIO,
+    control_dt: float = DEFAULT_CONTROL_DT,
+) -> list[dict[str, Any]]:
+    """One row per corner and window: the relative errors (%) of the total inertia and
+    the first frequency with ideal sensors, and with ``reference`` over ``seeds`` noise
+    seeds (mean, RMS, the mean stated standard error, RMS z, runs accepted)."""
+    corners = corner_plants(design)
+    truth = [plant for _, plant in corners]
+    rows = []
+    for window in windows:
+        ideal = fly_first_bang(design, truth, window, IDEAL_SENSORS, damping_ratio,
+                               control_dt=control_dt)  # fmt: skip
+        ideal_fit = ideal.identify(design, control_dt)
+        ideal_err = identification_errors(ideal_fit, truth, damping_ratio)
+        noisy_truth = [plant for plant in truth for _ in range(seeds)]
+        noisy_sensors = [replace(reference, seed=s) for _ in truth for s in range(seeds)]
+        noisy = fly_first_bang(design, noisy_truth, window, noisy_sensors, damping_ratio,
+                               control_dt=control_dt)  # fmt: skip
+        noisy_fit = noisy.identify(design, control_dt)
+        noisy_err = identification_errors(noisy_fit, noisy_truth, damping_ratio)
+        for i, (factors, _) in enumerate(corners):
+            block = slice(i * seeds, (i + 1) * seeds)
+            row: dict[str, Any] = {"window_s": window, **factors}
+            row["ideal_accepted"] = bool(np.atleast_1d(ideal_fit.accepted)[i])
+            for name in ("total_inertia", "first_frequency"):
+                true_value = ideal_err[name + "_true"][i]
+                row[f"ideal_{name}_err_pct"] = 100.0 * ideal_err[name][i] / true_value
+                err = 100.0 * noisy_err[name][block] / true_value
+                se = 100.0 * np.atleast_1d(getattr(noisy_fit.std_error, name))[block] / true_value
+                row[f"noisy_{name}_mean_pct"] = float(np.mean(err))
+                row[f"noisy_{name}_rms_pct"] = float(np.sqrt(np.mean(err**2)))
+                row[f"noisy_{name}_se_pct"] = float(np.mean(se))
+                row[f"noisy_{name}_rms_z"] = float(np.sqrt(np.mean(noisy_err[name + "_z"][block] ** 2)))
+            row["noisy_accepted"] = int(np.sum(np.atleast_1d(noisy_fit.accepted)[block]))
+            row["seeds"] = seeds
+            rows.append(row)
+    return rows
