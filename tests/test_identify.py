@@ -34,8 +34,14 @@ DT = 1e-3
 ZETA = 0.005
 #: The reference sensors with one sample of delay (the issue's).
 SENSORS = replace(REFERENCE_SENSORS, delay_samples=1)
-NAMES = ("hub_inertia", "flexural_rigidity", "linear_density", "damping_ratio",
-         "total_inertia", "first_frequency")  # fmt: skip
+NAMES = (
+    "hub_inertia",
+    "flexural_rigidity",
+    "linear_density",
+    "damping_ratio",
+    "total_inertia",
+    "first_frequency",
+)
 
 
 @pytest.fixture(autouse=True)
@@ -48,12 +54,15 @@ def test_family_modes_are_the_reference_models():
     """The batched modes of a geometry equal build_modal_model's at the same resolution."""
     for design in (DESIGN, TIP_MASS):
         factors = np.array([[1.1, 0.8, 0.9], [0.9, 1.2, 1.1]])
-        hub, ei, rho = (factors[:, i] * getattr(design, n) for i, n in
-                        enumerate(("hub_inertia", "flexural_rigidity", "linear_density")))  # fmt: skip
+        hub, ei, rho = (
+            factors[:, i] * getattr(design, n)
+            for i, n in enumerate(("hub_inertia", "flexural_rigidity", "linear_density"))
+        )
         omega, gain = beam_family(design, 10).modes(hub, ei, rho, 4)
         for i in range(2):
-            run = replace(design, hub_inertia=hub[i], flexural_rigidity=ei[i],
-                          linear_density=rho[i])  # fmt: skip
+            run = replace(
+                design, hub_inertia=hub[i], flexural_rigidity=ei[i], linear_density=rho[i]
+            )
             ref = build_modal_model(run, n_elements=10, n_modes=5)
             np.testing.assert_allclose(omega[i], ref.omega, rtol=1e-12, atol=1e-12)
             np.testing.assert_allclose(gain[i], ref.modal_input, rtol=1e-12)
@@ -90,8 +99,13 @@ def test_jacobian_matches_finite_differences():
         torque[500:, 1] = -2.0
         t = np.arange(1, 91) * 0.01
         model = HubAngleModel(beam_family(design, 10), t, torque, DT, np.array([0.0, 0.01]), 3)
-        base = np.log([design.hub_inertia * 1.1, design.flexural_rigidity * 0.9,
-                       design.linear_density * 1.05])  # fmt: skip
+        base = np.log(
+            [
+                design.hub_inertia * 1.1,
+                design.flexural_rigidity * 0.9,
+                design.linear_density * 1.05,
+            ]
+        )
         q = np.tile(np.concatenate([base, [0.01, 0.2]]), (2, 1))
         runs = np.arange(2)
         J = model.evaluate(q, runs).jacobian
@@ -145,8 +159,14 @@ def test_batch_equals_scalar():
     flight = fly_first_bang(DESIGN, truth, 0.9, [replace(SENSORS, seed=s) for s in range(3)])
     batch = flight.identify(DESIGN, DT)
     for i in range(3):
-        alone = identify(DESIGN, flight.t, flight.angle[:, i], flight.torque[:, i], DT,
-                         float(flight.angle_sigma[i]))  # fmt: skip
+        alone = identify(
+            DESIGN,
+            flight.t,
+            flight.angle[:, i],
+            flight.torque[:, i],
+            DT,
+            float(flight.angle_sigma[i]),
+        )
         assert isinstance(alone.hub_inertia, float) and isinstance(alone.accepted, bool)
         assert alone.iterations == batch.iterations[i]
         assert alone.reduced_chi2 == pytest.approx(batch.reduced_chi2[i], rel=1e-12)
@@ -188,7 +208,9 @@ def test_short_window_is_refused():
 
 def test_garbage_is_refused():
     """Samples that are noise, a model that cannot explain them, no excitation."""
-    flight = fly_first_bang(DESIGN, [DESIGN] * 3, 0.9, [replace(SENSORS, seed=s) for s in range(3)])
+    flight = fly_first_bang(
+        DESIGN, [DESIGN] * 3, 0.9, [replace(SENSORS, seed=s) for s in range(3)]
+    )
     angle = flight.angle.copy()
     angle[:, 0] = np.random.default_rng(0).normal(0.0, 0.01, angle.shape[0])  # noise
     angle[:, 1] += 1e-3 * np.sin(40.0 * flight.t)  # a motion no mode makes
@@ -219,8 +241,14 @@ def test_garbage_is_refused():
     ],
 )
 def test_bad_inputs_are_refused_in_one_line(change, message):
-    args = {"design": DESIGN, "t": np.linspace(0.0, 0.4, 5), "angle": np.zeros(5),
-            "torque": np.ones(900), "control_dt": DT, "angle_sigma": 0.0}  # fmt: skip
+    args = {
+        "design": DESIGN,
+        "t": np.linspace(0.0, 0.4, 5),
+        "angle": np.zeros(5),
+        "torque": np.ones(900),
+        "control_dt": DT,
+        "angle_sigma": 0.0,
+    }
     args.update(change)
     with pytest.raises(ParameterError, match=message) as info:
         identify(**args)

@@ -83,8 +83,10 @@ class BeamFamily:
         (``(n_modes + 1,)`` for floats); ``omega[..., 0] = 0``, ``gain[..., 0] =
         1 / sqrt(I_total)``."""
         scalar = all(np.ndim(v) == 0 for v in (hub_inertia, flexural_rigidity, linear_density))
-        hub, ei, rho = (np.atleast_1d(np.asarray(v, dtype=float)) for v in
-                        (hub_inertia, flexural_rigidity, linear_density))  # fmt: skip
+        hub, ei, rho = (
+            np.atleast_1d(np.asarray(v, dtype=float))
+            for v in (hub_inertia, flexural_rigidity, linear_density)
+        )
         n_w = self._A_rho.shape[0]
         require_int("n_modes", n_modes, minimum=1)
         if n_modes > n_w:
@@ -113,7 +115,10 @@ class BeamFamily:
         """As :meth:`reduced_modes` with every mode of the model (``n_w = 2 n_elements``)."""
         inertia = self.total_inertia(hub_inertia, linear_density)
         w = linear_density[:, None] * self._w_rho + self._w_tip
-        C = self.reduced_mass(linear_density) - w[:, :, None] * w[:, None, :] / inertia[:, None, None]
+        C = (
+            self.reduced_mass(linear_density)
+            - w[:, :, None] * w[:, None, :] / inertia[:, None, None]
+        )
         mu, phi = np.linalg.eigh(C)
         return mu[:, ::-1], phi[:, :, ::-1], w, inertia
 

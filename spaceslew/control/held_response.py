@@ -67,7 +67,9 @@ def unit_response(
     starts, values = held_segments(torque, control_dt)
     end = torque.shape[0] * control_dt
     if t.size and (t[0] < 0.0 or t[-1] > end * (1.0 + 1e-12)):
-        raise ParameterError(f"sample instants must lie in [0, {end!r}] s, got {t[0]!r}..{t[-1]!r}")
+        raise ParameterError(
+            f"sample instants must lie in [0, {end!r}] s, got {t[0]!r}..{t[-1]!r}"
+        )
     x = np.zeros(omega.shape)
     v = np.zeros(omega.shape) if initial_rate is None else np.array(initial_rate, dtype=float)
     x_start, v_start = [], []

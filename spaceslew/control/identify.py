@@ -84,7 +84,13 @@ __all__ = [
 #: The model the caller flies when a run's identification is refused.
 FALLBACK = "design"
 #: The fitted parameters, in the order of the fit's vector (SI: kg*m^2, N*m^2, kg/m, 1, rad).
-PARAMETERS = ("hub_inertia", "flexural_rigidity", "linear_density", "damping_ratio", "angle_offset")
+PARAMETERS = (
+    "hub_inertia",
+    "flexural_rigidity",
+    "linear_density",
+    "damping_ratio",
+    "angle_offset",
+)
 #: Flexible modes of the identification model (3: the 4th contributes about 3e-7 rad to
 #: the hub angle over the first bang of a 15 deg slew of the default spacecraft).
 DEFAULT_N_MODES = 3
@@ -330,8 +336,9 @@ def _checked_inputs(
     held = np.broadcast_to(held, (held.shape[0], nsim))
     end = held.shape[0] * dt
     if times.size and (times[0] < 0.0 or times[-1] > end * (1.0 + 1e-12)):
-        raise ParameterError(f"t must lie in [0, {end!r}] s (the torque's span), got "
-                             f"{times[0]!r}..{times[-1]!r} s")  # fmt: skip
+        raise ParameterError(
+            f"t must lie in [0, {end!r}] s (the torque's span), got {times[0]!r}..{times[-1]!r} s"
+        )
     sigma = _per_run("angle_sigma", angle_sigma, nsim)
     if np.any(sigma < 0.0):
         raise ParameterError(f"angle_sigma must be >= 0 rad, got {angle_sigma!r}")
@@ -346,8 +353,9 @@ def _finite_array(name: str, value: Any, ndim: tuple[int, ...]) -> FloatArray:
     except (TypeError, ValueError):
         raise ParameterError(f"{name} must be an array of real numbers, got {value!r}") from None
     if array.ndim not in ndim:
-        raise ParameterError(f"{name} must have {' or '.join(map(str, ndim))} dimension(s), "
-                             f"got shape {array.shape}")  # fmt: skip
+        raise ParameterError(
+            f"{name} must have {' or '.join(map(str, ndim))} dimension(s), got shape {array.shape}"
+        )
     if array.size == 0 or not np.all(np.isfinite(array)):
         raise ParameterError(f"{name} must be a non-empty array of finite values")
     return array
@@ -364,12 +372,17 @@ def _identification(
     design: SpacecraftParams, n_elements: int, columns: dict[str, Any], single: bool
 ) -> Identification:
     """The :class:`Identification` of the fitted ``columns`` (floats for one run)."""
-    first: Any = (lambda v: v[0].item() if np.ndim(v[0]) == 0 else v[0]) if single else (lambda v: v)
+    first: Any = (
+        (lambda v: v[0].item() if np.ndim(v[0]) == 0 else v[0]) if single else (lambda v: v)
+    )
     errors = StandardErrors(**{k: first(v) for k, v in columns["std_error"].items()})
     reason = columns["reason"]
     return Identification(
         design=design,
-        **{name: first(columns[name]) for name in (*PARAMETERS, "total_inertia", "first_frequency")},
+        **{
+            name: first(columns[name])
+            for name in (*PARAMETERS, "total_inertia", "first_frequency")
+        },
         std_error=errors,
         correlation=first(columns["correlation"]),
         reduced_chi2=first(columns["reduced_chi2"]),

@@ -76,7 +76,9 @@ class _State:
         self.residual = residual
         self.cost = np.sum(residual**2, axis=1)
 
-    def update(self, runs: FloatArray, q: FloatArray, point: ModelPoint, residual: FloatArray) -> None:
+    def update(
+        self, runs: FloatArray, q: FloatArray, point: ModelPoint, residual: FloatArray
+    ) -> None:
         self.q[runs] = q
         self.jacobian[runs] = point.jacobian
         self.d_log_omega[runs] = point.d_log_omega
@@ -90,9 +92,13 @@ class _State:
 def fit(inputs: FitInputs, max_iterations: int, skip: bool, step_tolerance: float) -> dict:
     """Fit every run; ``skip``: evaluate at the design only (a refused window)."""
     model = HubAngleModel(
-        inputs.family, inputs.t, inputs.torque, inputs.control_dt, inputs.initial_rate,
+        inputs.family,
+        inputs.t,
+        inputs.torque,
+        inputs.control_dt,
+        inputs.initial_rate,
         inputs.n_modes,
-    )  # fmt: skip
+    )
     nsim, m = inputs.angle.shape
     runs = np.arange(nsim)
     q = np.tile(inputs.design_q, (nsim, 1))
@@ -189,8 +195,9 @@ def summarise(
     errors["first_frequency"] = _delta(cov, grad_first)
     nu = max(m - N_PARAMETERS, 1)
     chi2 = state.cost / (nu * sigma**2)
-    columns = {name: (np.concatenate([values, q[:, 3:]], axis=1))[:, i]
-               for i, name in enumerate(_NAMES)}  # fmt: skip
+    columns = {
+        name: (np.concatenate([values, q[:, 3:]], axis=1))[:, i] for i, name in enumerate(_NAMES)
+    }
     columns.update(
         model_error=state.truncation,
         total_inertia=total,
@@ -232,8 +239,10 @@ def _reasons(
     design = inputs.family.design
     out = []
     for i in range(inputs.angle.shape[0]):
-        out.append(short or _run_reason(i, columns, errors, converged, condition, chi2_limit,
-                                        limits, design))  # fmt: skip
+        out.append(
+            short
+            or _run_reason(i, columns, errors, converged, condition, chi2_limit, limits, design)
+        )
     return out
 
 
@@ -275,7 +284,5 @@ def _run_reason(
             )
     zeta, low = columns["damping_ratio"][i], -limits["chi2_sigmas"] * errors["damping_ratio"][i]
     if not low <= zeta <= limits["max_damping_ratio"]:
-        return (
-            f"damping_ratio {zeta:.3g} is outside [{low:.3g}, {limits['max_damping_ratio']:g}]"
-        )
+        return f"damping_ratio {zeta:.3g} is outside [{low:.3g}, {limits['max_damping_ratio']:g}]"
     return ""

@@ -25,7 +25,8 @@ whole spectrum:
         \\frac{(w\\cdot\\phi_j)\\,\\phi_j^T \\partial C \\phi_k}{\\mu_k - \\mu_j},
 
     \\partial \\ln g_k = 2\\,\\frac{\\partial w\\cdot\\phi_k + w \\cdot \\partial\\phi_k}
-        {w\\cdot\\phi_k} - \\frac{\\partial\\mu_k}{\\mu_k} - 2\\frac{\\partial I_{total}}{I_{total}},
+        {w\\cdot\\phi_k} - \\frac{\\partial\\mu_k}{\\mu_k}
+        - 2\\frac{\\partial I_{total}}{I_{total}},
 
 with ``dC/d ln I_h = I_h w w^T / I^2`` and ``dC/d ln rho = rho [A_rho - (a w^T + w a^T) / I
 + I_rho w w^T / I^2]`` (``a = dw/drho``, ``I_rho = dI/drho``). The responses' own
@@ -125,7 +126,7 @@ class HubAngleModel:
         torque = self.torque[:, runs]
         zetas = np.broadcast_to(zeta[:, None], omega.shape)
         x = self._responses(omega, zetas, torque)
-        dx_log_omega = (self._responses(omega * math.exp(LOG_OMEGA_STEP), zetas, torque) - x)
+        dx_log_omega = self._responses(omega * math.exp(LOG_OMEGA_STEP), zetas, torque) - x
         dx_log_omega /= LOG_OMEGA_STEP
         dx_zeta = (self._responses(omega, zetas + ZETA_STEP, torque) - x) / ZETA_STEP
         rigid = self.rigid[runs]
@@ -180,7 +181,5 @@ class HubAngleModel:
             dmu = P[:, index, index]
             w_dphi = np.einsum("kj,kjn->kn", beta, P / gap)
             d_log_mu.append(dmu / mu[:, :n])
-            d_log_g.append(
-                2.0 * (dw + w_dphi) / beta[:, :n] - dmu / mu[:, :n] - 2.0 * dI[:, None]
-            )
+            d_log_g.append(2.0 * (dw + w_dphi) / beta[:, :n] - dmu / mu[:, :n] - 2.0 * dI[:, None])
         return np.stack(d_log_mu, axis=-1), np.stack(d_log_g, axis=-1)

@@ -57,10 +57,13 @@ class FirstBang:
     torque: np.ndarray
     angle_sigma: np.ndarray
 
-    def identify(self, design: SpacecraftParams, control_dt: float, **kwargs: Any) -> Identification:
+    def identify(
+        self, design: SpacecraftParams, control_dt: float, **kwargs: Any
+    ) -> Identification:
         """:func:`~spaceslew.control.identify.identify` on these samples."""
-        return identify(design, self.t, self.angle, self.torque, control_dt, self.angle_sigma,
-                        **kwargs)  # fmt: skip
+        return identify(
+            design, self.t, self.angle, self.torque, control_dt, self.angle_sigma, **kwargs
+        )
 
 
 def fly_first_bang(
@@ -153,14 +156,16 @@ def corner_table(
     truth = [plant for _, plant in corners]
     rows = []
     for window in windows:
-        ideal = fly_first_bang(design, truth, window, IDEAL_SENSORS, damping_ratio,
-                               control_dt=control_dt)  # fmt: skip
+        ideal = fly_first_bang(
+            design, truth, window, IDEAL_SENSORS, damping_ratio, control_dt=control_dt
+        )
         ideal_fit = ideal.identify(design, control_dt)
         ideal_err = identification_errors(ideal_fit, truth, damping_ratio)
         noisy_truth = [plant for plant in truth for _ in range(seeds)]
         noisy_sensors = [replace(reference, seed=s) for _ in truth for s in range(seeds)]
-        noisy = fly_first_bang(design, noisy_truth, window, noisy_sensors, damping_ratio,
-                               control_dt=control_dt)  # fmt: skip
+        noisy = fly_first_bang(
+            design, noisy_truth, window, noisy_sensors, damping_ratio, control_dt=control_dt
+        )
         noisy_fit = noisy.identify(design, control_dt)
         noisy_err = identification_errors(noisy_fit, noisy_truth, damping_ratio)
         for i, (factors, _) in enumerate(corners):
@@ -175,7 +180,9 @@ def corner_table(
                 row[f"noisy_{name}_mean_pct"] = float(np.mean(err))
                 row[f"noisy_{name}_rms_pct"] = float(np.sqrt(np.mean(err**2)))
                 row[f"noisy_{name}_se_pct"] = float(np.mean(se))
-                row[f"noisy_{name}_rms_z"] = float(np.sqrt(np.mean(noisy_err[name + "_z"][block] ** 2)))
+                row[f"noisy_{name}_rms_z"] = float(
+                    np.sqrt(np.mean(noisy_err[name + "_z"][block] ** 2))
+                )
             row["noisy_accepted"] = int(np.sum(np.atleast_1d(noisy_fit.accepted)[block]))
             row["seeds"] = seeds
             rows.append(row)
