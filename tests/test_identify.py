@@ -23,6 +23,7 @@ from spaceslew.errors import ParameterError
 from spaceslew.params import SpacecraftParams, StructureParams
 from spaceslew.reference.modal import HubBeamSystem, assemble_matrices, build_modal_model
 from spaceslew.reference.modal_plant import ModalPlant
+from spaceslew.sim.batch_modal import BatchModalPlant
 from spaceslew.sim.sensors import IDEAL_SENSORS
 from spaceslew.studies.identification import fly_first_bang, identification_errors
 from spaceslew.studies.robustness import monte_carlo_plants
@@ -253,3 +254,29 @@ def test_bad_inputs_are_refused_in_one_line(change, message):
     with pytest.raises(ParameterError, match=message) as info:
         identify(**args)
     assert "\n" not in str(info.value)
+
+
+def test_modal_state_predicts_the_plant():
+    """The identified model's predicted state gives the plant's hub angle and rate at the
+    end of the window, the rate to the bound of the plant's modes the model leaves out
+    (``u sum_{k > 3} b_k^2 / omega_k``: a high mode's rate is its static angle times omega)."""
+    truth = monte_carlo_plants(DESIGN, 2, seed=13)
+    plant = BatchModalPlant(
+        truth, np.full(2, -0.2), np.zeros(2), DT, structure=StructureParams(damping_ratio=(ZETA,))
+    )
+    torque = np.full((900, 2), 4.85)
+    seen = [plant.reset()]
+    for u in torque:
+        seen.append(plant.step(u))
+    angle = np.array([s[0] for s in seen])
+    t = np.arange(901) * DT
+    result = identify(DESIGN, t, angle, torque, DT, 0.0)
+    eta, eta_dot = result.modal_state(0.9, torque, DT)
+    _, gain, _ = result.modal(3)
+    hub_angle, hub_rate = plant.hub_state()
+    np.testing.assert_allclose(np.sum(gain * eta, axis=1), hub_angle, rtol=0, atol=1e-6)
+    for i, craft in enumerate(truth):
+        plant_model = build_modal_model(craft)
+        b2, omega = plant_model.modal_input[4:] ** 2, plant_model.omega[4:]
+        bound = torque[0, i] * np.sum(b2 / omega)
+        assert abs(np.sum(gain[i] * eta_dot[i]) - hub_rate[i]) < bound

@@ -67,6 +67,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spaceslew.control.beam_family import beam_family
+from spaceslew.control.held_response import unit_response
 from spaceslew.control.identify_fit import FitInputs, fit, summarise
 from spaceslew.errors import ParameterError, require_int, require_positive
 from spaceslew.params import SpacecraftParams
@@ -150,6 +151,9 @@ class Identification:
         residual_rms: rad, RMS of the residuals.
         model_error: rad, the bound on the hub angle of the modes left out (``delta``).
         iterations: Levenberg-Marquardt iterations taken.
+        design_angle_offset: rad, the angle offset that best fits the design model (its
+            fallback's; the offset is linear, so this fit never fails).
+        initial_rate: rad/s, the rigid rate at ``t = 0`` the fit assumed.
         accepted: True when the identified model may be flown.
         reason: ``""`` when accepted, else why not (one line).
         n_elements: Hermite elements per appendage of the identified model.
@@ -170,6 +174,8 @@ class Identification:
     residual_rms: Any
     model_error: Any
     iterations: Any
+    design_angle_offset: Any
+    initial_rate: Any
     accepted: Any
     reason: Any
     n_elements: int = DEFAULT_N_ELEMENTS
@@ -205,6 +211,37 @@ class Identification:
         if np.ndim(self.accepted) == 0:
             return omega[0], gain[0], zeta[0]
         return omega, gain, zeta
+
+    def modal_state(
+        self,
+        t: float,
+        torque: Any,
+        control_dt: float,
+        n_modes: int = DEFAULT_N_MODES,
+        n_elements: int | None = None,
+    ) -> tuple[Any, Any]:
+        """``(eta, eta_dot)`` at ``t`` s on the model of :meth:`modal` (kg^0.5*m and per
+        s, ``(n_modes + 1,)`` or ``(nsim, n_modes + 1)``): the rigid mode from the fitted
+        angle offset and initial rate (a refused run: the design model from its own
+        offset), each mode driven from rest by ``torque`` (N*m held over each control
+        period, ``(m_steps,)`` or ``(m_steps, nsim)``, covering ``[0, t]``): ``eta_k =
+        b_k x_k``, with ``x_k`` of :mod:`spaceslew.control.held_response`. The hub angle
+        is ``gain @ eta``; the prediction the adaptive law re-plans from.
+        """
+        omega, gain, zeta = (np.atleast_2d(a) for a in self.modal(n_modes, n_elements))
+        held = np.asarray(torque, dtype=float).reshape(np.shape(torque)[0], -1)
+        held = np.broadcast_to(held, (held.shape[0], omega.shape[0]))
+        ratios = np.concatenate([np.zeros((omega.shape[0], 1)), zeta], axis=1)
+        x, v = unit_response(omega, ratios, held, control_dt, np.array([float(t)]))
+        eta, eta_dot = gain * x[:, 0], gain * v[:, 0]
+        accepted = np.atleast_1d(self.accepted)
+        offset = np.where(accepted, self.angle_offset, self.design_angle_offset)
+        rate = np.atleast_1d(self.initial_rate)
+        eta[:, 0] += (offset + rate * t) / gain[:, 0]
+        eta_dot[:, 0] += rate / gain[:, 0]
+        if np.ndim(self.accepted) == 0:
+            return eta[0], eta_dot[0]
+        return eta, eta_dot
 
     def spacecraft(self, run: int | None = None) -> SpacecraftParams:
         """The identified spacecraft of one run (``run`` index for a batch; None for a
@@ -389,6 +426,8 @@ def _identification(
         residual_rms=first(columns["residual_rms"]),
         model_error=first(columns["model_error"]),
         iterations=first(columns["iterations"]),
+        design_angle_offset=first(columns["design_angle_offset"]),
+        initial_rate=first(columns["initial_rate"]),
         accepted=first(columns["accepted"]),
         reason=reason[0] if single else tuple(reason),
         n_elements=n_elements,

@@ -129,7 +129,12 @@ def fit(inputs: FitInputs, max_iterations: int, skip: bool, step_tolerance: floa
         lam[idx] = np.where(better, np.maximum(0.3 * lam[idx], 1e-15), 10.0 * lam[idx])
         converged[idx] |= small
         active[idx] = ~small & (lam[idx] <= MAX_LAMBDA)
-    return {"state": state, "converged": converged, "iterations": iterations}
+    return {
+        "state": state,
+        "converged": converged,
+        "iterations": iterations,
+        "design_offset": offset,
+    }
 
 
 def _step(J: FloatArray, r: FloatArray, lam: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -207,6 +212,8 @@ def summarise(
         reduced_chi2=chi2,
         residual_rms=np.sqrt(state.cost / m),
         iterations=fitted["iterations"],
+        design_angle_offset=fitted["design_offset"],
+        initial_rate=inputs.initial_rate,
     )
     reasons = _reasons(inputs, columns, fitted["converged"], condition, nu, limits, short)
     columns["reason"] = reasons
