@@ -280,3 +280,24 @@ def test_modal_state_predicts_the_plant():
         b2, omega = plant_model.modal_input[4:] ** 2, plant_model.omega[4:]
         bound = torque[0, i] * np.sum(b2 / omega)
         assert abs(np.sum(gain[i] * eta_dot[i]) - hub_rate[i]) < bound
+
+
+def test_held_damping_is_held():
+    """With the damping ratio held at the truth, the others fit with smaller standard
+    errors (one correlated unknown fewer: on average over the runs, each at its own
+    solution) and the held value has none."""
+    truth = monte_carlo_plants(DESIGN, 20, seed=17)
+    sensors = [replace(SENSORS, seed=s) for s in range(20)]
+    flight = fly_first_bang(DESIGN, truth, 0.5, sensors, ZETA)
+    free = flight.identify(DESIGN, DT)
+    held = flight.identify(DESIGN, DT, damping_ratio=ZETA)
+    assert np.all(held.accepted)
+    np.testing.assert_array_equal(held.damping_ratio, ZETA)
+    np.testing.assert_array_equal(held.std_error.damping_ratio, 0.0)
+    np.testing.assert_array_equal(held.correlation[:, 3, :4], [[0.0, 0.0, 0.0, 1.0]] * 20)
+    for name in ("linear_density", "total_inertia", "first_frequency"):
+        assert np.mean(getattr(held.std_error, name)) < np.mean(getattr(free.std_error, name))
+    z = identification_errors(held, truth, ZETA)["total_inertia_z"]
+    assert np.max(np.abs(z)) < 4.0
+    with pytest.raises(ParameterError, match="damping_ratio"):
+        flight.identify(DESIGN, DT, damping_ratio=-0.1)

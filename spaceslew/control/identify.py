@@ -270,6 +270,7 @@ def identify(
     angle_sigma: Any,
     *,
     initial_rate: Any = 0.0,
+    damping_ratio: float | None = None,
     n_modes: int = DEFAULT_N_MODES,
     n_elements: int = DEFAULT_N_ELEMENTS,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
@@ -289,6 +290,9 @@ def identify(
         angle_sigma: rad, the samples' 1-sigma white noise (>= 0; 0: exact samples),
             float or ``(nsim,)``.
         initial_rate: rad/s, the hub's rigid rate at ``t = 0`` (flexible modes at rest).
+        damping_ratio: None to fit the damping ratio; a value in ``[0, MAX_DAMPING_RATIO]``
+            to hold it there (its standard error is then 0): a window much shorter than
+            a mode-1 period hardly tells damping (docs/identification.md).
         n_modes: flexible modes of the fitted model (>= 1).
         n_elements: Hermite elements per appendage of the fitted model.
         max_iterations: Levenberg-Marquardt iteration limit.
@@ -303,6 +307,13 @@ def identify(
     inputs = _checked_inputs(
         design, t, angle, torque, control_dt, angle_sigma, initial_rate, n_modes, n_elements
     )
+    if damping_ratio is not None:
+        held = require_positive("damping_ratio", damping_ratio, allow_zero=True)
+        if held > MAX_DAMPING_RATIO:
+            raise ParameterError(
+                f"damping_ratio must be <= {MAX_DAMPING_RATIO} to be held, got {damping_ratio!r}"
+            )
+        inputs = replace(inputs, held_damping=held)
     require_int("max_iterations", max_iterations, minimum=1)
     short = _window_refusal(inputs)
     values = fit(inputs, max_iterations, short is not None, STEP_TOLERANCE)

@@ -54,13 +54,19 @@ class FitInputs:
     sigma: FloatArray
     initial_rate: FloatArray
     n_modes: int
+    held_damping: float | None = None
+
+    @property
+    def free(self) -> FloatArray:
+        """Which of the five parameters are fitted (the damping ratio may be held)."""
+        return np.array([True, True, True, self.held_damping is None, True])
 
     @property
     def design_q(self) -> FloatArray:
         """``q`` of the design, zero damping and zero offset, ``(5,)``."""
         d = self.family.design
         logs = np.log([d.hub_inertia, d.flexural_rigidity, d.linear_density])
-        return np.concatenate([logs, [0.0, 0.0]])
+        return np.concatenate([logs, [self.held_damping or 0.0, 0.0]])
 
 
 class _State:
@@ -115,7 +121,7 @@ def fit(inputs: FitInputs, max_iterations: int, skip: bool, step_tolerance: floa
         idx = np.flatnonzero(active)
         if idx.size == 0:
             break
-        step, change = _step(state.jacobian[idx], state.residual[idx], lam[idx])
+        step, change = _step(state.jacobian[idx], state.residual[idx], lam[idx], inputs.free)
         trial = _clipped(state.q[idx] + step, inputs.design_q)
         with np.errstate(invalid="ignore", over="ignore"):
             point = model.evaluate(trial, idx)
@@ -137,9 +143,13 @@ def fit(inputs: FitInputs, max_iterations: int, skip: bool, step_tolerance: floa
     }
 
 
-def _step(J: FloatArray, r: FloatArray, lam: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """The damped Gauss-Newton step of each run and ``|J dq|^2``, the model's change."""
-    A = np.swapaxes(J, 1, 2) @ J
+def _step(
+    J: FloatArray, r: FloatArray, lam: FloatArray, free: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """The damped Gauss-Newton step of each run and ``|J dq|^2``, the model's change
+    (held parameters do not move)."""
+    J = J * free
+    A = _normal(J, free)
     g = np.einsum("kmp,km->kp", J, r)
     d = np.diagonal(A, axis1=1, axis2=2)
     d = np.maximum(d, 1e-12 * np.max(d, axis=1, keepdims=True) + 1e-300)
@@ -160,10 +170,23 @@ def _rows(point: ModelPoint, keep: FloatArray) -> ModelPoint:
     return ModelPoint(*(getattr(point, f.name)[keep] for f in fields(ModelPoint)))
 
 
-def covariance(J: FloatArray, sigma: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """``(cov, condition)``: ``sigma^2 (J^T J)^{-1}`` per run (NaN where singular) and the
-    condition number of ``J^T J`` scaled to unit diagonal."""
+def _normal(J: FloatArray, free: FloatArray) -> FloatArray:
+    """``J^T J`` with the rows and columns of held parameters those of the identity."""
     A = np.swapaxes(J, 1, 2) @ J
+    held = np.flatnonzero(~free)
+    A[:, held, :] = 0.0
+    A[:, :, held] = 0.0
+    A[:, held, held] = 1.0
+    return A
+
+
+def covariance(
+    J: FloatArray, sigma: FloatArray, free: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """``(cov, condition)``: ``sigma^2 (J^T J)^{-1}`` per run over the fitted parameters
+    (zero for held ones; NaN where singular) and the condition number of ``J^T J`` scaled
+    to unit diagonal."""
+    A = _normal(J * free, free)
     d = np.sqrt(np.diagonal(A, axis1=1, axis2=2))
     safe = np.where(d > 0.0, d, 1.0)
     scaled = A / (safe[:, :, None] * safe[:, None, :])
@@ -174,6 +197,8 @@ def covariance(J: FloatArray, sigma: FloatArray) -> tuple[FloatArray, FloatArray
     inverse = (vec * inv_eig[:, None, :]) @ np.swapaxes(vec, 1, 2)
     cov = inverse / (safe[:, :, None] * safe[:, None, :]) * (sigma**2)[:, None, None]
     cov[singular] = np.nan
+    cov[:, ~free, :] = 0.0
+    cov[:, :, ~free] = 0.0
     return cov, condition
 
 
@@ -184,7 +209,7 @@ def summarise(
     state = fitted["state"]
     nsim, m = inputs.angle.shape
     sigma = np.sqrt(inputs.sigma**2 + state.truncation**2 + limits["model_error"] ** 2)
-    cov, condition = covariance(state.jacobian, sigma)
+    cov, condition = covariance(state.jacobian, sigma, inputs.free)
     q = state.q
     values = np.exp(q[:, :3])
     ips = inputs.family.inertia_per_density
@@ -198,7 +223,7 @@ def summarise(
     errors = {name: (scale * se_q)[:, i] for i, name in enumerate(_NAMES)}
     errors["total_inertia"] = _delta(cov, grad_total)
     errors["first_frequency"] = _delta(cov, grad_first)
-    nu = max(m - N_PARAMETERS, 1)
+    nu = max(m - int(np.sum(inputs.free)), 1)
     chi2 = state.cost / (nu * sigma**2)
     columns = {
         name: (np.concatenate([values, q[:, 3:]], axis=1))[:, i] for i, name in enumerate(_NAMES)
@@ -208,7 +233,7 @@ def summarise(
         total_inertia=total,
         first_frequency=first,
         std_error=errors,
-        correlation=cov / (se_q[:, :, None] * se_q[:, None, :]),
+        correlation=_correlation(cov, se_q, inputs.free),
         reduced_chi2=chi2,
         residual_rms=np.sqrt(state.cost / m),
         iterations=fitted["iterations"],
@@ -223,6 +248,15 @@ def summarise(
 
 _NAMES = ("hub_inertia", "flexural_rigidity", "linear_density", "damping_ratio", "angle_offset")
 _UNITS = {"hub_inertia": "kg*m^2", "flexural_rigidity": "N*m^2", "linear_density": "kg/m"}
+
+
+def _correlation(cov: FloatArray, se: FloatArray, free: FloatArray) -> FloatArray:
+    """``cov_ij / (se_i se_j)``; 0 off the diagonal and 1 on it for a held parameter."""
+    safe = np.where(free, se, 1.0)
+    correlation = cov / (safe[:, :, None] * safe[:, None, :])
+    held = np.flatnonzero(~free)
+    correlation[:, held, held] = 1.0
+    return correlation
 
 
 def _delta(cov: FloatArray, grad: FloatArray) -> FloatArray:
@@ -289,7 +323,8 @@ def _run_reason(
                 f"{name} {value:.4g} {unit} is outside [{nominal / factor:.4g}, "
                 f"{nominal * factor:.4g}] {unit} (a factor {factor:g} of the design's)"
             )
-    zeta, low = columns["damping_ratio"][i], -limits["chi2_sigmas"] * errors["damping_ratio"][i]
+    zeta = columns["damping_ratio"][i]
+    low = -limits["chi2_sigmas"] * errors["damping_ratio"][i]
     if not low <= zeta <= limits["max_damping_ratio"]:
         return f"damping_ratio {zeta:.3g} is outside [{low:.3g}, {limits['max_damping_ratio']:g}]"
     return ""

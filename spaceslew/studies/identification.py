@@ -35,6 +35,9 @@ __all__ = [
     "corner_plants",
     "corner_table",
     "fly_first_bang",
+    "format_corner_table",
+    "format_identifiability",
+    "identifiability",
     "identification_errors",
 ]
 
@@ -105,8 +108,9 @@ def identification_errors(
     result: Identification, truth: Sequence[SpacecraftParams], damping_ratio: float
 ) -> dict[str, np.ndarray]:
     """Per run, each identified value minus the truth's and its z-score (error over the
-    stated standard error): ``{name: error}`` and ``{name + "_z": z}`` for the fitted
-    parameters, the total inertia and the first frequency (Hz)."""
+    stated standard error; NaN for a held value): ``{name: error}``, ``{name + "_z": z}``
+    and ``{name + "_true": truth}`` for the fitted parameters, the total inertia and the
+    first frequency (Hz)."""
     true_values = {
         "hub_inertia": [p.hub_inertia for p in truth],
         "flexural_rigidity": [p.flexural_rigidity for p in truth],
@@ -119,7 +123,8 @@ def identification_errors(
     for name, values in true_values.items():
         error = np.atleast_1d(getattr(result, name)) - np.array(values)
         out[name] = error
-        out[name + "_z"] = error / np.atleast_1d(getattr(result.std_error, name))
+        se = np.atleast_1d(getattr(result.std_error, name))
+        out[name + "_z"] = np.where(se > 0.0, error / np.where(se > 0.0, se, 1.0), np.nan)
         out[name + "_true"] = np.array(values)
     return out
 
@@ -151,7 +156,8 @@ def corner_table(
 ) -> list[dict[str, Any]]:
     """One row per corner and window: the relative errors (%) of the total inertia and
     the first frequency with ideal sensors, and with ``reference`` over ``seeds`` noise
-    seeds (mean, RMS, the mean stated standard error, RMS z, runs accepted)."""
+    seeds (mean, RMS, the mean stated standard error, RMS z, runs accepted; corner ``c``
+    has the seeds ``c seeds .. (c + 1) seeds - 1``)."""
     corners = corner_plants(design)
     truth = [plant for _, plant in corners]
     rows = []
@@ -162,7 +168,9 @@ def corner_table(
         ideal_fit = ideal.identify(design, control_dt)
         ideal_err = identification_errors(ideal_fit, truth, damping_ratio)
         noisy_truth = [plant for plant in truth for _ in range(seeds)]
-        noisy_sensors = [replace(reference, seed=s) for _ in truth for s in range(seeds)]
+        noisy_sensors = [
+            replace(reference, seed=c * seeds + s) for c in range(len(truth)) for s in range(seeds)
+        ]
         noisy = fly_first_bang(
             design, noisy_truth, window, noisy_sensors, damping_ratio, control_dt=control_dt
         )
@@ -187,3 +195,91 @@ def corner_table(
             row["seeds"] = seeds
             rows.append(row)
     return rows
+
+
+def identifiability(
+    design: SpacecraftParams,
+    reference: SensorParams,
+    window: float,
+    seeds: int = 200,
+    damping_ratio: float = DAMPING_RATIO,
+    control_dt: float = DEFAULT_CONTROL_DT,
+) -> dict[str, Any]:
+    """What ``seeds`` noise realisations of ``design`` itself say of each fitted value:
+    the mean stated standard error and the errors' own spread (both relative to the
+    truth, %; the damping ratio's absolute), the mean and RMS z-score, and the mean
+    correlation matrix of the five fitted parameters."""
+    truth = [design] * seeds
+    sensors = [replace(reference, seed=s) for s in range(seeds)]
+    flight = fly_first_bang(design, truth, window, sensors, damping_ratio, control_dt=control_dt)
+    result = flight.identify(design, control_dt)
+    errors = identification_errors(result, truth, damping_ratio)
+    rows = {}
+    for name in (
+        "hub_inertia",
+        "flexural_rigidity",
+        "linear_density",
+        "damping_ratio",
+        "total_inertia",
+        "first_frequency",
+    ):
+        scale = 1.0 if name == "damping_ratio" else 100.0 / errors[name + "_true"][0]
+        z = errors[name + "_z"]
+        rows[name] = {
+            "stated_se": float(scale * np.mean(getattr(result.std_error, name))),
+            "error_std": float(scale * np.std(errors[name])),
+            "mean_z": float(np.mean(z)),
+            "rms_z": float(np.sqrt(np.mean(z**2))),
+        }
+    return {
+        "window_s": window,
+        "seeds": seeds,
+        "accepted": int(np.sum(result.accepted)),
+        "rows": rows,
+        "correlation": np.mean(result.correlation, axis=0).tolist(),
+    }
+
+
+def format_identifiability(study: dict[str, Any]) -> str:
+    """A markdown table of :func:`identifiability`."""
+    lines = [
+        f"window {study['window_s']} s, {study['seeds']} seeds, {study['accepted']} accepted",
+        "",
+        "| value | stated std error | spread of the errors | mean z | RMS z |",
+        "|---|---|---|---|---|",
+    ]
+    for name, row in study["rows"].items():
+        unit = "" if name == "damping_ratio" else " %"
+        lines.append(
+            f"| {name} | {row['stated_se']:.3g}{unit} | {row['error_std']:.3g}{unit} | "
+            f"{row['mean_z']:+.2f} | {row['rms_z']:.2f} |"
+        )
+    short = ("I_h", "EI", "rho", "zeta", "theta_0")
+    lines += ["", "| correlation | " + " | ".join(short) + " |", "|---" * 6 + "|"]
+    for label, row in zip(short, study["correlation"], strict=True):
+        lines.append(f"| {label} | " + " | ".join(f"{c:+.3f}" for c in row) + " |")
+    return "\n".join(lines)
+
+
+def format_corner_table(rows: Sequence[dict[str, Any]]) -> str:
+    """A markdown table of :func:`corner_table` (errors in % of the truth)."""
+    head = (
+        "| window s | EI | I_h | rho | ideal dI/I % | ideal df1/f1 % | ref dI/I mean (RMS) % "
+        "| ref std err I % | ref df1/f1 mean (RMS) % | ref std err f1 % | ref RMS z I, f1 "
+        "| accepted |"
+    )
+    lines = [head, "|---" * 12 + "|"]
+    for r in rows:
+        lines.append(
+            f"| {r['window_s']} | {r['flexural_rigidity']:.1f} | {r['hub_inertia']:.1f} "
+            f"| {r['linear_density']:.1f} | {r['ideal_total_inertia_err_pct']:+.5f} "
+            f"| {r['ideal_first_frequency_err_pct']:+.5f} "
+            f"| {r['noisy_total_inertia_mean_pct']:+.3f} ({r['noisy_total_inertia_rms_pct']:.3f}) "
+            f"| {r['noisy_total_inertia_se_pct']:.3f} "
+            f"| {r['noisy_first_frequency_mean_pct']:+.3f} "
+            f"({r['noisy_first_frequency_rms_pct']:.3f}) "
+            f"| {r['noisy_first_frequency_se_pct']:.3f} "
+            f"| {r['noisy_total_inertia_rms_z']:.2f}, {r['noisy_first_frequency_rms_z']:.2f} "
+            f"| {int(r['ideal_accepted'])}/1, {r['noisy_accepted']}/{r['seeds']} |"
+        )
+    return "\n".join(lines)
