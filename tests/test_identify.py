@@ -301,3 +301,13 @@ def test_held_damping_is_held():
     assert np.max(np.abs(z)) < 4.0
     with pytest.raises(ParameterError, match="damping_ratio"):
         flight.identify(DESIGN, DT, damping_ratio=-0.1)
+
+
+def test_a_spacecraft_outside_the_bounds_is_refused():
+    """A flown EI 2.5 times the design's is identified (the trial range is a factor 4) but
+    refused: beyond BOUND_FACTOR (2) of the design it is not the spacecraft designed."""
+    stiff = replace(DESIGN, flexural_rigidity=2.5 * DESIGN.flexural_rigidity)
+    result, errors = _errors([stiff], 0.9, IDEAL_SENSORS)
+    assert not result.accepted[0]
+    assert "flexural_rigidity" in result.reason[0] and "outside" in result.reason[0]
+    assert abs(errors["flexural_rigidity"][0]) < 1e-3 * stiff.flexural_rigidity

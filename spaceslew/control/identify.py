@@ -24,13 +24,29 @@ flexible modes, each flexible mode with the viscous damping ratio ``zeta``, from
 with ``b_0^2 = 1 / I_total`` and ``omega_0 = 0`` (:mod:`spaceslew.control.held_response`:
 exact per held step).
 
-Fit. Gauss-Newton with Levenberg-Marquardt damping on ``q = (ln I_h, ln EI, ln rho,
-zeta, theta_0)``, every run at once: the normal equations of all runs are stacked,
-``(nsim, 5, 5)``, and solved together; a run stops when its step changes the model by
-less than :data:`STEP_TOLERANCE` of its residual (then it is frozen, so a run of a batch
-follows exactly the iterations it takes alone). The Jacobian is analytic in ``theta_0``
-and through ``EI`` (``omega_k ~ sqrt(EI)``, ``b_k`` independent of EI) and central finite
-differences in ``omega_k``, ``zeta``, ``ln I_h`` and ``ln rho``.
+Fit (:mod:`spaceslew.control.identify_fit`). Gauss-Newton with Levenberg-Marquardt
+damping on ``q = (ln I_h, ln EI, ln rho, zeta, theta_0)``, every run at once: the normal
+equations of all runs are stacked, ``(nsim, 5, 5)``, and solved together; a run stops
+when its step changes the model by less than :data:`STEP_TOLERANCE` of its residual (then
+it is frozen, so a run of a batch follows exactly the iterations it takes alone). It
+starts from the design with zero damping. The Jacobian
+(:mod:`spaceslew.control.identify_model`) is analytic in ``theta_0``, in ``EI``
+(``omega_k ~ sqrt(EI)``, ``b_k`` independent of EI) and, by eigen-perturbation of the
+one batched eigen-solve, in ``ln I_h`` and ``ln rho``; the responses' derivatives in
+``omega_k`` and ``zeta`` are forward differences. ``damping_ratio=`` holds the damping
+ratio instead of fitting it (four unknowns).
+
+Identifiability (docs/identification.md, ``scripts/identify_study.py``). From the first
+0.9 s of a 15 deg slew of the default spacecraft at the reference attitude noise (5
+arcsec, 100 Hz) all five are identified, ``I_h``, ``EI`` and ``rho`` to about 0.3 %,
+0.14 % and 0.33 % (1 sigma), ``zeta`` to 0.0019, though strongly correlated (``rho`` with
+``zeta`` +0.99, with ``I_h`` -0.96); what the data fix best are the total inertia (0.13 %)
+and the first frequency (0.09 %). In 0.5 s the damping is not identified (standard error
+0.005, its own size).
+
+Prediction. :meth:`Identification.modal` gives the identified model in the shared
+description (``omega``, ``gain``, ``zeta`` arrays), :meth:`Identification.modal_state`
+its state at a later time under the torque flown: what a re-plan starts from.
 
 Standard errors. The covariance of ``q`` is ``sigma^2 (J^T J)^{-1}`` at the solution, with
 ``sigma^2 = angle_sigma^2 + delta^2 + MODEL_ERROR_RAD^2``: the measurement's variance and
