@@ -5,7 +5,8 @@ Prints three markdown sections:
 1. **identifiability**: on the nominal spacecraft with the reference sensors, per window,
    each fitted value's stated standard error against the spread of its errors over
    ``--seeds-nominal`` noise seeds, the z-scores and the mean correlation matrix
-   (:func:`spaceslew.studies.identification.identifiability`);
+   (:func:`spaceslew.studies.identification.identifiability`), with the damping ratio
+   fitted and held at the truth;
 2. **corners**: on the 8 corners of the robustness box (EI +-20 %, hub inertia +-10 %,
    density +-10 %), the errors of the identified total inertia and first-mode frequency
    against the truth, with ideal sensors and with the reference sensors over
@@ -72,8 +73,11 @@ def main() -> None:
     with threadpool_limits(1):
         print("## Identifiability (nominal spacecraft, reference sensors)\n")
         for window in WINDOWS_S:
-            study = identifiability(DEFAULT_SPACECRAFT, SENSORS, window, args.seeds_nominal)
-            print(format_identifiability(study) + "\n")
+            for hold in (False, True):
+                study = identifiability(
+                    DEFAULT_SPACECRAFT, SENSORS, window, args.seeds_nominal, hold_damping=hold
+                )
+                print(format_identifiability(study) + "\n")
         print("## Corners of the box\n")
         print(format_corner_table(corner_table(DEFAULT_SPACECRAFT, SENSORS, seeds=args.seeds)))
         times = timing(args.timing_runs, args.repeats)

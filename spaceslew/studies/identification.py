@@ -204,15 +204,18 @@ def identifiability(
     seeds: int = 200,
     damping_ratio: float = DAMPING_RATIO,
     control_dt: float = DEFAULT_CONTROL_DT,
+    hold_damping: bool = False,
 ) -> dict[str, Any]:
     """What ``seeds`` noise realisations of ``design`` itself say of each fitted value:
     the mean stated standard error and the errors' own spread (both relative to the
     truth, %; the damping ratio's absolute), the mean and RMS z-score, and the mean
-    correlation matrix of the five fitted parameters."""
+    correlation matrix of the five fitted parameters. ``hold_damping``: the damping ratio
+    is held at the truth's instead of fitted."""
     truth = [design] * seeds
     sensors = [replace(reference, seed=s) for s in range(seeds)]
     flight = fly_first_bang(design, truth, window, sensors, damping_ratio, control_dt=control_dt)
-    result = flight.identify(design, control_dt)
+    held = damping_ratio if hold_damping else None
+    result = flight.identify(design, control_dt, damping_ratio=held)
     errors = identification_errors(result, truth, damping_ratio)
     rows = {}
     for name in (
@@ -233,6 +236,7 @@ def identifiability(
         }
     return {
         "window_s": window,
+        "held_damping": held,
         "seeds": seeds,
         "accepted": int(np.sum(result.accepted)),
         "rows": rows,
@@ -242,14 +246,19 @@ def identifiability(
 
 def format_identifiability(study: dict[str, Any]) -> str:
     """A markdown table of :func:`identifiability`."""
+    held = study["held_damping"]
+    damping = "damping fitted" if held is None else f"damping held at {held}"
     lines = [
-        f"window {study['window_s']} s, {study['seeds']} seeds, {study['accepted']} accepted",
+        f"window {study['window_s']} s, {damping}, {study['seeds']} seeds, "
+        f"{study['accepted']} accepted",
         "",
         "| value | stated std error | spread of the errors | mean z | RMS z |",
         "|---|---|---|---|---|",
     ]
     for name, row in study["rows"].items():
         unit = "" if name == "damping_ratio" else " %"
+        if held is not None and name == "damping_ratio":
+            continue
         lines.append(
             f"| {name} | {row['stated_se']:.3g}{unit} | {row['error_std']:.3g}{unit} | "
             f"{row['mean_z']:+.2f} | {row['rms_z']:.2f} |"
