@@ -6,7 +6,9 @@ A law sees the hub's rigid-body measurement and the target's motion, nothing els
 11-22), ``tracking`` (moving and accelerating targets, eqs 23-48), ``intercept`` (the
 exact rigid-body references), the baselines ``lqr`` and ``shaping``, ``time_optimal``
 (the flexible time-optimal limit), ``tracked`` (its closed-loop, hub-only tracking law),
-``multibody`` (the two-body actuator limits, eqs 49-57), and ``registry``: every law by
+``multibody`` (the two-body actuator limits, eqs 49-57), ``identify`` (the in-flight
+grey-box identification of the flown spacecraft, on ``beam_family``, ``held_response``,
+``identify_model`` and ``identify_fit``), and ``registry``: every law by
 name, one table. Every law also runs a batch of runs at once (``arrays``: the float and
 the numpy namespaces one law is written against; ``batch``: :func:`build_batch_controller`).
 """
@@ -30,6 +32,7 @@ _EXPORTS = {
     "time_optimal_profile": "spaceslew.control.time_optimal",
     "TrackedTimeOptimal": "spaceslew.control.tracked",
     "TwoBodySlew": "spaceslew.control.multibody",
+    "Identification": "spaceslew.control.identify",
     "LAWS": "spaceslew.control.registry",
     "build_controller": "spaceslew.control.registry",
     "law_names": "spaceslew.control.registry",
