@@ -311,3 +311,18 @@ def test_a_spacecraft_outside_the_bounds_is_refused():
     assert not result.accepted[0]
     assert "flexural_rigidity" in result.reason[0] and "outside" in result.reason[0]
     assert abs(errors["flexural_rigidity"][0]) < 1e-3 * stiff.flexural_rigidity
+
+
+def test_identifies_through_a_switch():
+    """A short slew's window holds its switch (+u, then -u from 0.6 s): the errors are
+    still within their standard errors (the held response carries the state across)."""
+    truth = monte_carlo_plants(DESIGN, 30, seed=19)
+    sensors = [replace(SENSORS, seed=100 + s) for s in range(30)]
+    profile = np.where(np.arange(900) < 600, 4.85, -4.85)
+    flight = fly_first_bang(DESIGN, truth, 0.9, sensors, ZETA, slew_deg=5.0, torque=profile)
+    result = flight.identify(DESIGN, DT)
+    assert np.all(result.accepted)
+    errors = identification_errors(result, truth, ZETA)
+    for name in NAMES:
+        z = errors[name + "_z"]
+        assert np.max(np.abs(z)) < 4.0 and 0.6 < np.sqrt(np.mean(z**2)) < 1.4, name

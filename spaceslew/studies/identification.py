@@ -23,6 +23,7 @@ import numpy as np
 
 from spaceslew.control.base import DEFAULT_CONTROL_DT
 from spaceslew.control.identify import Identification, identify
+from spaceslew.errors import ParameterError
 from spaceslew.params import SensorParams, SpacecraftParams, StructureParams
 from spaceslew.reference.modal import build_modal_model
 from spaceslew.sim.batch_modal import BatchModalPlant
@@ -77,9 +78,11 @@ def fly_first_bang(
     damping_ratio: float = DAMPING_RATIO,
     slew_deg: float = SLEW_DEG,
     control_dt: float = DEFAULT_CONTROL_DT,
+    torque: np.ndarray | None = None,
 ) -> FirstBang:
-    """Fly ``truth``'s runs for ``window`` s at ``TORQUE_FRACTION`` of ``design``'s u0 and
-    keep the attitude samples that have arrived by then (module docstring)."""
+    """Fly ``truth``'s runs for ``window`` s at ``TORQUE_FRACTION`` of ``design``'s u0 (or
+    the ``torque`` profile, N*m per control step, ``(window / control_dt,)``) and keep
+    the attitude samples that have arrived by then (module docstring)."""
     nsim = len(truth)
     per_run = [sensors] * nsim if isinstance(sensors, SensorParams) else list(sensors)
     spec = per_run[0]
@@ -93,7 +96,10 @@ def fly_first_bang(
         sensors=per_run,
     )
     n_steps = int(round(window / control_dt))
-    torque = np.full((n_steps, nsim), TORQUE_FRACTION * design.max_torque)
+    profile = np.full(n_steps, TORQUE_FRACTION * design.max_torque) if torque is None else torque
+    if np.shape(profile) != (n_steps,):
+        raise ParameterError(f"torque must have shape ({n_steps},), got {np.shape(profile)}")
+    torque = np.repeat(np.asarray(profile, dtype=float)[:, None], nsim, axis=1)
     seen = [plant.reset()[0]]
     for k in range(n_steps):
         seen.append(plant.step(torque[k])[0])
