@@ -26,6 +26,8 @@ carried across them exactly, and each sample is evaluated from the start of its 
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -52,9 +54,11 @@ def unit_response(
     control_dt: float,
     t: FloatArray,
     initial_rate: FloatArray | None = None,
-) -> tuple[FloatArray, FloatArray]:
+    rate: bool = True,
+) -> tuple[FloatArray, FloatArray | None]:
     """``(x, v)``, ``(nsim, m, n)``: each mode's unit response (module docstring) and its
-    rate at the ``m`` instants ``t`` (s, in ``[0, m_steps control_dt]``).
+    rate at the ``m`` instants ``t`` (s, in ``[0, m_steps control_dt]``; ``rate`` False:
+    ``v`` is None, not computed).
 
     Args:
         omega: rad/s, ``(nsim, n)`` (0 for a rigid mode).
@@ -80,27 +84,48 @@ def unit_response(
         x, v = _advance(omega, zeta, x, v, values[j][:, None], bounds[j + 1] - bounds[j])
     segment = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, starts.size - 1)
     tau = (t - starts[segment])[None, :, None]
-    x0 = np.stack(x_start, axis=1)[:, segment]
-    v0 = np.stack(v_start, axis=1)[:, segment]
     u = values[segment].T[:, :, None]
-    return _advance(omega[:, None, :], zeta[:, None, :], x0, v0, u, tau)
+    if starts.size == 1 and initial_rate is None:  # one held value from rest
+        x0 = v0 = None
+    else:
+        x0 = np.stack(x_start, axis=1)[:, segment]
+        v0 = np.stack(v_start, axis=1)[:, segment]
+    return _advance(omega[:, None, :], zeta[:, None, :], x0, v0, u, tau, rate)
 
 
 def _advance(
-    omega: FloatArray, zeta: FloatArray, x: FloatArray, v: FloatArray, u: FloatArray, tau: object
-) -> tuple[FloatArray, FloatArray]:
-    """The state ``(x, v)`` after ``tau`` s of the constant ``u`` (module docstring)."""
+    omega: FloatArray,
+    zeta: FloatArray,
+    x: FloatArray | None,
+    v: FloatArray | None,
+    u: FloatArray,
+    tau: object,
+    rate: bool = True,
+) -> tuple[FloatArray, Any]:
+    """The state ``(x, v)`` after ``tau`` s of the constant ``u`` (module docstring);
+    ``x`` and ``v`` None: from rest; ``rate`` False: ``v`` is not computed (None)."""
+    x = np.zeros(np.shape(u)) if x is None and v is not None else x
+    v = np.zeros(np.shape(u)) if v is None and x is not None else v
     rigid = omega == 0.0
     if not np.any(rigid):
-        return _advance_flexible(omega, zeta, x, v, u, tau)
-    flexible = _advance_flexible(np.where(rigid, 1.0, omega), zeta, x, v, u, tau)
-    coast = x + v * tau + u * (0.5 * tau * tau), v + u * tau
-    return np.where(rigid, coast[0], flexible[0]), np.where(rigid, coast[1], flexible[1])
+        return _advance_flexible(omega, zeta, x, v, u, tau, rate)
+    flexible = _advance_flexible(np.where(rigid, 1.0, omega), zeta, x, v, u, tau, True)
+    x0 = 0.0 if x is None else x
+    v0 = 0.0 if v is None else v
+    coast = x0 + v0 * tau + u * (0.5 * tau * tau), v0 + u * tau
+    x_new = np.where(rigid, coast[0], flexible[0])
+    return x_new, np.where(rigid, coast[1], flexible[1]) if rate else None
 
 
 def _advance_flexible(
-    omega: FloatArray, zeta: FloatArray, x: FloatArray, v: FloatArray, u: FloatArray, tau: object
-) -> tuple[FloatArray, FloatArray]:
+    omega: FloatArray,
+    zeta: FloatArray,
+    x: FloatArray | None,
+    v: FloatArray | None,
+    u: FloatArray,
+    tau: object,
+    rate: bool,
+) -> tuple[FloatArray, Any]:
     """:func:`_advance` of modes with ``omega > 0``."""
     a = zeta * omega
     wd = omega * np.sqrt(1.0 - zeta * zeta)
@@ -108,11 +133,14 @@ def _advance_flexible(
     e = 1.0 + em1
     half = 0.5 * wd * tau
     sh, ch = np.sin(half), np.cos(half)
-    s, c = 2.0 * sh * ch, 1.0 - 2.0 * sh * sh
-    es_wd = e * s / wd  # h_2
+    sh2 = sh * sh
+    es_wd = 2.0 * e * sh * ch / wd  # h_2
     a_es_wd = a * es_wd
-    step = (2.0 * e * sh * sh - em1 - a_es_wd) / (omega * omega)  # (1 - h_1) / omega^2
-    ec = e * c
-    x_new = x * (ec + a_es_wd) + v * es_wd + u * step
-    v_new = -x * (omega * omega) * es_wd + v * (ec - a_es_wd) + u * es_wd
+    x_new = u * ((2.0 * e * sh2 - em1 - a_es_wd) / (omega * omega))  # (1 - h_1) / omega^2
+    v_new = u * es_wd if rate else None
+    if x is not None:
+        ec = e * (1.0 - 2.0 * sh2)
+        x_new = x_new + x * (ec + a_es_wd) + v * es_wd
+        if rate:
+            v_new = v_new - x * (omega * omega) * es_wd + v * (ec - a_es_wd)
     return x_new, v_new

@@ -146,7 +146,7 @@ class HubAngleModel:
         return ModelPoint(angle, J, omega, d_log_omega, inertia, truncation)
 
     def _responses(self, omega: FloatArray, zeta: FloatArray, torque: FloatArray) -> FloatArray:
-        return unit_response(omega, zeta, torque, self.control_dt, self.t)[0]
+        return unit_response(omega, zeta, torque, self.control_dt, self.t, rate=False)[0]
 
     def _spectral_derivatives(
         self,
