@@ -192,6 +192,9 @@ def test_modal_is_the_identified_spacecraft_or_the_design():
         np.testing.assert_allclose(gain[i], ref.modal_input, rtol=1e-12)
     short = identify(DESIGN, flight.t[:50], flight.angle[:50, 0], flight.torque[:, 0], DT, 0.0)
     assert not short.accepted and short.fallback == FALLBACK
+    assert short.spacecraft() == DESIGN
+    with pytest.raises(ParameterError, match="run must be None"):
+        short.spacecraft(0)
     design_model = build_modal_model(DESIGN, n_elements=10, n_modes=4)
     np.testing.assert_allclose(short.modal(3)[0], design_model.omega, rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(short.modal(3)[2], np.zeros(3))

@@ -260,20 +260,23 @@ class Identification:
         return eta, eta_dot
 
     def spacecraft(self, run: int | None = None) -> SpacecraftParams:
-        """The identified spacecraft of one run (``run`` index for a batch; None for a
-        single run): the design with the fitted hub inertia, EI and density."""
+        """The spacecraft of :meth:`modal` for one run (``run`` an index for a batch, None
+        for a single run): the design with the fitted hub inertia, EI and density, or the
+        design itself (:data:`FALLBACK`) if the run was refused."""
         batch = np.ndim(self.accepted) > 0
         if batch != (run is not None):
             raise ParameterError(
                 f"run must be {'an index' if batch else 'None'} for this identification, "
                 f"got {run!r}"
             )
-        pick = (lambda v: float(np.asarray(v)[run])) if batch else float
+        pick = (lambda v: np.asarray(v)[run]) if batch else (lambda v: v)
+        if not bool(pick(self.accepted)):
+            return self.design
         return replace(
             self.design,
-            hub_inertia=pick(self.hub_inertia),
-            flexural_rigidity=pick(self.flexural_rigidity),
-            linear_density=pick(self.linear_density),
+            hub_inertia=float(pick(self.hub_inertia)),
+            flexural_rigidity=float(pick(self.flexural_rigidity)),
+            linear_density=float(pick(self.linear_density)),
         )
 
 
