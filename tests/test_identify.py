@@ -93,13 +93,16 @@ def test_held_response_is_the_exact_zoh_plant():
     np.testing.assert_allclose(x[0] @ model.modal_input**2, truth, rtol=0, atol=1e-15)
 
 
-def test_jacobian_matches_finite_differences():
-    """The eigen-perturbation Jacobian against central differences of the model."""
+@pytest.mark.parametrize("exponent", [0.0, 1.0])
+def test_jacobian_matches_finite_differences(exponent):
+    """The eigen-perturbation Jacobian against central differences of the model, with one
+    damping ratio for all modes and with stiffness-proportional damping."""
     for design in (DESIGN, TIP_MASS):
         torque = np.full((900, 2), 0.97 * design.max_torque)
         torque[500:, 1] = -2.0
         t = np.arange(1, 91) * 0.01
-        model = HubAngleModel(beam_family(design, 10), t, torque, DT, np.array([0.0, 0.01]), 3)
+        rates = np.array([0.0, 0.01])
+        model = HubAngleModel(beam_family(design, 10), t, torque, DT, rates, 3, exponent)
         base = np.log(
             [
                 design.hub_inertia * 1.1,
@@ -329,3 +332,30 @@ def test_identifies_through_a_switch():
     for name in NAMES:
         z = errors[name + "_z"]
         assert np.max(np.abs(z)) < 4.0 and 0.6 < np.sqrt(np.mean(z**2)) < 1.4, name
+
+
+def test_stiffness_proportional_damping():
+    """A structure damped in proportion to stiffness (zeta_k = zeta_1 omega_k / omega_1,
+    the MuJoCo chain's form), flown with the reference sensors: with the form stated the
+    errors are within their standard errors; with one ratio assumed for every mode the
+    residual still passes but the total inertia is biased (mode 2 decays 4 times faster
+    than assumed)."""
+    craft = replace(DESIGN, flexural_rigidity=0.8 * DESIGN.flexural_rigidity)
+    omega = build_modal_model(craft).omega[1:]
+    ratios = tuple(float(r) for r in 0.01 * omega / omega[0])
+    truth = [craft] * 30
+    sensors = [replace(SENSORS, seed=200 + s) for s in range(30)]
+    structure = StructureParams(damping_ratio=ratios)
+    flight = fly_first_bang(DESIGN, truth, 0.9, sensors, structure=structure)
+    stated = flight.identify(DESIGN, DT, damping_exponent=1.0)
+    assert np.all(stated.accepted)
+    errors = identification_errors(stated, truth, 0.01)
+    for name in NAMES:
+        z = errors[name + "_z"]
+        assert np.max(np.abs(z)) < 4.0 and 0.6 < np.sqrt(np.mean(z**2)) < 1.4, name
+    omega_id, _, zeta_id = stated.modal(3)
+    expected = stated.damping_ratio[:, None] * omega_id[:, 1:] / omega_id[:, 1:2]
+    np.testing.assert_allclose(zeta_id, expected, rtol=1e-14)
+    assumed = flight.identify(DESIGN, DT)
+    bias = identification_errors(assumed, truth, 0.01)["total_inertia_z"]
+    assert abs(np.mean(bias)) > 5.0 / math.sqrt(30)

@@ -173,6 +173,8 @@ class Identification:
         accepted: True when the identified model may be flown.
         reason: ``""`` when accepted, else why not (one line).
         n_elements: Hermite elements per appendage of the identified model.
+        damping_exponent: the modes' damping ratios are ``damping_ratio (omega_k /
+            omega_1)^damping_exponent`` (:func:`identify`).
         fallback: what a refused run flies (:data:`FALLBACK`).
     """
 
@@ -195,6 +197,7 @@ class Identification:
     accepted: Any
     reason: Any
     n_elements: int = DEFAULT_N_ELEMENTS
+    damping_exponent: float = 0.0
     fallback: str = FALLBACK
 
     def modal(
@@ -203,7 +206,8 @@ class Identification:
         """``(omega, gain, zeta)`` of the identified model with ``n_modes`` FLEXIBLE modes,
         rigid mode first, in the shared model description: ``omega`` rad/s and ``gain``
         1/(kg^0.5*m), ``(n_modes + 1,)`` or ``(nsim, n_modes + 1)``; ``zeta`` 1,
-        ``(n_modes,)`` or ``(nsim, n_modes)`` (the fitted ratio, floored at 0). A refused
+        ``(n_modes,)`` or ``(nsim, n_modes)`` (the fitted ratio floored at 0, times
+        ``(omega_k / omega_1)^damping_exponent``). A refused
         run gets the design spacecraft's (undamped) model, :data:`FALLBACK`.
         Gains follow :mod:`spaceslew.reference.modal`'s sign convention (positive tip
         deflection), so the design arrays equal ``build_modal_model``'s at the same
@@ -223,7 +227,7 @@ class Identification:
         family = beam_family(design, n_elements or self.n_elements)
         omega, gain = family.modes(hub, ei, rho, n_modes)
         ratio = np.where(accepted, np.maximum(np.atleast_1d(self.damping_ratio), 0.0), 0.0)
-        zeta = np.repeat(ratio[:, None], n_modes, axis=1)
+        zeta = ratio[:, None] * (omega[:, 1:] / omega[:, 1:2]) ** self.damping_exponent
         if np.ndim(self.accepted) == 0:
             return omega[0], gain[0], zeta[0]
         return omega, gain, zeta
@@ -290,6 +294,7 @@ def identify(
     *,
     initial_rate: Any = 0.0,
     damping_ratio: float | None = None,
+    damping_exponent: float = 0.0,
     n_modes: int = DEFAULT_N_MODES,
     n_elements: int = DEFAULT_N_ELEMENTS,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
@@ -312,6 +317,11 @@ def identify(
         damping_ratio: None to fit the damping ratio; a value in ``[0, MAX_DAMPING_RATIO]``
             to hold it there (its standard error is then 0): a window much shorter than
             a mode-1 period hardly tells damping (docs/identification.md).
+        damping_exponent: ``e`` (>= 0) of the flexible modes' damping ratios, ``zeta_k =
+            zeta (omega_k / omega_1)^e``, ``zeta`` the fitted (mode 1's): 0, one ratio for
+            every mode (the modal plants' ``[structure] damping_ratio``); 1,
+            stiffness-proportional, Kelvin-Voigt material damping (the MuJoCo chain's
+            hinge dampers). The form is the structure's, known; only its level is fitted.
         n_modes: flexible modes of the fitted model (>= 1).
         n_elements: Hermite elements per appendage of the fitted model.
         max_iterations: Levenberg-Marquardt iteration limit.
@@ -339,12 +349,14 @@ def identify(
                 f"damping_ratio must be <= {MAX_DAMPING_RATIO} to be held, got {damping_ratio!r}"
             )
         inputs = replace(inputs, held_damping=held)
+    exponent = require_positive("damping_exponent", damping_exponent, allow_zero=True)
+    inputs = replace(inputs, damping_exponent=exponent)
     require_int("max_iterations", max_iterations, minimum=1)
     short = _window_refusal(inputs)
     values = fit(inputs, max_iterations, short is not None, STEP_TOLERANCE)
     columns = summarise(inputs, values, _thresholds(), short)
     single = np.ndim(angle) == 1
-    return _identification(design, n_elements, columns, single)
+    return _identification(design, n_elements, exponent, columns, single)
 
 
 def _thresholds() -> dict[str, float]:
@@ -442,7 +454,11 @@ def _per_run(name: str, value: Any, nsim: int) -> FloatArray:
 
 
 def _identification(
-    design: SpacecraftParams, n_elements: int, columns: dict[str, Any], single: bool
+    design: SpacecraftParams,
+    n_elements: int,
+    damping_exponent: float,
+    columns: dict[str, Any],
+    single: bool,
 ) -> Identification:
     """The :class:`Identification` of the fitted ``columns`` (floats for one run)."""
     first: Any = (
@@ -467,4 +483,5 @@ def _identification(
         accepted=first(columns["accepted"]),
         reason=reason[0] if single else tuple(reason),
         n_elements=n_elements,
+        damping_exponent=damping_exponent,
     )

@@ -55,6 +55,7 @@ class FitInputs:
     initial_rate: FloatArray
     n_modes: int
     held_damping: float | None = None
+    damping_exponent: float = 0.0
 
     @property
     def free(self) -> FloatArray:
@@ -104,6 +105,7 @@ def fit(inputs: FitInputs, max_iterations: int, skip: bool, step_tolerance: floa
         inputs.control_dt,
         inputs.initial_rate,
         inputs.n_modes,
+        inputs.damping_exponent,
     )
     nsim, m = inputs.angle.shape
     runs = np.arange(nsim)

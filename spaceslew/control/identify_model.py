@@ -84,6 +84,9 @@ class HubAngleModel:
         control_dt: s.
         initial_rate: rad/s, ``(nsim,)`` rigid rate at ``t = 0``.
         n_modes: flexible modes.
+        damping_exponent: ``e`` of the modes' damping ratios ``zeta_k = zeta (omega_k /
+            omega_1)^e`` (``zeta`` the fitted one, mode 1's): 0, one ratio for all; 1,
+            stiffness-proportional.
     """
 
     def __init__(
@@ -94,9 +97,11 @@ class HubAngleModel:
         control_dt: float,
         initial_rate: FloatArray,
         n_modes: int,
+        damping_exponent: float = 0.0,
     ) -> None:
         self.family, self.t, self.torque, self.control_dt = family, t, torque, control_dt
         self.n_modes = n_modes
+        self.damping_exponent = damping_exponent
         rigid, _ = unit_response(
             np.zeros((torque.shape[1], 1)), np.zeros((torque.shape[1], 1)), torque, control_dt, t
         )
@@ -124,11 +129,12 @@ class HubAngleModel:
         g = g_all[:, :n]
         truncation = self.variation[runs] * 2.0 * np.sum(g_all[:, n:] * mu[:, n:], axis=1) / ei
         torque = self.torque[:, runs]
-        zetas = np.broadcast_to(zeta[:, None], omega.shape)
+        ratio = (omega / omega[:, :1]) ** self.damping_exponent  # zeta_k / zeta
+        zetas = zeta[:, None] * ratio
         x = self._responses(omega, zetas, torque)
         dx_log_omega = self._responses(omega * math.exp(LOG_OMEGA_STEP), zetas, torque) - x
         dx_log_omega /= LOG_OMEGA_STEP
-        dx_zeta = (self._responses(omega, zetas + ZETA_STEP, torque) - x) / ZETA_STEP
+        dx_zetas = (self._responses(omega, zetas + ZETA_STEP, torque) - x) / ZETA_STEP
         rigid = self.rigid[runs]
         angle = offset[:, None] + self.coast[runs] + rigid / inertia[:, None]
         angle = angle + np.einsum("kn,kmn->km", g, x)
@@ -141,7 +147,10 @@ class HubAngleModel:
         J[:, :, [0, 2]] += np.einsum("kmn,knp->kmp", gx, d_log_g)
         d_inertia = np.stack([hub, rho * self.family.inertia_per_density], axis=1)
         J[:, :, [0, 2]] -= (rigid / inertia[:, None] ** 2)[:, :, None] * d_inertia[:, None, :]
-        J[:, :, 3] = np.einsum("kn,kmn->km", g, dx_zeta)
+        J[:, :, 3] = np.einsum("kn,kmn->km", g * ratio, dx_zetas)
+        if self.damping_exponent:  # zeta_k also moves with omega_k / omega_1
+            d_log_ratio = self.damping_exponent * (d_log_omega - d_log_omega[:, :1])
+            J += np.einsum("kmn,knp->kmp", (g * zetas)[:, None, :] * dx_zetas, d_log_ratio)
         J[:, :, 4] = 1.0
         return ModelPoint(angle, J, omega, d_log_omega, inertia, truncation)
 

@@ -79,10 +79,12 @@ def fly_first_bang(
     slew_deg: float = SLEW_DEG,
     control_dt: float = DEFAULT_CONTROL_DT,
     torque: np.ndarray | None = None,
+    structure: StructureParams | Sequence[StructureParams] | None = None,
 ) -> FirstBang:
     """Fly ``truth``'s runs for ``window`` s at ``TORQUE_FRACTION`` of ``design``'s u0 (or
     the ``torque`` profile, N*m per control step, ``(window / control_dt,)``) and keep
-    the attitude samples that have arrived by then (module docstring)."""
+    the attitude samples that have arrived by then (module docstring). ``structure``
+    (one, or one per run) replaces the modal damping ``damping_ratio`` of every mode."""
     nsim = len(truth)
     per_run = [sensors] * nsim if isinstance(sensors, SensorParams) else list(sensors)
     spec = per_run[0]
@@ -92,7 +94,7 @@ def fly_first_bang(
         np.full(nsim, -math.radians(slew_deg)),
         np.zeros(nsim),
         control_dt,
-        structure=StructureParams(damping_ratio=(damping_ratio,)),
+        structure=structure or StructureParams(damping_ratio=(damping_ratio,)),
         sensors=per_run,
     )
     n_steps = int(round(window / control_dt))
