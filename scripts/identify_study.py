@@ -12,7 +12,11 @@ Prints three markdown sections:
    against the truth, with ideal sensors and with the reference sensors over
    ``--seeds`` seeds per corner, windows 0.9 s and 0.5 s (:func:`~spaceslew.studies.
    identification.corner_table`);
-3. **timing**: wall time of one ``identify`` call on ``--timing-runs`` runs (reference
+3. **other plants**: the same corners on the MuJoCo chain (N = 14, stiffness-proportional
+   damping, stated to the fit) and the rotating modal plant, 0.9 s, exact samples and
+   ``--seeds-plants`` reference seeds (:func:`~spaceslew.studies.identification.
+   plant_table`);
+4. **timing**: wall time of one ``identify`` call on ``--timing-runs`` runs (reference
    sensors, 0.9 s), one thread, ``--repeats`` times.
 
 The reference sensors are those of :data:`spaceslew.studies.tolerance.REFERENCE_SENSORS`
@@ -21,7 +25,7 @@ delay; the structure has a modal damping ratio of 0.005; the first bang is 0.97 
 15 deg slew of the default spacecraft, on the modal plant.
 
 Usage: ``python scripts/identify_study.py [--seeds 20] [--seeds-nominal 200]
-[--timing-runs 1000] [--repeats 3]``.
+[--seeds-plants 3] [--timing-runs 1000] [--repeats 3]``.
 """
 
 from __future__ import annotations
@@ -42,7 +46,9 @@ from spaceslew.studies.identification import (
     fly_first_bang,
     format_corner_table,
     format_identifiability,
+    format_plant_table,
     identifiability,
+    plant_table,
 )
 from spaceslew.studies.robustness import monte_carlo_plants
 from spaceslew.studies.tolerance import REFERENCE_SENSORS
@@ -67,6 +73,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=SEEDS, help="noise seeds per corner")
     parser.add_argument("--seeds-nominal", type=int, default=200, help="seeds, nominal")
+    parser.add_argument("--seeds-plants", type=int, default=3, help="seeds, other plants")
     parser.add_argument("--timing-runs", type=int, default=1000, help="runs of the timing")
     parser.add_argument("--repeats", type=int, default=3, help="repeats of the timing")
     args = parser.parse_args()
@@ -80,6 +87,9 @@ def main() -> None:
                 print(format_identifiability(study) + "\n")
         print("## Corners of the box\n")
         print(format_corner_table(corner_table(DEFAULT_SPACECRAFT, SENSORS, seeds=args.seeds)))
+        print("\n## The MuJoCo chain and the rotating modal plant (0.9 s)\n")
+        rows = plant_table(DEFAULT_SPACECRAFT, SENSORS, seeds=args.seeds_plants)
+        print(format_plant_table(rows))
         times = timing(args.timing_runs, args.repeats)
         print(
             f"\n## Timing\n\nidentify on {args.timing_runs} runs, one thread: "

@@ -24,7 +24,7 @@ import numpy as np
 from spaceslew.control.base import DEFAULT_CONTROL_DT
 from spaceslew.control.identify import Identification, identify
 from spaceslew.errors import ParameterError
-from spaceslew.params import SensorParams, SpacecraftParams, StructureParams
+from spaceslew.params import Hardware, SensorParams, SpacecraftParams, StructureParams
 from spaceslew.reference.modal import build_modal_model
 from spaceslew.sim.batch_modal import BatchModalPlant
 from spaceslew.sim.sensors import IDEAL_SENSORS, sample_steps
@@ -37,6 +37,9 @@ __all__ = [
     "corner_table",
     "fly_first_bang",
     "format_corner_table",
+    "format_plant_table",
+    "fly_scenario",
+    "plant_table",
     "format_identifiability",
     "identifiability",
     "identification_errors",
@@ -298,5 +301,130 @@ def format_corner_table(rows: Sequence[dict[str, Any]]) -> str:
             f"| {r['noisy_first_frequency_se_pct']:.3f} "
             f"| {r['noisy_total_inertia_rms_z']:.2f}, {r['noisy_first_frequency_rms_z']:.2f} "
             f"| {int(r['ideal_accepted'])}/1, {r['noisy_accepted']}/{r['seeds']} |"
+        )
+    return "\n".join(lines)
+
+
+#: The damping form of each plant's structure (``identify``'s ``damping_exponent``): the
+#: modal plants damp every mode at the ratio given, the MuJoCo chain in proportion to
+#: stiffness (docs/hardware-damping.md).
+PLANT_DAMPING_EXPONENT = {"modal": 0.0, "modal-rotating": 0.0, "mujoco": 1.0}
+
+
+def fly_scenario(
+    design: SpacecraftParams,
+    truth: SpacecraftParams,
+    plant: str,
+    window: float,
+    sensors: SensorParams,
+    damping_ratio: float = DAMPING_RATIO,
+    slew_deg: float = SLEW_DEG,
+    control_dt: float = DEFAULT_CONTROL_DT,
+) -> FirstBang:
+    """One run's first bang on any plant through :func:`spaceslew.sim.simulate.run`: the
+    rigid bang-bang law of a design whose u0 is ``TORQUE_FRACTION`` of ``design``'s (so a
+    constant ``TORQUE_FRACTION u0`` over a window shorter than half its slew), open loop.
+    The gyro is flown noise-free: the fit reads only the attitude, and the rest-to-rest
+    law would refuse a start on a noisy gyro's first sample."""
+    from spaceslew.sim.scenario import Scenario  # deferred: the plants import MuJoCo
+    from spaceslew.sim.simulate import run
+
+    quiet_gyro = replace(sensors, gyro_angle_random_walk=0.0, gyro_bias_instability=0.0)
+    structure = StructureParams(damping_ratio=(damping_ratio,))
+    hardware = Hardware(structure=structure, sensors=quiet_gyro)
+    scenario = Scenario(
+        spacecraft=truth,
+        design=replace(design, max_torque=TORQUE_FRACTION * design.max_torque),
+        plant=plant,
+        law="time-optimal",
+        settings={"n_modes": 0},
+        initial_error=-math.radians(slew_deg),
+        duration=window,
+        control_dt=control_dt,
+        hardware=hardware,
+    )
+    series = run(scenario).series
+    n_steps = len(series["t"]) - 1
+    torque = series["torque"][:n_steps, None]
+    if not np.allclose(torque, torque[0], rtol=1e-12, atol=0.0):
+        raise ParameterError(f"the window {window!r} s is longer than the first bang")
+    period = sample_steps(sensors, control_dt)
+    delay = sensors.delay_samples * period
+    used = np.arange(delay, n_steps + 1, period)
+    t = (used - delay) * control_dt
+    angle = series["measured_angle"][used, None]
+    return FirstBang(t, angle, torque, np.array([sensors.attitude_noise]))
+
+
+def plant_table(
+    design: SpacecraftParams,
+    reference: SensorParams,
+    plants: Sequence[str] = ("mujoco", "modal-rotating"),
+    window: float = WINDOWS_S[0],
+    seeds: int = 3,
+    damping_ratio: float = DAMPING_RATIO,
+) -> list[dict[str, Any]]:
+    """Per plant and corner of the box: the relative errors (%) of the identified total
+    inertia and first frequency against the truth's (the continuum's, which the MuJoCo
+    chain is calibrated to), with exact samples and with ``reference`` over ``seeds``
+    seeds (RMS and RMS z), the plant's damping form stated
+    (:data:`PLANT_DAMPING_EXPONENT`)."""
+    rows = []
+    for plant in plants:
+        exponent = PLANT_DAMPING_EXPONENT[plant]
+        for c, (factors, truth) in enumerate(corner_plants(design)):
+            row: dict[str, Any] = {"plant": plant, **factors}
+            fits = {}
+            for label, sensors in [("ideal", IDEAL_SENSORS)] + [
+                (f"ref{s}", replace(reference, seed=c * seeds + s)) for s in range(seeds)
+            ]:
+                flight = fly_scenario(design, truth, plant, window, sensors, damping_ratio)
+                fits[label] = flight.identify(
+                    design, DEFAULT_CONTROL_DT, damping_exponent=exponent
+                )
+            for name in ("total_inertia", "first_frequency"):
+                true_value = (
+                    truth.total_inertia if name == "total_inertia" else first_frequency_hz(truth)
+                )
+                err = {
+                    k: 100.0 * (_one(getattr(f, name)) - true_value) / true_value
+                    for k, f in fits.items()
+                }
+                z = [
+                    (_one(getattr(f, name)) - true_value) / _one(getattr(f.std_error, name))
+                    for k, f in fits.items()
+                    if k != "ideal"
+                ]
+                noisy = [v for k, v in err.items() if k != "ideal"]
+                row[f"ideal_{name}_err_pct"] = err["ideal"]
+                row[f"ref_{name}_rms_pct"] = float(np.sqrt(np.mean(np.square(noisy))))
+                row[f"ref_{name}_rms_z"] = float(np.sqrt(np.mean(np.square(z))))
+            row["accepted"] = sum(bool(_one(f.accepted)) for f in fits.values())
+            row["runs"] = len(fits)
+            row["ideal_reason"] = fits["ideal"].reason[0]
+            rows.append(row)
+    return rows
+
+
+def _one(value: Any) -> float:
+    """The one value of a batch of one run."""
+    return float(np.asarray(value).reshape(-1)[0])
+
+
+def format_plant_table(rows: Sequence[dict[str, Any]]) -> str:
+    """A markdown table of :func:`plant_table`."""
+    lines = [
+        "| plant | EI | I_h | rho | ideal dI/I % | ideal df1/f1 % | ref dI/I RMS % "
+        "| ref df1/f1 RMS % | ref RMS z I, f1 | accepted |",
+        "|---" * 10 + "|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['plant']} | {r['flexural_rigidity']:.1f} | {r['hub_inertia']:.1f} "
+            f"| {r['linear_density']:.1f} | {r['ideal_total_inertia_err_pct']:+.4f} "
+            f"| {r['ideal_first_frequency_err_pct']:+.4f} "
+            f"| {r['ref_total_inertia_rms_pct']:.3f} | {r['ref_first_frequency_rms_pct']:.3f} "
+            f"| {r['ref_total_inertia_rms_z']:.2f}, {r['ref_first_frequency_rms_z']:.2f} "
+            f"| {r['accepted']}/{r['runs']} |"
         )
     return "\n".join(lines)
