@@ -34,7 +34,9 @@ starts from the design with zero damping. The Jacobian
 (``omega_k ~ sqrt(EI)``, ``b_k`` independent of EI) and, by eigen-perturbation of the
 one batched eigen-solve, in ``ln I_h`` and ``ln rho``; the responses' derivatives in
 ``omega_k`` and ``zeta`` are forward differences. ``damping_ratio=`` holds the damping
-ratio instead of fitting it (four unknowns).
+ratio instead of fitting it (four unknowns); ``damping_exponent=`` states the structure's
+damping form, ``zeta_k = zeta (omega_k / omega_1)^e`` (0: one ratio for every mode, 1:
+stiffness-proportional), of which only the level is fitted.
 
 Identifiability (docs/identification.md, ``scripts/identify_study.py``). From the first
 0.9 s of a 15 deg slew of the default spacecraft at the reference attitude noise (5
