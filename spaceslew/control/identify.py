@@ -332,7 +332,7 @@ def identify(
         The :class:`Identification` (floats when ``angle`` is 1-d).
 
     Cost: linear in runs x samples x iterations (about 7). 1,000 runs of 91 samples (0.9 s
-    at 100 Hz) took 1.2-3.4 s on one thread of the shared 2-core machine, of 901 samples
+    at 100 Hz) took 1.2-4.6 s on one thread of the shared 2-core machine, of 901 samples
     (1 kHz) 26-37 s: decimate exact samples. Call it with one BLAS thread
     (``threadpoolctl.threadpool_limits(1)``, as the campaign runners do): the stacked
     small eigen-solves run about ten times slower multi-threaded.
