@@ -1,14 +1,15 @@
 """Structural damping in both plants: free decay of mode 1, chain modal damping, validate.
 
-    PYTHONPATH=$PWD python scripts/damping_study.py [--zeta 0.005] [--segments 4 6 14]
-        [--validate] [--decay-s 40]
+    PYTHONPATH=$PWD python scripts/damping_study.py [--zeta 0.005 [0.01 ...]]
+        [--segments 4 6 14] [--validate] [--decay-s 40]
 
 1. Free decay: mode 1 alone excited (modal: ``eta_1``; MuJoCo: the chain's linearised
    mode-1 shape, 1 mm at the tip), no torque, ``--decay-s`` seconds; the tip deflection's
    peaks (parabolic interpolation of the 1 ms samples) give the decay rate by a log-linear
    fit and the envelope's largest deviation from ``e^(-zeta omega t)``.
 2. The MuJoCo chain's antisymmetric modal damping ratios, modes 1-6, from its damped
-   eigenvalues, over the target ``zeta``.
+   eigenvalues, over each mode's target ``zeta_i`` (``--zeta``: a list for modes 1, 2,
+   ..., the last value holding for the rest).
 3. ``--validate``: ``spaceslew validate``'s cases and thresholds with ``[structure]
    damping_ratio = zeta`` on every plant (MuJoCo at the default segment count).
 """
@@ -87,14 +88,17 @@ def mujoco_decay(structure: StructureParams, n_segments: int, duration_s: float)
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--zeta", type=float, default=0.005)
+    parser.add_argument("--zeta", type=float, nargs="+", default=[0.005])
     parser.add_argument("--segments", type=int, nargs="+", default=[4, 6, 14])
     parser.add_argument("--decay-s", type=float, default=40.0)
     parser.add_argument("--validate", action="store_true")
     args = parser.parse_args()
-    structure = StructureParams(damping_ratio=(args.zeta,))
+    structure = StructureParams(damping_ratio=tuple(args.zeta))
     omega_1 = float(build_modal_model(DEFAULT_SPACECRAFT).omega[1])
-    print(f"zeta = {args.zeta}, omega_1 = {omega_1:.6f} rad/s, {args.decay_s} s of free decay")
+    print(
+        f"zeta = {structure.damping_ratio}, omega_1 = {omega_1:.6f} rad/s, "
+        f"{args.decay_s} s of free decay"
+    )
     print(f"  ({args.decay_s * omega_1 / (2 * math.pi):.1f} periods)")
     for method in ("zoh", "rk4"):
         rate, envelope = modal_decay(structure, args.decay_s, method)
@@ -105,10 +109,12 @@ def main() -> None:
         physics = SpacecraftPhysics.for_control_period(
             DEFAULT_SPACECRAFT, SAMPLE_S, n, structure=structure
         )
-        ratios = chain_damping_ratios(physics.model.ptr, 4, n, min(6, n)) / args.zeta
+        modes = min(6, n)
+        targets = np.array([structure.ratio(i) for i in range(1, modes + 1)])
+        ratios = chain_damping_ratios(physics.model.ptr, 4, n, modes) / targets
         print(
             f"MuJoCo N={n} (dt {dt:.3g} s): decay rate {rate:+.2e} rel., envelope within "
-            f"{envelope:.2e}; zeta_i/zeta modes 1-{ratios.size}: {np.round(ratios, 3)} "
+            f"{envelope:.2e}; zeta_i/target modes 1-{ratios.size}: {np.round(ratios, 3)} "
             f"({time.perf_counter() - start:.1f} s wall)"
         )
     if args.validate:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
@@ -117,7 +118,7 @@ def test_a_suite_task_flies_the_hardware_it_is_given() -> None:
     env = suite.load("rest_to_rest", hardware=FLOWN, n_segments=4)
     first = env.reset().observation
     assert first["hub_angle"][0] != env.physics.hub_angle()  # the sensors' noise
-    assert (env.physics.model.dof_damping > 0).sum() == 4 * 4  # one damper per hinge
+    assert env.physics.model.ntendon == 4  # one damping tendon per flexible mode (N = 4)
     for _ in range(10):
         env.step(np.array([u0]))
     # rate limit 100 N*m/s: the held command reaches 10 * 0.1 = 1 N*m after 10 periods
@@ -160,9 +161,30 @@ def test_a_batch_flies_the_wheel_of_an_otherwise_ideal_actuator() -> None:
 
 
 def test_a_damped_mujoco_batch_is_checked_at_its_damped_timestep() -> None:
-    """Damping shortens a MuJoCo RK4 model's timestep (its damped eigenvalues): the batch
-    is refused on the built model's cost, as a single run is, not on the undamped bound."""
-    damped = Hardware(structure=StructureParams(damping_ratio=(0.5,)))
-    scenario = rest_to_rest(15.0, plant="mujoco", n_segments=14, hardware=damped, duration=60.0)
+    """Damping near zeta = 0.54 (where RK4's region is narrowest, 2.6155) shortens a MuJoCo
+    RK4 model's timestep by 8 % (its damped eigenvalues): at a 2.2 ms control period the
+    N = 14 chain takes 3 steps a period instead of 2, and the batch is refused on the
+    built model's cost, as a single run is, not on the undamped one's (which passes)."""
+    from spaceslew.models.physics import SpacecraftPhysics
+    from spaceslew.sim.cost import check_cost, plant_cost
+
+    damped = Hardware(structure=StructureParams(damping_ratio=(0.54,)))
+    control_dt, duration = 2.2e-3, 3500.0
+    craft = rest_to_rest(15.0).spacecraft
+    steps = [
+        round(
+            control_dt
+            / SpacecraftPhysics.for_control_period(craft, control_dt, 14, **kw).timestep()
+        )
+        for kw in ({}, {"structure": damped.structure})
+    ]
+    assert steps == [2, 3]
+    ideal = rest_to_rest(15.0, plant="mujoco", n_segments=14, duration=duration)
+    ideal = ideal.with_(control_dt=control_dt)
+    nv, control_steps = 4 * 14 + 2, round(duration / control_dt)
+    undamped_plant = SimpleNamespace(
+        name="mujoco", control_dt=control_dt, n_dof=nv, timestep=control_dt / 2
+    )
+    check_cost(plant_cost(undamped_plant, control_steps))  # the undamped model may run
     with pytest.raises(ParameterError, match="damped eigenvalues"):
-        batch_metrics([scenario])
+        batch_metrics([ideal.with_(hardware=damped)])

@@ -1,14 +1,15 @@
 """Structural damping ([structure] damping_ratio) in the modal and MuJoCo plants.
 
-Physics: a free mode-1 decay follows e^(-zeta omega t); the chain's hinge dampers give
-mode 1 exactly zeta and mode i zeta omega_i / omega_1 (classical damping); the damped
-RK4 timestep is stable where the undamped one is not; the ideal structure is bypassed
-(bit-identical results).
+Physics: a free mode-1 decay follows e^(-zeta omega t); the chain's modal tendons give
+every flexible mode exactly its zeta_i, and modes 1-3 decay at it on the single and the
+batch MuJoCo plants; the damped RK4 timestep keeps every damped eigenvalue inside the
+region; the ideal structure is bypassed (bit-identical results).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -17,13 +18,24 @@ import pytest
 from spaceslew.control.base import Target
 from spaceslew.errors import ParameterError, TimestepError
 from spaceslew.models import mjcf
-from spaceslew.models.damping import chain_damping_ratios, damped_eigenvalues
-from spaceslew.models.linearize import antisymmetric_modes, mode_qpos
+from spaceslew.models.damping import (
+    chain_damping_ratios,
+    damped_eigenvalues,
+    damping_matrix,
+    stable_frequency,
+)
+from spaceslew.models.linearize import (
+    antisymmetric_modes,
+    highest_frequency,
+    mass_matrix,
+    mode_qpos,
+)
 from spaceslew.models.physics import SpacecraftPhysics
+from spaceslew.models.timestep import TIMESTEP_SAFETY
 from spaceslew.params import DEFAULT_SPACECRAFT, Hardware, StructureParams
 from spaceslew.reference.modal import build_modal_model
 from spaceslew.reference.modal_plant import ModalPlant
-from spaceslew.reference.rk4 import RK4_LEFT_HALF_DISC
+from spaceslew.reference.rk4 import RK4_LEFT_HALF_DISC, RK4_STABILITY_LIMIT, rk4_ray_limit
 from spaceslew.reference.rotating import RotatingModalPlant, build_rotating_model
 from spaceslew.sim.batch_modal import BatchModalPlant
 from spaceslew.sim.batch_mujoco import BatchMujocoPlant
@@ -33,6 +45,8 @@ from spaceslew.sim.simulate import run
 
 ZETA = 0.005
 DAMPED = StructureParams(damping_ratio=(ZETA,))
+LIST = (0.005, 0.01, 0.02)  # zeta of modes 1, 2, 3 and after
+DECAY_S = 10.0  # s, the free decays of modes 1-3
 IDEAL = StructureParams()  # explicitly passed: must be bypassed exactly
 SAMPLE_S = 1e-3
 
@@ -148,23 +162,129 @@ def test_mujoco_integrators_treat_joint_damping_as_the_timestep_rule_assumes() -
         np.testing.assert_allclose(step, expected, atol=1e-14)
 
 
-def test_chain_mode1_has_zeta_and_higher_modes_stiffness_proportional() -> None:
-    n = 6
-    model = mjcf.spacecraft_model(DEFAULT_SPACECRAFT, n, structure=DAMPED)
-    ratios = chain_damping_ratios(model, DEFAULT_SPACECRAFT.n_appendages, n, n)
-    omega, _ = antisymmetric_modes(model, DEFAULT_SPACECRAFT.n_appendages, n)
-    assert ratios[0] == pytest.approx(ZETA, rel=1e-9)
-    np.testing.assert_allclose(ratios, ZETA * omega[1 : n + 1] / omega[1], rtol=1e-8)
-    assert not np.any(mjcf.spacecraft_model(DEFAULT_SPACECRAFT, n).dof_damping)
+def test_mujoco_integrators_treat_tendon_damping_as_the_timestep_rule_assumes() -> None:
+    """A fixed tendon's damping is explicit in RK4 and in Euler (implicit in joint
+    damping only): RK4's polynomial of the damped system, and semi-implicit Euler."""
+    stiffness, inertia, damper, coef, h = 100.0, 2.0, 1.0, 2.0, 0.05
+    spec = mujoco.MjSpec()
+    body = spec.worldbody.add_body()
+    body.add_joint(name="j", type=mjcf.HINGE, axis=[0, 0, 1], stiffness=[stiffness, 0, 0])
+    tendon = spec.add_tendon(name="t")
+    tendon.damping = [damper, 0.0, 0.0]
+    tendon.wrap_joint("j", coef)
+    mjcf.set_inertial(body, 1.0, [0.0, 0.0, 0.0], [1.0, 1.0, inertia])
+    c = damper * coef**2  # C = J^T d J
+    A = np.array([[0.0, 1.0], [-stiffness / inertia, -c / inertia]]) * h
+    rk4 = np.eye(2) + A + A @ A / 2 + A @ A @ A / 6 + A @ A @ A @ A / 24
+    w2h, ch = h * stiffness / inertia, h * c / inertia  # v += h a(x, v), then x += h v
+    euler = np.array([[1.0 - h * w2h, h * (1.0 - ch)], [-w2h, 1.0 - ch]])
+    for integrator, expected in (("RK4", rk4), ("Euler", euler)):
+        spec.option.timestep, spec.option.integrator = h, mjcf.INTEGRATORS[integrator]
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        step = np.zeros((2, 2))
+        for column, state in enumerate(np.eye(2)):
+            data.qpos[0], data.qvel[0], data.time = *state, 0.0
+            mujoco.mj_forward(model, data)
+            mujoco.mj_step(model, data)
+            step[:, column] = data.qpos[0], data.qvel[0]
+        np.testing.assert_allclose(step, expected, atol=1e-14)
 
 
-def test_damped_rk4_timestep_is_stable_where_the_undamped_one_is_not() -> None:
+@pytest.mark.parametrize("ratios", [(ZETA,), LIST])
+def test_every_chain_mode_has_the_files_zeta_from_its_tendon(ratios: tuple) -> None:
+    n, params = 6, DEFAULT_SPACECRAFT
+    structure = StructureParams(damping_ratio=ratios)
+    model = mjcf.spacecraft_model(params, n, structure=structure)
+    measured = chain_damping_ratios(model, params.n_appendages, n, n)
+    np.testing.assert_allclose(measured, [structure.ratio(i) for i in range(1, n + 1)], 1e-9)
+    ideal = mjcf.spacecraft_model(params, n)
+    assert not np.any(model.dof_damping) and model.ntendon == n and ideal.ntendon == 0
+    np.testing.assert_array_equal(model.jnt_stiffness, ideal.jnt_stiffness)  # calibration
+    assert np.all(model.tendon_damping > 0.0)  # no negative damper
+    omega, shapes = antisymmetric_modes(ideal, params.n_appendages, n)
+    modal = shapes.T @ damping_matrix(model) @ shapes  # rigid mode first
+    target = np.diag([0.0, *(2.0 * structure.ratio(i) * omega[i] for i in range(1, n + 1))])
+    np.testing.assert_allclose(modal, target, atol=1e-9 * float(np.max(target)))
+    loads = mass_matrix(ideal) @ shapes[:, 1:]  # the hub row the tendons leave out
+    assert np.max(np.abs(loads[int(ideal.joint("hub_hinge").dofadr[0])])) < 1e-12 * np.max(
+        np.abs(loads)
+    )
+
+
+def test_lightly_damped_chain_keeps_the_undamped_rk4_timestep_and_is_stable() -> None:
     n = 14
-    damped = SpacecraftPhysics.for_control_period(DEFAULT_SPACECRAFT, 1e-3, n, structure=DAMPED)
-    ideal = SpacecraftPhysics.for_control_period(DEFAULT_SPACECRAFT, 1e-3, n)
-    lam = damped_eigenvalues(damped.model.ptr)
-    assert np.max(np.abs(_rk4(lam * damped.timestep()))) <= 1.0 + 1e-12
-    assert np.max(np.abs(_rk4(lam * ideal.timestep()))) > 1.0  # top modes over-damped
+    for ratios, same in (((ZETA,), True), (LIST, True), ((0.6,), False)):
+        structure = StructureParams(damping_ratio=ratios)
+        model = mjcf.spacecraft_model(DEFAULT_SPACECRAFT, n, structure=structure)
+        omega_max = highest_frequency(model)
+        assert (stable_frequency(model, "RK4") == omega_max) is same, ratios
+        dt = model.opt.timestep / TIMESTEP_SAFETY  # the stability limit itself
+        assert np.max(np.abs(_rk4(damped_eigenvalues(model) * dt))) <= 1.0 + 1e-12
+        assert np.max(np.abs(_rk4(damped_eigenvalues(model) * dt * 1.01))) > 1.0 or same
+
+
+def test_rk4_ray_limit_is_the_region_boundary_along_each_ray() -> None:
+    zeta = np.linspace(0.0, 1.0, 101)
+    limit = rk4_ray_limit(zeta)
+    assert limit[0] == RK4_STABILITY_LIMIT and limit[-1] == pytest.approx(2.785293, abs=1e-6)
+    direction = -zeta + 1j * np.sqrt(1.0 - zeta**2)
+    radius = np.linspace(0.0, 1.0, 1001)[:, None]
+    assert np.all(np.abs(_rk4(radius * limit * direction)) <= 1.0 + 1e-12)
+    assert np.all(np.abs(_rk4(1.0001 * limit * direction)) > 1.0)
+    assert np.all(limit >= RK4_LEFT_HALF_DISC)
+
+
+def _modal_decay_ratios(
+    read_qpos: Callable[[], np.ndarray], advance: Callable[[], None], model: mujoco.MjModel
+) -> np.ndarray:
+    """1, zeta of modes 1-3 from the peaks of their modal coordinates eta_i = phi_i^T M q
+    over a free decay (one sample a control period, SAMPLE_S)."""
+    n_app, n = DEFAULT_SPACECRAFT.n_appendages, (model.njnt - 2) // DEFAULT_SPACECRAFT.n_appendages
+    omega, shapes = antisymmetric_modes(model, n_app, n)
+    projector = (mass_matrix(model) @ shapes[:, 1:4]).T
+    samples = round(DECAY_S / SAMPLE_S)
+    eta = np.empty((samples, 3))
+    for k in range(samples):
+        eta[k] = projector @ read_qpos()
+        advance()
+    t = np.arange(samples) * SAMPLE_S
+    return np.array([decay_rate(t, eta[:, i]) / omega[1 + i] for i in range(3)])
+
+
+def _three_modes(model: mujoco.MjModel, n: int) -> np.ndarray:
+    """rad, qpos of modes 1, 2, 3 together, 1 mm, 0.3 mm and 0.1 mm at the tip."""
+    n_app = DEFAULT_SPACECRAFT.n_appendages
+    tips = (1e-3, 3e-4, 1e-4)
+    return sum(mode_qpos(model, n_app, n, i + 1, tips[i]) for i in range(3))
+
+
+@pytest.mark.parametrize("ratios", [(ZETA,), LIST])
+def test_free_decay_of_modes_1_2_3_has_their_zeta_on_the_single_and_batch_plants(
+    ratios: tuple,
+) -> None:
+    n, params = 14, DEFAULT_SPACECRAFT
+    structure = StructureParams(damping_ratio=ratios)
+    expected = [structure.ratio(i) for i in (1, 2, 3)]
+    physics = SpacecraftPhysics.for_control_period(params, SAMPLE_S, n, structure=structure)
+    model = physics.model.ptr
+    physics.data.qpos[:] = _three_modes(model, n)
+    physics.forward()
+    steps = round(SAMPLE_S / physics.timestep())
+
+    def advance_single() -> None:
+        for _ in range(steps):
+            physics.step()
+
+    single = _modal_decay_ratios(lambda: physics.data.qpos.copy(), advance_single, model)
+    np.testing.assert_allclose(single, expected, rtol=0.02)
+    crafts, zero = [params, params], np.zeros(2)
+    batch = BatchMujocoPlant(crafts, zero, zero, SAMPLE_S, n, threads=1, structure=structure)
+    batch.batch.bind("qpos")[:] = _three_modes(model, n)
+    batch.batch.forward()
+    torque = np.zeros(2)
+    pair = _modal_decay_ratios(lambda: batch.coordinates()[1], lambda: batch.step(torque), model)
+    np.testing.assert_array_equal(pair, single)  # one model, one integrator: the same run
 
 
 def test_mujoco_mode1_free_decay_follows_exp_zeta_omega_t() -> None:

@@ -1,38 +1,49 @@
-"""Structural damping of the MuJoCo chain: joint damping on the appendage hinges.
+"""Structural damping of the MuJoCo chain: one fixed tendon per flexible mode.
 
-``[structure] damping_ratio`` gives the modal plant a viscous ratio ``zeta_i`` per flexible
-mode (:mod:`spaceslew.reference.damping`). The chain of :mod:`spaceslew.models.mjcf` can
-only damp its hinges: a damper ``c_j`` (N*m*s/rad) beside spring ``j``, the same on every
-appendage (the antisymmetric family stays invariant). Those dampers are chosen
-stiffness-proportional (Kelvin-Voigt material damping of the beam):
+``[structure] damping_ratio`` gives every flexible mode ``i`` a viscous ratio ``zeta_i``
+(the last value of the list holding for the modes after it). The modal damping matrix of
+the chain's antisymmetric family,
 
-.. math:: c_j = \\beta k_j, \\qquad \\beta = 2 \\zeta_1 / \\omega_1,
+.. math:: C = M \\Phi \\operatorname{diag}(2 \\zeta_i \\omega_i) \\Phi^T M
+          = \\sum_{i=1}^{N} 2 \\zeta_i \\omega_i\\, (M \\phi_i)(M \\phi_i)^T,
 
-``omega_1`` the chain's own first antisymmetric frequency (rad/s; the frequency equation's
-with the default per-hinge springs). In joint coordinates the chain's stiffness is
-``K = diag(k)`` (the hub and wheel joints carry neither spring nor damper), so the damping
-matrix is exactly ``C = beta K``: classical damping. The chain keeps its undamped modes,
-and mode ``i`` of every family has exactly ``zeta_i = beta omega_i / 2 = zeta_1 omega_i /
-omega_1``: mode 1 matches the modal plant's ``zeta_1``, the higher modes are more damped
-in proportion to their frequency (4.2, 11, 22, 36, 54 times ``zeta_1`` for modes 2-6 of the
-default spacecraft), and the chain's top modes are over-damped. ``zeta_2, ...`` of the
-table reach only the modal plant (docs/hardware-damping.md: why no non-negative hinge
-dampers give modes 1 and 2 equal ratios without over-damping localised modes that make
-the RK4 step unstable).
+(``M`` the joint-space mass matrix at rest, ``phi_i`` the M-normalised mode shapes and
+``omega_i`` (rad/s) the frequencies of :func:`~spaceslew.models.linearize.antisymmetric_modes`,
+computed on the calibrated, undamped chain) is positive semi-definite and a sum of
+rank-one terms. Each term is a MuJoCo *fixed tendon* ``modal_damper{i}``: its length is
+``L_i = (M phi_i)^T q`` over the hinge joints of every appendage (the same coefficients on
+each), so ``L_i' = eta_i'``, the modal velocity, and its damping ``2 zeta_i omega_i``
+(N*m*s/rad in these units) applies the generalised force ``-2 zeta_i omega_i (M phi_i)
+eta_i'``. Hence ``Phi^T C Phi = diag(2 zeta omega)``: every one of the family's ``N``
+flexible modes gets exactly its ``zeta_i`` and keeps its undamped shape and frequency;
+the stiffness calibration is not touched and no damper is negative.
 
-Integrators (measured, tests/test_hardware_damping.py). MuJoCo's ``RK4`` treats joint
-damping explicitly (one step is exactly RK4's polynomial of ``[[0, I], [-M^-1 K, -M^-1
-C]] dt``); ``Euler``, ``implicit`` and ``implicitfast`` treat it implicitly (``(M + dt C)
-qacc = f``). An over-damped mode's fast root ``~ -beta omega^2`` can leave RK4's region at
-the undamped timestep, so a damped model's RK4 timestep comes from its damped eigenvalues
-(:func:`stable_frequency`); with implicit damping the undamped rule still holds
-(semi-implicit Euler with implicit damping is stable for ``omega dt <= 2`` at any
-``zeta >= 0``).
+What the tendons do not cover: the hub and wheel coefficients of ``M phi_i`` are zero (the
+rigid rotation ``(hub 1, wheel -1)`` is M-orthogonal to every flexible mode, and the wheel
+row of ``M phi_i`` is ``J (phi_hub + phi_wheel) = 0``), so the tendons span the hinges
+only: the rigid mode is undamped and the tendon forces are internal (the angular momentum
+changes by the hub torque alone). The other families of the chain (appendages bending
+against each other, hub still) are M-orthogonal to every tendon and stay undamped; the
+hub torque cannot excite them (the cyclic symmetry of identical, equally spaced
+appendages is kept by the full nonlinear dynamics), and the modal plants have no such
+modes. The tendon coefficients are those of the rest configuration; at large
+deflections the modes change at second order.
+
+Integrators (tests/test_hardware_damping.py). MuJoCo's ``RK4`` evaluates passive forces,
+tendon damping included, at each stage: damping is explicit, one step is RK4's polynomial
+of ``[[0, I], [-M^-1 K, -M^-1 C]] dt``. ``Euler`` is implicit in *joint* damping only, so
+tendon damping is explicit there too; ``implicit`` drops tendons that join different
+branches of the tree (these do). The timestep rule is given the frequency that puts every
+damped eigenvalue inside the integrator's region (:func:`stable_frequency`): for RK4 the
+region's boundary along the eigenvalue's own ray (beyond ``2 sqrt(2)`` for ``zeta`` up to
+about 0.3, so lightly damped chains keep the undamped timestep), for the semi-implicit
+integrators the explicit-damping limit ``omega dt < 2 (sqrt(1 + zeta^2) - zeta)``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -43,38 +54,100 @@ from spaceslew.models.linearize import (
     antisymmetric_modes,
     highest_frequency,
     mass_matrix,
+    rest_data,
     stiffness_matrix,
 )
 from spaceslew.models.timestep import STABILITY_LIMIT, check_integrator
 from spaceslew.params import StructureParams
-from spaceslew.reference.rk4 import RK4_LEFT_HALF_DISC
+from spaceslew.reference.rk4 import rk4_ray_limit
 
 __all__ = [
+    "ModalTendon",
+    "add_modal_tendons",
     "chain_damping_ratios",
     "damped_eigenvalues",
     "damping_matrix",
-    "kelvin_voigt_damping",
+    "is_damped",
+    "modal_tendons",
     "stable_frequency",
 ]
 
 #: |lambda| below this (rad/s) is a rigid (zero) mode: no damping ratio.
 _RIGID_RATE = 1e-6
+#: A damping ratio below this is round-off of an undamped mode.
+_UNDAMPED = 1e-9
 
 
-def kelvin_voigt_damping(
+@dataclass(frozen=True)
+class ModalTendon:
+    """The fixed tendon that damps one flexible mode (module docstring).
+
+    Attributes:
+        mode: the flexible mode (1 = the first).
+        coefficients: kg^0.5*m, ``(M phi_i)`` on hinge ``j`` of every appendage, root
+            first (the tendon's length is the modal coordinate ``eta_i``).
+        damping: 1/s, ``2 zeta_i omega_i``, the tendon's linear damping.
+    """
+
+    mode: int
+    coefficients: tuple[float, ...]
+    damping: float
+
+
+def modal_tendons(
     model: mujoco.MjModel, n_appendages: int, n_segments: int, structure: StructureParams
-) -> np.ndarray:
-    """N*m*s/rad, ``c_j = (2 zeta_1 / omega_1) k_j`` per spring, root first (module
-    docstring), for a compiled spacecraft ``model`` carrying its springs ``k_j``."""
-    omega, _ = antisymmetric_modes(model, n_appendages, n_segments)
-    first = [model.joint(f"app0_j{j}").id for j in range(n_segments)]
-    beta = 2.0 * structure.ratio(1) / float(omega[1])  # s
-    return beta * np.array(model.jnt_stiffness[first], dtype=np.float64)
+) -> tuple[ModalTendon, ...]:
+    """One :class:`ModalTendon` per flexible antisymmetric mode of the compiled, undamped
+    spacecraft ``model`` (``n_segments`` of them), mode ``i`` at ``structure.ratio(i)``;
+    modes at ``zeta = 0`` get none."""
+    omega, shapes = antisymmetric_modes(model, n_appendages, n_segments)
+    loads = mass_matrix(model) @ shapes  # column i: M phi_i
+    first = [int(model.jnt_dofadr[model.joint(f"app0_j{j}").id]) for j in range(n_segments)]
+    tendons = []
+    for mode in range(1, n_segments + 1):
+        zeta = structure.ratio(mode)
+        if zeta:
+            coefficients = tuple(float(c) for c in loads[first, mode])
+            tendons.append(ModalTendon(mode, coefficients, 2.0 * zeta * float(omega[mode])))
+    return tuple(tendons)
+
+
+def add_modal_tendons(
+    spec: mujoco.MjSpec, tendons: tuple[ModalTendon, ...], n_appendages: int
+) -> None:
+    """Each of ``tendons`` as the fixed tendon ``modal_damper{mode}`` of ``spec`` over the
+    hinges ``app{k}_j{j}`` of every appendage."""
+    for tendon in tendons:
+        element = spec.add_tendon(name=f"modal_damper{tendon.mode}")
+        element.damping = [tendon.damping, 0.0, 0.0]  # linear (no polynomial terms)
+        for k in range(n_appendages):
+            for j, coefficient in enumerate(tendon.coefficients):
+                element.wrap_joint(f"app{k}_j{j}", coefficient)
 
 
 def damping_matrix(model: mujoco.MjModel) -> np.ndarray:
-    """N*m*s/rad: ``C = diag(dof damping)`` (nv x nv), the joint dampers."""
-    return np.diag(np.array(model.dof_damping, dtype=np.float64))
+    """N*m*s/rad: ``C = diag(dof damping) + J^T diag(tendon damping) J`` (nv x nv), the
+    joint dampers and the tendons' (``J`` the tendon Jacobian at rest)."""
+    damping = np.diag(np.array(model.dof_damping, dtype=np.float64))
+    if model.ntendon:
+        jacobian = tendon_jacobian(model)
+        damping += jacobian.T @ (np.asarray(model.tendon_damping)[:, None] * jacobian)
+    return damping
+
+
+def tendon_jacobian(model: mujoco.MjModel) -> np.ndarray:
+    """The tendons' Jacobian ``dL/dq`` at rest, dense (ntendon x nv; MuJoCo keeps it
+    sparse)."""
+    dense = np.zeros((model.ntendon, model.nv))
+    mujoco.mju_sparse2dense(
+        dense, rest_data(model).ten_J, model.ten_J_rownnz, model.ten_J_rowadr, model.ten_J_colind
+    )
+    return dense
+
+
+def is_damped(model: mujoco.MjModel) -> bool:
+    """True when the model has a joint or tendon damper."""
+    return bool(np.any(model.dof_damping) or np.any(model.tendon_damping))
 
 
 def _state_matrix(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray) -> np.ndarray:
@@ -86,24 +159,36 @@ def _state_matrix(mass: np.ndarray, stiffness: np.ndarray, damping: np.ndarray) 
 
 
 def damped_eigenvalues(model: mujoco.MjModel) -> np.ndarray:
-    """1/s, the eigenvalues of the model linearised about rest with its joint dampers
+    """1/s, the eigenvalues of the model linearised about rest with its dampers
     (``M q'' + C q' + K q = 0``, :mod:`spaceslew.models.linearize`), 2 nv of them."""
     state = _state_matrix(mass_matrix(model), stiffness_matrix(model), damping_matrix(model))
     return np.asarray(np.linalg.eigvals(state))
 
 
+def _ray_ratio(lam: np.ndarray) -> np.ndarray:
+    """1, ``-Re lambda / |lambda|`` in [0, 1] (round-off of undamped modes set to 0)."""
+    zeta = np.clip(-lam.real / np.abs(lam), 0.0, 1.0)
+    return np.where(zeta < _UNDAMPED, 0.0, zeta)
+
+
 def stable_frequency(model: mujoco.MjModel, integrator: str) -> float:
     """rad/s, the ``omega_max`` the timestep rule (:mod:`spaceslew.models.timestep`) is
     given: the highest natural frequency for an undamped model (bypassed: exactly
-    :func:`~spaceslew.models.linearize.highest_frequency`) or an integrator that damps
-    implicitly; for RK4 with joint damping, also ``2 sqrt(2) max|lambda| / 2.6155``, so
-    every damped eigenvalue ``lambda dt`` lies in the half-disc inside RK4's region
-    (:data:`~spaceslew.reference.rk4.RK4_LEFT_HALF_DISC`)."""
+    :func:`~spaceslew.models.linearize.highest_frequency`); with dampers, also every
+    damped eigenvalue's ``|lambda|`` scaled so that the rule's limit keeps it inside the
+    region: ``2 sqrt(2) / r(zeta)`` (:func:`~spaceslew.reference.rk4.rk4_ray_limit`) for
+    RK4, ``1 / (sqrt(1 + zeta^2) - zeta)`` (explicit damping) for the others."""
     omega_max = highest_frequency(model)
-    if not np.any(model.dof_damping) or check_integrator(integrator) != "RK4":
+    if not is_damped(model):
         return omega_max
-    largest = float(np.max(np.abs(damped_eigenvalues(model))))
-    return max(omega_max, STABILITY_LIMIT["RK4"] * largest / RK4_LEFT_HALF_DISC)
+    lam = damped_eigenvalues(model)
+    lam = lam[np.abs(lam) > _RIGID_RATE]
+    zeta = _ray_ratio(lam)
+    if check_integrator(integrator) == "RK4":
+        scale = STABILITY_LIMIT["RK4"] / rk4_ray_limit(zeta)
+    else:
+        scale = 1.0 / (np.sqrt(1.0 + zeta**2) - zeta)
+    return max(omega_max, float(np.max(np.abs(lam) * scale)))
 
 
 def chain_damping_ratios(
@@ -111,7 +196,7 @@ def chain_damping_ratios(
 ) -> np.ndarray:
     """1, ``-Re lambda / |lambda|`` of the first ``n_modes`` under-damped antisymmetric
     modes of the linearised damped chain (by ascending ``|lambda|``; rigid mode excluded),
-    measured from its damped eigenvalues (no use of the proportional form).
+    measured from its damped eigenvalues (no use of the modal form).
 
     Raises:
         ParameterError: fewer than ``n_modes`` under-damped modes in the family.

@@ -357,7 +357,7 @@ def joint_sensors(spec: mujoco.MjSpec, sensors: dict[str, tuple[str, str]]) -> N
 def finish_spec(spec: mujoco.MjSpec, integrator: str, timestep: float | None) -> mujoco.MjSpec:
     """Add the ``rest`` keyframe and set the timestep from the compiled model's
     highest natural frequency (default) or validate the user's (TimestepError); with
-    joint dampers, from :func:`spaceslew.models.damping.stable_frequency`."""
+    dampers, from :func:`spaceslew.models.damping.stable_frequency`."""
     nq = len(spec.joints)
     spec.add_key(
         name="rest", time=0.0, qpos=[0.0] * nq, qvel=[0.0] * nq, ctrl=[0.0] * len(spec.actuators)
@@ -421,19 +421,18 @@ def hinge_stiffness(
 
 
 @functools.lru_cache(maxsize=128)
-def hinge_damping(
+def modal_damping(
     params: SpacecraftParams,
     n_segments: int,
     calibration: str,
     structure: StructureParams,
-) -> tuple[float, ...]:
-    """N*m*s/rad, the damper beside each spring of every appendage, root first:
-    stiffness-proportional with mode 1 of the calibrated chain at ``structure``'s
-    ``zeta_1`` (:mod:`spaceslew.models.damping`). Cached on the (frozen) arguments."""
+) -> tuple[damping.ModalTendon, ...]:
+    """The fixed tendons that give every flexible antisymmetric mode of the calibrated
+    chain its ``zeta_i`` of ``structure`` (:mod:`spaceslew.models.damping`). Cached on the
+    (frozen) arguments."""
     springs = spring_calibration(params, n_segments, calibration).stiffness
     model = _spacecraft_spec(params, n_segments, None, DEFAULT_INTEGRATOR, springs).compile()
-    values = damping.kelvin_voigt_damping(model, params.n_appendages, n_segments, structure)
-    return tuple(float(c) for c in values)
+    return damping.modal_tendons(model, params.n_appendages, n_segments, structure)
 
 
 def stiffness_calibration(params: SpacecraftParams, n_segments: int) -> float:
@@ -487,7 +486,8 @@ def spacecraft_spec(
             does not change the structure's modes (the wheel spins freely about the hub
             axis), so the springs' calibration does not depend on it.
         structure: structural damping: ideal (no dampers, the canonical models), or
-            hinge dampers matching ``zeta_1`` (:func:`hinge_damping`).
+            one fixed tendon per flexible mode giving it its ``zeta_i``
+            (:func:`modal_damping`).
 
     Raises:
         ParameterError: bad ``params``, ``n_segments``, ``integrator`` or ``calibration``.
@@ -497,11 +497,11 @@ def spacecraft_spec(
     checked_segments(n_segments)
     check_integrator(integrator)
     record = spring_calibration(params, n_segments, check_calibration(calibration))
-    dampers = None
+    tendons: tuple[damping.ModalTendon, ...] = ()
     if not structure.is_ideal:
-        dampers = hinge_damping(params, n_segments, calibration, structure)
+        tendons = modal_damping(params, n_segments, calibration, structure)
     spec = _spacecraft_spec(
-        params, n_segments, timestep, integrator, record.stiffness, wheel_inertia, dampers
+        params, n_segments, timestep, integrator, record.stiffness, wheel_inertia, tendons
     )
     provenance = {**record.provenance(), "n_segments": n_segments}
     spec.add_text(name="calibration", data=json.dumps(provenance, sort_keys=True))
@@ -515,12 +515,12 @@ def _spacecraft_spec(
     integrator: str,
     hinge_stiffness: Sequence[float] | None,
     wheel_inertia: float | None = None,
-    hinge_damping: Sequence[float] | None = None,
+    tendons: tuple[damping.ModalTendon, ...] = (),
 ) -> mujoco.MjSpec:
     """The spacecraft with springs ``hinge_stiffness`` (N*m/rad per spring, root first,
     the same on every appendage; None: ``EI/h``), the wheel's spin inertia
-    ``wheel_inertia`` (kg*m^2; None: the default of :func:`spacecraft_spec`) and dampers
-    ``hinge_damping`` (N*m*s/rad per spring; None: none)."""
+    ``wheel_inertia`` (kg*m^2; None: the default of :func:`spacecraft_spec`) and the
+    modal damping ``tendons`` (none: undamped)."""
     hinges = params.n_appendages * n_segments
     if hinges > MAX_HINGES:
         raise ParameterError(
@@ -551,9 +551,8 @@ def _spacecraft_spec(
     for k in range(params.n_appendages):
         angle = 2.0 * math.pi * k / params.n_appendages
         root = polar(params.hub_radius, angle)
-        add_appendage(
-            hub, f"app{k}", root, angle, beam, n_segments, hinge_stiffness, hinge_damping
-        )
+        add_appendage(hub, f"app{k}", root, angle, beam, n_segments, hinge_stiffness)
+    damping.add_modal_tendons(spec, tendons, params.n_appendages)
     add_sensor(
         spec, "hub_angle", mujoco.mjtSensor.mjSENS_JOINTPOS, mujoco.mjtObj.mjOBJ_JOINT, "hub_hinge"
     )

@@ -1,4 +1,4 @@
-"""Classical Runge-Kutta (RK4) on undamped oscillators: its stability limit and substeps.
+"""Classical Runge-Kutta (RK4) on oscillators: its stability limits and substeps.
 
 Shared by the modal integrators (:mod:`spaceslew.reference.modal_plant`,
 :mod:`spaceslew.reference.rotating`) and MuJoCo's timestep rule
@@ -10,10 +10,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 __all__ = [
     "RK4_LEFT_HALF_DISC",
     "RK4_STABILITY_LIMIT",
     "RK4_STEPS_PER_MIN_PERIOD",
+    "rk4_ray_limit",
     "rk4_substeps",
 ]
 
@@ -40,3 +43,36 @@ def rk4_substeps(omega_max: float, control_dt: float) -> int:
     (``omega_max`` rad/s)."""
     min_period = 2 * math.pi / omega_max
     return max(1, math.ceil(control_dt * RK4_STEPS_PER_MIN_PERIOD / min_period))
+
+
+#: Largest radius RK4's region reaches along any ray of the closed left half-plane
+#: (2.95 near 16 deg left of the imaginary axis): the scan of :func:`rk4_ray_limit` ends here.
+_RK4_MAX_REACH = 3.0
+#: Points of the coarse scan along a ray before its bisection.
+_RAY_SCAN_POINTS = 3001
+
+
+def _rk4_gain(z: np.ndarray) -> np.ndarray:
+    """|R(z)|, RK4's amplification ``|1 + z + z^2/2 + z^3/6 + z^4/24|``."""
+    return np.asarray(np.abs(1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)))))
+
+
+def rk4_ray_limit(zeta: np.ndarray) -> np.ndarray:
+    """The radius ``r`` where the ray ``s (-zeta + i sqrt(1 - zeta^2))``, ``s >= 0``, of a
+    mode of damping ratio ``zeta`` (0 <= zeta <= 1) first leaves RK4's stability region:
+    a damped eigenvalue ``lambda`` is stable for ``|lambda| dt <= r(zeta)``. ``r(0) = 2
+    sqrt(2)`` exactly (:data:`RK4_STABILITY_LIMIT`), ``r(1) = 2.785`` (the real axis).
+    A coarse scan, then bisection to 1e-12."""
+    z = np.clip(np.asarray(zeta, dtype=np.float64), 0.0, 1.0)
+    direction = -z + 1j * np.sqrt(1.0 - z**2)
+    s = np.linspace(0.0, _RK4_MAX_REACH, _RAY_SCAN_POINTS)
+    outside = _rk4_gain(s[None, :] * direction.reshape(-1, 1)) > 1.0 + 1e-13
+    outside[:, 0] = False
+    first = np.argmax(outside, axis=1)
+    lo, hi = s[first - 1], s[first]
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        out = _rk4_gain(mid * direction.ravel()) > 1.0
+        lo, hi = np.where(out, lo, mid), np.where(out, mid, hi)
+    limit = np.where(z.ravel() == 0.0, RK4_STABILITY_LIMIT, lo)
+    return limit.reshape(z.shape)

@@ -70,7 +70,7 @@ class BatchMujocoPlant:
         n_segments: segments per appendage (None: the model default).
         threads: MuJoCo threads (None: all cores).
         actuator: every run's actuator, or one for all.
-        structure: hinge dampers (:mod:`spaceslew.models.damping`), one for every run or
+        structure: the modal damping tendons (:mod:`spaceslew.models.damping`), one for every run or
             one per run (default ideal: none).
         sensors: the sensors of every run, or of each (:mod:`spaceslew.sim.sensors`);
             :meth:`reset` and :meth:`step` return what they measure, :meth:`hub_state`

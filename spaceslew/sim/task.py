@@ -193,7 +193,7 @@ def make_environment(
     The physics timestep is the largest stable one that divides ``control_timestep``
     into an integer number of physics steps (see :mod:`spaceslew.models.timestep`).
     ``calibration`` names the springs (:data:`spaceslew.models.mjcf.CALIBRATIONS`; None:
-    the default); ``structure`` the hinge dampers (:mod:`spaceslew.models.damping`).
+    the default); ``structure`` the modal damping tendons (:mod:`spaceslew.models.damping`).
     The wheel's spin inertia is the task's actuator's
     (:func:`spaceslew.params.wheel_spin_inertia`), and the task's drive is bound to
     ``params.max_torque`` and ``control_timestep``.
