@@ -3,6 +3,9 @@
 Frequencies, then the paper's Fig 3, Fig 4 and Fig 6 slews on MuJoCo and on the modal
 references under the same controller: hub angle (deg), elastic energy (relative) and
 settle time (s) against their limits. Rows marked (info) are printed, not counted.
+The report names the hardware flown; with noisy sensors both plants fly the same seeded
+noise, --seeds of it, and the energy is judged against the spread across seeds
+(docs/hardware.md, "validate under noise").
 About a minute on 2 cores at the default 14 segments (40-65 s measured on a shared machine).
 """
 
@@ -19,8 +22,10 @@ from spaceslew.cli.common import (
     add_run_limit_options,
     add_spacecraft_option,
     craft_from_args,
+    positive_int,
     print_json,
 )
+from spaceslew.studies.defaults import VALIDATE_NOISE_SEEDS
 
 
 def register(subparsers: Any) -> None:
@@ -28,6 +33,15 @@ def register(subparsers: Any) -> None:
     add_spacecraft_option(parser)
     add_n_segments_option(parser)
     add_run_limit_options(parser, unstable=False)
+    parser.add_argument(
+        "--seeds",
+        type=positive_int,
+        default=None,
+        metavar="K",
+        help="with noisy sensors, seeds of their noise flown by both plants (the file's "
+        f"seed and the K - 1 after it; default: {VALIDATE_NOISE_SEEDS}; noise-free "
+        "hardware flies one)",
+    )
     add_json_option(parser, "the report")
     parser.set_defaults(func=run_command)
 
@@ -41,7 +55,7 @@ def run_command(args: argparse.Namespace) -> int:
     craft = craft_from_args(args)
     report = validate(
         craft["spacecraft"], args.n_segments, progress=progress, force=args.force,
-        hardware=craft["hardware"],
+        hardware=craft["hardware"], seeds=args.seeds, spacecraft_file=args.spacecraft,
     )  # fmt: skip
     if args.json:
         print_json(report.to_dict())

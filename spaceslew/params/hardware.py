@@ -20,13 +20,18 @@ results exactly:
     deadband = 0.0                 # N*m, commands below it give no torque (0: none)
     [sensors]
     sample_period = 0.0            # s, a multiple of the control period (0: the period)
+    attitude_sample_period = 0.0   # s, the attitude sensor's own (0: sample_period)
+    gyro_sample_period = 0.0       # s, the gyro's own (0: sample_period)
     delay_samples = 0              # whole sample periods between sampling and use
+    attitude_delay_samples = -1    # the attitude's, in its own samples (-1: delay_samples)
+    gyro_delay_samples = -1        # the gyro's, in its own samples (-1: delay_samples)
     attitude_noise = 0.0           # rad, 1-sigma white noise of the attitude sensor
     attitude_quantum = 0.0         # rad, attitude sensor resolution
     gyro_angle_random_walk = 0.0   # rad/s^0.5, white rate noise (ARW)
     gyro_bias = 0.0                # rad/s, constant bias
     gyro_bias_instability = 0.0    # rad/s, the bias instability (flat Allan floor / 0.664)
     gyro_bias_correlation_time = 100.0  # s, correlation time of the bias instability
+    gyro_scale_factor_error = 0.0  # 1, the gyro reads (1 + this) times the rate
     seed = 0                       # the sensor noise's seed
 """
 
@@ -186,7 +191,15 @@ class SensorParams(TomlParams):
     Attributes:
         sample_period: s, the sensors' sample period, a whole multiple of the control
             period; the laws hold the newest sample between samples (0: every control step).
+        attitude_sample_period: s, the attitude sensor's own sample period, a whole
+            multiple of the control period (0: ``sample_period``).
+        gyro_sample_period: s, the gyro's own sample period, likewise (0:
+            ``sample_period``); its noise is drawn at this period.
         delay_samples: sample periods between a sample's instant and its use.
+        attitude_delay_samples: the attitude's delay in its own sample periods (-1:
+            ``delay_samples``).
+        gyro_delay_samples: the gyro's delay in its own sample periods (-1:
+            ``delay_samples``).
         attitude_noise: rad, 1-sigma white noise on the attitude.
         attitude_quantum: rad, the attitude's resolution (0: continuous).
         gyro_angle_random_walk: rad/s^0.5, the gyro's angle random walk N (white rate
@@ -197,55 +210,92 @@ class SensorParams(TomlParams):
         gyro_bias_correlation_time: s, the longest correlation time of the bias
             instability's Gauss-Markov sum: its Allan floor ends near it
             (:mod:`spaceslew.sim.sensor_noise`).
+        gyro_scale_factor_error: 1, the gyro's scale-factor error ``k``: it reads ``(1 +
+            k)`` times the mean true rate (signed; 1e-4 is 100 ppm).
         seed: the seed of every noise sequence of a run.
     """
 
     TOML_TABLE: ClassVar[str] = "sensors"
     UNITS: ClassVar[Mapping[str, str]] = {
         "sample_period": "s",
+        "attitude_sample_period": "s",
+        "gyro_sample_period": "s",
         "delay_samples": "",
+        "attitude_delay_samples": "",
+        "gyro_delay_samples": "",
         "attitude_noise": "rad",
         "attitude_quantum": "rad",
         "gyro_angle_random_walk": "rad/s^0.5",
         "gyro_bias": "rad/s",
         "gyro_bias_instability": "rad/s",
         "gyro_bias_correlation_time": "s",
+        "gyro_scale_factor_error": "1",
         "seed": "",
     }
     NON_NEGATIVE: ClassVar[frozenset[str]] = frozenset(
         {
             "sample_period",
+            "attitude_sample_period",
+            "gyro_sample_period",
             "attitude_noise",
             "attitude_quantum",
             "gyro_angle_random_walk",
             "gyro_bias_instability",
         }
     )
-    SIGNED: ClassVar[frozenset[str]] = frozenset({"gyro_bias"})
+    SIGNED: ClassVar[frozenset[str]] = frozenset({"gyro_bias", "gyro_scale_factor_error"})
     INTEGER: ClassVar[Mapping[str, tuple[int, int]]] = {
         "delay_samples": (0, MAX_DELAY_SAMPLES),
+        "attitude_delay_samples": (-1, MAX_DELAY_SAMPLES),
+        "gyro_delay_samples": (-1, MAX_DELAY_SAMPLES),
         "seed": (0, 2**63 - 1),
     }
 
     sample_period: float = 0.0
+    attitude_sample_period: float = 0.0
+    gyro_sample_period: float = 0.0
     delay_samples: int = 0
+    attitude_delay_samples: int = -1
+    gyro_delay_samples: int = -1
     attitude_noise: float = 0.0
     attitude_quantum: float = 0.0
     gyro_angle_random_walk: float = 0.0
     gyro_bias: float = 0.0
     gyro_bias_instability: float = 0.0
     gyro_bias_correlation_time: float = 100.0
+    gyro_scale_factor_error: float = 0.0
     seed: int = 0
+
+    @property
+    def attitude_period_s(self) -> float:
+        """s, the attitude sensor's sample period as given (0: every control step)."""
+        return self.attitude_sample_period or self.sample_period
+
+    @property
+    def gyro_period_s(self) -> float:
+        """s, the gyro's sample period as given (0: every control step)."""
+        return self.gyro_sample_period or self.sample_period
+
+    @property
+    def attitude_delay(self) -> int:
+        """The attitude's delay, in attitude sample periods."""
+        own = self.attitude_delay_samples
+        return self.delay_samples if own < 0 else own
+
+    @property
+    def gyro_delay(self) -> int:
+        """The gyro's delay, in gyro sample periods."""
+        own = self.gyro_delay_samples
+        return self.delay_samples if own < 0 else own
 
     @property
     def is_ideal(self) -> bool:
         """True when the laws see the true hub state at every control step (the seed
         and the correlation time then change nothing)."""
         noise = ("attitude_noise", "attitude_quantum", "gyro_angle_random_walk")
-        bias = ("gyro_bias", "gyro_bias_instability")
-        return not any(getattr(self, name) for name in (*noise, *bias, "delay_samples")) and (
-            self.sample_period == 0.0
-        )
+        bias = ("gyro_bias", "gyro_bias_instability", "gyro_scale_factor_error")
+        timing = (self.attitude_period_s, self.gyro_period_s, self.attitude_delay, self.gyro_delay)
+        return not any(getattr(self, name) for name in (*noise, *bias)) and not any(timing)
 
 
 @dataclass(frozen=True)

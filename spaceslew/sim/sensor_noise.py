@@ -124,7 +124,7 @@ class NoiseStream:
 
     Args:
         params: the sensors.
-        sample_period_s: s, ``T_s``.
+        sample_period_s: s, ``T_s``, the gyro's sample period (the rate error's step).
     """
 
     def __init__(self, params: SensorParams, sample_period_s: float) -> None:
@@ -145,15 +145,23 @@ class NoiseStream:
 
     def take(self, count: int) -> tuple[np.ndarray, np.ndarray]:
         """The next ``count`` samples: (attitude noise rad, gyro rate error rad/s)."""
-        attitude = np.zeros(count)
+        return self.take_attitude(count), self.take_rate(count)
+
+    def take_attitude(self, count: int) -> np.ndarray:
+        """rad, the attitude noise of the next ``count`` attitude samples (its stream
+        is its own: drawing it apart from the rate's changes no value)."""
         if self._sigma_attitude:
-            attitude = self._sigma_attitude * self._attitude.standard_normal(count)
+            return np.asarray(self._sigma_attitude * self._attitude.standard_normal(count))
+        return np.zeros(count)
+
+    def take_rate(self, count: int) -> np.ndarray:
+        """rad/s, the gyro rate error of the next ``count`` gyro samples."""
         rate = np.full(count, self._bias)
         if self._instability is not None:
             rate = rate + self._drift_samples(count)
         if self._sigma_white:
             rate = rate + self._sigma_white * self._white.standard_normal(count)
-        return attitude, rate
+        return rate
 
     def _drift_samples(self, count: int) -> np.ndarray:
         """rad/s, (count,): the bias instability, each process on from its last value."""

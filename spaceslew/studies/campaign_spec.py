@@ -91,7 +91,7 @@ _HARDWARE_FLOATS = (
         for f in fields(getattr(IDEAL_HARDWARE, table))
         if f.name not in getattr(IDEAL_HARDWARE, table).INTEGER
         # a drawn sample period is almost never a whole multiple of the control period
-        and f.name != "sample_period"
+        and f.name not in ("sample_period", "attitude_sample_period", "gyro_sample_period")
     ),
 )
 _CAMPAIGN_KEYS = frozenset(

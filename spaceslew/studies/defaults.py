@@ -16,6 +16,7 @@ __all__ = [
     "TUNE_MAX_EVALS",
     "TUNE_SAMPLES",
     "TUNE_STARTS",
+    "VALIDATE_NOISE_SEEDS",
 ]
 
 #: Default energy bound as a fraction of bang-bang's residual elastic energy (the
@@ -43,3 +44,8 @@ LIMITS_STEP_PCT = 2.5
 TOLERANCE_NOISE_SCALES = (0.0, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0)
 TOLERANCE_DELAYS = (0, 1, 2, 3, 5, 8, 13, 20)
 TOLERANCE_SEEDS = 3
+
+#: Seeds of the sensor noise ``validate`` flies on both plants when the sensors are noisy
+#: (:mod:`spaceslew.studies.validate_noise`; four seeds give the energy's spread across
+#: seeds 2 (4 - 1) = 6 degrees of freedom, pooled over the plants).
+VALIDATE_NOISE_SEEDS = 4

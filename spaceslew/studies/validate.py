@@ -23,6 +23,11 @@ segment count, while the rotating reference (``"modal-rotating"``,
 :mod:`spaceslew.reference.rotating`: the same modes plus the first-order rate terms) agrees
 to 0.0013 deg and 2 %. The counted checks use ``reference`` (default: the rotating
 model); the other reference's rows are reported for information.
+
+With noisy sensors (``hardware``) each case flies ``K`` seeds of the same noise on both
+plants and the counted checks follow :mod:`spaceslew.studies.validate_noise`'s criterion;
+a case that settles on neither plant (the hardware flown may keep a law from settling)
+reports its settle-time row as such, and passes it: the plants agree.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ import numpy as np
 
 from spaceslew.io.table import format_table
 from spaceslew.params import DEFAULT_SPACECRAFT, IDEAL_HARDWARE, Hardware, SpacecraftParams
+from spaceslew.params.hardware import describe_hardware
 from spaceslew.sim.results import SlewResult
 from spaceslew.sim.scenario import (
     FIG3_SETTINGS,
@@ -43,6 +49,13 @@ from spaceslew.sim.scenario import (
     Scenario,
     fig6_tracking,
     rest_to_rest,
+)
+from spaceslew.studies.validate_noise import (
+    NOISE_SEEDS,
+    SPREAD_FRACTION,
+    energy_bound_ratio,
+    is_noisy,
+    seeded_hardware,
 )
 
 #: J, energies below this are not compared (relative errors of nothing).
@@ -90,12 +103,16 @@ class Check:
 @dataclass
 class ValidationReport:
     """The checks, the frequency table, and the MuJoCo model they were made on
-    (``n_segments``; ``calibration``: the springs' provenance the model carries)."""
+    (``n_segments``; ``calibration``: the springs' provenance the model carries), the
+    hardware flown (its tables, and the file it came from if any) and the sensor seeds."""
 
     checks: list[Check] = field(default_factory=list)
     frequencies: dict[str, list[float]] = field(default_factory=dict)
     n_segments: int | None = None
     calibration: dict | None = None
+    hardware: dict = field(default_factory=IDEAL_HARDWARE.to_dict)
+    spacecraft_file: str | None = None
+    seeds: list[int] = field(default_factory=lambda: [0])
 
     @property
     def passed(self) -> bool:
@@ -106,6 +123,9 @@ class ValidationReport:
             "passed": self.passed,
             "n_segments": self.n_segments,
             "calibration": self.calibration,
+            "hardware": self.hardware,
+            "spacecraft_file": self.spacecraft_file,
+            "seeds": self.seeds,
             "frequencies": self.frequencies,
             "checks": [
                 {
@@ -150,14 +170,23 @@ def compare_runs(
         if compared.any()
         else 0.0
     )
-    settle_gap = settle_time_gap(mujoco, reference)
     name = reference.metadata.get("plant", "-")
     rows = (
         ("max hub-angle difference", angle_gap_deg, limits.hub_angle_deg, "deg"),
         ("elastic-energy relative difference", energy_gap, limits.energy_rel, "-"),
-        ("settle-time difference", settle_gap, limits.settle_time_s, "s"),
+        (*settle_row([mujoco], [reference]), limits.settle_time_s, "s"),
     )
     return [Check(case, q, v, limit, unit, name, counted) for q, v, limit, unit in rows]
+
+
+def settle_row(mujoco: list[SlewResult], reference: list[SlewResult]) -> tuple[str, float]:
+    """(quantity, s): the worst seed's :func:`settle_time_gap`, named ``settles on neither
+    plant`` (0 s: they agree) when no run of either plant settles."""
+    settled = [r.metrics()["settle_time"] is not None for r in (*mujoco, *reference)]
+    if not any(settled):
+        return "settle-time difference (settles on neither plant)", 0.0
+    gaps = [settle_time_gap(m, r) for m, r in zip(mujoco, reference, strict=True)]
+    return "settle-time difference", max(gaps)
 
 
 def settle_time_gap(first: SlewResult, second: SlewResult) -> float:
@@ -167,6 +196,37 @@ def settle_time_gap(first: SlewResult, second: SlewResult) -> float:
     if settle[0] is None or settle[1] is None:
         return math.inf
     return abs(float(settle[0]) - float(settle[1]))
+
+
+def compare_seeded(
+    case: str, mujoco: list[SlewResult], reference: list[SlewResult], limits: Thresholds
+) -> list[Check]:
+    """The counted checks of one case over seeds of the same noise on both plants
+    (:mod:`spaceslew.studies.validate_noise`): the worst seed's hub-angle and settle-time
+    differences, and the energy's worst ratio to its bound (pass: <= 1)."""
+    if len(mujoco) == 1:
+        return compare_runs(case, mujoco[0], reference[0], limits)
+    name = reference[0].metadata.get("plant", "-")
+    angle_gap_deg = max(
+        math.degrees(float(np.max(np.abs(m.hub_angle - r.hub_angle))))
+        for m, r in zip(mujoco, reference, strict=True)
+    )
+    ratio = energy_bound_ratio(mujoco, reference, limits.energy_rel, ENERGY_FLOOR_J)
+    energy = (
+        f"elastic-energy difference / max({limits.energy_rel:g} E, "
+        f"{SPREAD_FRACTION:g} sigma over {len(mujoco)} seeds)"
+    )
+    rows = (
+        (
+            f"max hub-angle difference ({len(mujoco)} seeds)",
+            angle_gap_deg,
+            limits.hub_angle_deg,
+            "deg",
+        ),
+        (energy, ratio, 1.0, "-"),
+        (*settle_row(mujoco, reference), limits.settle_time_s, "s"),
+    )
+    return [Check(case, q, v, limit, unit, name) for q, v, limit, unit in rows]
 
 
 def frequency_checks(
@@ -203,11 +263,15 @@ def validate(
     calibration: str | None = None,
     force: bool = False,
     hardware: Hardware = IDEAL_HARDWARE,
+    seeds: int | None = None,
+    spacecraft_file: str | None = None,
 ) -> ValidationReport:
     """Run every case on MuJoCo and on each reference; the first reference counts.
 
     Every run flies ``hardware`` (:mod:`spaceslew.params.hardware`; default: the paper's
-    ideal hardware).
+    ideal hardware; ``spacecraft_file``: the file it came from, for the report). Noisy
+    sensors fly ``seeds`` seeds (default :data:`NOISE_SEEDS`) on MuJoCo and the counted
+    reference, the other reference the first seed (module docstring).
 
     ``n_segments`` and ``calibration`` (the MuJoCo springs,
     :data:`spaceslew.models.mjcf.CALIBRATIONS`) default to the model's defaults. Every
@@ -233,14 +297,20 @@ def validate(
         check_before_build(base.with_(plant="mujoco"))
     checks, table = frequency_checks(params, n_segments, limits, springs)
     provenance = spring_calibration(params, n_segments, springs).provenance()
-    report = ValidationReport(checks, table, n_segments, provenance)
+    flown = seeded_hardware(hardware, (seeds or NOISE_SEEDS) if is_noisy(hardware) else 1)
+    report = ValidationReport(
+        checks, table, n_segments, provenance, hardware.to_dict(), spacecraft_file,
+        [h.sensors.seed for h in flown],
+    )  # fmt: skip
     for name, base in bases.items():
         if progress:
             progress(name)
-        mujoco = run(base.with_(plant="mujoco"))
-        for index, reference in enumerate(references):
+        mujoco = [run(base.with_(plant="mujoco", hardware=h)) for h in flown]
+        counted = [run(base.with_(plant=references[0], hardware=h)) for h in flown]
+        report.checks += compare_seeded(name, mujoco, counted, limits)
+        for reference in references[1:]:
             result = run(base.with_(plant=reference))
-            report.checks += compare_runs(name, mujoco, result, limits, counted=index == 0)
+            report.checks += compare_runs(name, mujoco[0], result, limits, counted=False)
     return report
 
 
@@ -266,4 +336,14 @@ def format_report(report: ValidationReport) -> str:
         for c in report.checks
     ]
     table = format_table(head, rows, left=3)
-    return f"{model}\n{table}\n" + ("PASSED" if report.passed else "FAILED")
+    return f"{model}\n{hardware_line(report)}\n{table}\n" + (
+        "PASSED" if report.passed else "FAILED"
+    )
+
+
+def hardware_line(report: ValidationReport) -> str:
+    """``Hardware flown: ...`` (the file, the parts not ideal, the sensor seeds)."""
+    source = f" ({report.spacecraft_file})" if report.spacecraft_file else ""
+    seeds = report.seeds
+    noise = f"; sensor seeds {seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else ""
+    return f"Hardware flown{source}: {describe_hardware(report.hardware)}{noise}"
