@@ -127,15 +127,59 @@ def test_motor_lag_step_response_is_one_minus_exp_at_the_samples() -> None:
     np.testing.assert_allclose(means, np.diff(integral) / DT, rtol=EXACT, atol=0.0)
 
 
-def test_rate_limit_moves_the_torque_at_the_rate_limit() -> None:
-    rate = 200.0  # N*m/s: 0 to u0 in 25 periods
-    applied = _applied(ActuatorParams(max_torque_rate=rate), np.full(40, U0))
-    ramp = int(round(U0 / (rate * DT)))
-    np.testing.assert_allclose(np.diff(applied[:ramp]), rate * DT, rtol=EXACT)
-    assert applied[0] == pytest.approx(rate * DT, rel=EXACT)
-    assert np.all(applied[ramp:] == U0)  # held at the (saturated) command
-    down = _applied(ActuatorParams(max_torque_rate=rate), np.r_[np.full(30, U0), -np.full(60, U0)])
-    np.testing.assert_allclose(np.diff(down[30:80]), -rate * DT, rtol=EXACT)
+def _ramp_integral(t: np.ndarray, start: float, end: float, rate: float, t0: float) -> np.ndarray:
+    """N*m*s, the integral from t0 of a command ramping at ``rate`` from ``start`` to
+    ``end`` from t0 on, then held."""
+    t1 = abs(end - start) / rate  # s, the ramp's length
+    tau = np.clip(t - t0, 0.0, None)
+    slope = np.sign(end - start) * rate
+    on_ramp = np.minimum(tau, t1)
+    return start * on_ramp + slope * on_ramp**2 / 2.0 + end * np.clip(tau - t1, 0.0, None)
+
+
+def test_rate_limit_ramps_the_torque_continuously_at_the_rate_limit() -> None:
+    """The period means of the ramp at R from 0 to u0 (25 periods), then of the ramp from
+    u0 to -u0 after period 30: exactly the continuous ramp's, not a staircase."""
+    rate = 200.0  # N*m/s
+    commands = np.r_[np.full(30, U0), -np.full(60, U0)]
+    applied = _applied(ActuatorParams(max_torque_rate=rate), commands)
+    edges = np.arange(91) * DT
+    up = _ramp_integral(edges[:31], 0.0, U0, rate, 0.0)
+    down = up[-1] + _ramp_integral(edges[30:], U0, -U0, rate, 30 * DT)
+    expected = np.diff(np.r_[up, down[1:]]) / DT
+    np.testing.assert_allclose(applied, expected, rtol=1e-12, atol=1e-13)
+    assert applied[0] == pytest.approx(rate * DT / 2.0, rel=EXACT)  # half the first step
+    assert np.all(applied[25:30] == U0)  # held at the (saturated) command
+
+
+def test_rate_limit_through_the_motor_lag_is_the_exact_ode_solution() -> None:
+    """tau x' = r(t) - x with r the continuous ramp: the period means and the lag state
+    against an independent tight integration (solve_ivp, rtol 1e-12)."""
+    from scipy.integrate import solve_ivp
+
+    rate, tau, n = 150.0, 0.02, 60
+    actuator = ActuatorParams(max_torque_rate=rate, motor_time_constant=tau)
+    commands = np.r_[np.full(20, 4.0), np.full(20, -1.0), np.full(20, 0.3)]
+    applied = _applied(actuator, commands)
+
+    edges = np.arange(n + 1) * DT
+    targets, r = [], 0.0
+    for c in commands:
+        r = float(np.clip(c, r - rate * DT, r + rate * DT))
+        targets.append(r)
+    starts = np.r_[0.0, targets[:-1]]
+
+    def ramp(t: float) -> float:
+        k = min(int(t / DT), n - 1)
+        s = t - k * DT
+        step = targets[k] - starts[k]
+        return starts[k] + np.sign(step) * min(rate * s, abs(step))
+
+    sol = solve_ivp(
+        lambda t, y: [(ramp(t) - y[0]) / tau, y[0]], (0.0, n * DT), [0.0, 0.0],
+        t_eval=edges, rtol=1e-12, atol=1e-15, max_step=DT / 20,
+    )  # fmt: skip
+    np.testing.assert_allclose(applied, np.diff(sol.y[1]) / DT, rtol=0.0, atol=1e-9)
 
 
 def test_quantisation_rounds_to_the_nearest_quantum() -> None:

@@ -273,6 +273,12 @@ class SpacecraftPhysics(_PlanarPhysics):
             self.named.data.qvel["wheel_spin"] = wheel_speed
         self.forward()
 
+    def set_wheel_friction(self, torque: float) -> None:
+        """N*m, the wheel bearing's friction over the next steps: ``+torque`` on the hub,
+        ``-torque`` on the wheel (the generalised force ``-torque`` on ``wheel_spin``, an
+        internal torque between them, outside the motor's clamp)."""
+        self.named.data.qfrc_applied["wheel_spin"] = -torque
+
     def hub_angle(self) -> float:
         """rad, the hub's attitude (sensor ``hub_angle``)."""
         return self._sensor("hub_angle")

@@ -18,6 +18,8 @@ results exactly:
     motor_time_constant = 0.0      # s, first-order motor lag (0: none)
     torque_quantum = 0.0           # N*m, command resolution (0: continuous)
     deadband = 0.0                 # N*m, commands below it give no torque (0: none)
+    coulomb_friction = 0.0         # N*m, the wheel bearing's dry friction (0: none)
+    viscous_friction = 0.0         # N*m*s/rad, its viscous friction (0: none)
     [sensors]
     sample_period = 0.0            # s, a multiple of the control period (0: the period)
     attitude_sample_period = 0.0   # s, the attitude sensor's own (0: sample_period)
@@ -131,7 +133,8 @@ class ActuatorParams(TomlParams):
 
     The torque path, at every control step: deadband, quantisation, saturation at the
     spacecraft's ``max_torque``, rate limit, motor lag, then the wheel's speed limit
-    (:mod:`spaceslew.sim.actuator`).
+    (:mod:`spaceslew.sim.actuator`); the bearing's friction acts between the wheel and the
+    hub besides.
 
     Attributes:
         wheel_inertia: kg*m^2, the wheel's spin inertia (0: WHEEL_INERTIA_RATIO times the
@@ -145,6 +148,10 @@ class ActuatorParams(TomlParams):
             (0: none).
         torque_quantum: N*m, the command's resolution (0: continuous).
         deadband: N*m, commands smaller in magnitude give no torque (0: none).
+        coulomb_friction: N*m, the bearing's dry friction ``T_c``, opposing the wheel's
+            spin relative to the hub (linear within the speed one control period of it
+            stops: :mod:`spaceslew.sim.actuator`; 0: none).
+        viscous_friction: N*m*s/rad, the bearing's viscous friction ``c_v`` (0: none).
     """
 
     TOML_TABLE: ClassVar[str] = "actuator"
@@ -156,6 +163,8 @@ class ActuatorParams(TomlParams):
         "motor_time_constant": "s",
         "torque_quantum": "N·m",
         "deadband": "N·m",
+        "coulomb_friction": "N·m",
+        "viscous_friction": "N·m·s/rad",
     }
     NON_NEGATIVE: ClassVar[frozenset[str]] = frozenset(UNITS) - {"initial_wheel_speed"}
     SIGNED: ClassVar[frozenset[str]] = frozenset({"initial_wheel_speed"})
@@ -167,6 +176,8 @@ class ActuatorParams(TomlParams):
     motor_time_constant: float = 0.0
     torque_quantum: float = 0.0
     deadband: float = 0.0
+    coulomb_friction: float = 0.0
+    viscous_friction: float = 0.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -181,7 +192,14 @@ class ActuatorParams(TomlParams):
     def is_ideal(self) -> bool:
         """True when the torque applied is the command, clamped at ``max_torque``."""
         shaping = ("max_wheel_speed", "max_torque_rate", "motor_time_constant")
-        return not any(getattr(self, name) for name in (*shaping, "torque_quantum", "deadband"))
+        friction = ("coulomb_friction", "viscous_friction")
+        rounding = ("torque_quantum", "deadband")
+        return not any(getattr(self, name) for name in (*shaping, *rounding, *friction))
+
+    @property
+    def has_friction(self) -> bool:
+        """True when the bearing has friction."""
+        return bool(self.coulomb_friction or self.viscous_friction)
 
 
 @dataclass(frozen=True)

@@ -101,7 +101,9 @@ def batch_wheel(
     pairs = list(zip(spacecraft, actuators, strict=True))
     inertia = np.array([wheel_spin_inertia(c, a) for c, a in pairs])
     speed = np.array([a.initial_wheel_speed for a in actuators])
-    drive = build_batch_drive(actuators, [c.max_torque for c in spacecraft], control_dt)
+    drive = build_batch_drive(
+        actuators, [c.max_torque for c in spacecraft], control_dt, list(inertia)
+    )
     return WheelTracker(inertia, speed, control_dt), drive
 
 
@@ -191,7 +193,7 @@ class BatchModalPlant:
         m11, m12, m21, m22, b1, b2 = self._coefficients
         torque = np.asarray(torque, dtype=float)
         if self._drive is not None:
-            torque = self._drive.step(torque, self.wheel_speed())
+            torque = self._drive.on_hub(self._drive.step(torque, self.wheel_speed()))
         u = torque[:, None]
         eta, eta_dot = self.eta, self.eta_dot
         self.eta = m11 * eta + m12 * eta_dot + b1 * u

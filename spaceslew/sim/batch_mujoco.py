@@ -70,8 +70,8 @@ class BatchMujocoPlant:
         n_segments: segments per appendage (None: the model default).
         threads: MuJoCo threads (None: all cores).
         actuator: every run's actuator, or one for all.
-        structure: the modal damping tendons (:mod:`spaceslew.models.damping`), one for every run or
-            one per run (default ideal: none).
+        structure: the modal damping tendons (:mod:`spaceslew.models.damping`), one for
+            every run or one per run (default ideal: none).
         sensors: the sensors of every run, or of each (:mod:`spaceslew.sim.sensors`);
             :meth:`reset` and :meth:`step` return what they measure, :meth:`hub_state`
             the truth.
@@ -111,7 +111,9 @@ class BatchMujocoPlant:
                 )
         physics = [cache[key] for key in keys]
         crafts = self.spacecraft
-        self._drive = build_batch_drive(self.actuators, [c.max_torque for c in crafts], control_dt)
+        inertias = [wheel_spin_inertia(c, a) for c, a in zip(crafts, self.actuators, strict=True)]
+        limits = [c.max_torque for c in crafts]
+        self._drive = build_batch_drive(self.actuators, limits, control_dt, inertias)
         self._wheel_speed0 = np.array([a.initial_wheel_speed for a in self.actuators])
         models = [p.model.ptr for p in physics]
         base = models[0]
@@ -131,6 +133,7 @@ class BatchMujocoPlant:
                 "sensordata",
                 "energy",
                 "M",
+                "qfrc_applied",
                 "xpos",
                 "xmat",
                 "time",
@@ -221,6 +224,8 @@ class BatchMujocoPlant:
         """One control period with each run's torque command (N*m) on the wheel motor."""
         if self._drive is not None:
             torque = self._drive.step(np.asarray(torque, dtype=float), self.wheel_speed())
+            if self._drive.has_friction:  # between the wheel and the hub, outside the clamp
+                self._fields["qfrc_applied"][:, self._wheel_v] = -self._drive.friction
         self._fields["ctrl"][:, 0] = torque
         live = np.array([i not in self._failed for i in range(self.nsim)])
         expected = self._fields["time"] + self.substeps * self.timestep

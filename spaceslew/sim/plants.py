@@ -38,6 +38,7 @@ from spaceslew.params import (
     SensorParams,
     SpacecraftParams,
     StructureParams,
+    wheel_spin_inertia,
 )
 from spaceslew.reference.modal import DEFAULT_N_MODES, ModalModel, build_modal_model
 from spaceslew.reference.modal_plant import ModalPlant
@@ -274,7 +275,7 @@ class ModalAdapter:
 
     def step(self, torque: float) -> Measurement:
         if self._drive is not None:
-            torque = self._drive.step(torque, self.wheel_speed())
+            torque = self._drive.on_hub(self._drive.step(torque, self.wheel_speed()))
         for _ in range(self._substeps):
             self._plant.step(torque)
         self._wheel.advance(torque)
@@ -378,5 +379,6 @@ def _wheel(
     params: SpacecraftParams, actuator: ActuatorParams, control_dt: float
 ) -> tuple[WheelTracker, Drive | None]:
     """The wheel and the drive of a modal plant of ``params`` and ``actuator``."""
-    drive = build_drive(actuator, params.max_torque, control_dt)
+    inertia = wheel_spin_inertia(params, actuator)
+    drive = build_drive(actuator, params.max_torque, control_dt, inertia)
     return wheel_tracker(params, actuator, control_dt), drive

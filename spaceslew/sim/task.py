@@ -108,10 +108,13 @@ class SlewTask(base.Task):
         """The reaction wheel and its drive."""
         return self._actuator
 
-    def bind_drive(self, max_torque: float, control_dt: float) -> None:
-        """Build the drive for torque limit ``max_torque`` (N*m) and control period
-        ``control_dt`` (s) (:func:`spaceslew.sim.actuator.build_drive`; None if ideal)."""
-        self._drive = build_drive(self._actuator, max_torque, control_dt)
+    def bind_drive(
+        self, max_torque: float, control_dt: float, wheel_inertia: float | None = None
+    ) -> None:
+        """Build the drive for torque limit ``max_torque`` (N*m), control period
+        ``control_dt`` (s) and the wheel's spin inertia ``wheel_inertia`` (kg*m^2, needed
+        with friction) (:func:`spaceslew.sim.actuator.build_drive`; None if ideal)."""
+        self._drive = build_drive(self._actuator, max_torque, control_dt, wheel_inertia)
 
     def initialize_episode(self, physics: SpacecraftPhysics) -> None:
         jitter = self.random.uniform(-self._jitter, self._jitter) if self._jitter else 0.0
@@ -132,6 +135,8 @@ class SlewTask(base.Task):
             physics.set_control(action)
             return
         physics.set_control(self._drive.step(float(action[0]), physics.wheel_speed()))
+        if self._drive.has_friction:
+            physics.set_wheel_friction(float(self._drive.friction))
 
     def applied_torque(self, command: float, physics: SpacecraftPhysics) -> float:
         """N*m, the torque the next step applies for ``command`` (N*m), the state unchanged
@@ -209,7 +214,7 @@ def make_environment(
         wheel_inertia=wheel_spin_inertia(params, task.actuator),
         structure=structure,
     )
-    task.bind_drive(params.max_torque, control_timestep)
+    task.bind_drive(params.max_torque, control_timestep, wheel_spin_inertia(params, task.actuator))
     return control.Environment(
         physics, task, time_limit=time_limit, control_timestep=control_timestep
     )
