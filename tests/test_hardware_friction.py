@@ -116,6 +116,25 @@ def test_too_much_viscous_friction_for_the_period_is_refused() -> None:
         build_drive(sticky, CRAFT.max_torque, DT, 0.05)
 
 
+def test_a_campaign_disperses_the_friction_and_refuses_an_unstable_corner() -> None:
+    from spaceslew.studies.campaign_spec import spec_from_document
+
+    document = {
+        "campaign": {"samples": 4, "seed": 1, "plant": "modal"},
+        "actuator": {"coulomb_friction": 5e-3, "viscous_friction": 1e-4, "wheel_inertia": 0.05},
+        "dispersions": {
+            "actuator.coulomb_friction": {"kind": "uniform", "relative": 0.5},
+            "actuator.viscous_friction": {"kind": "uniform", "relative": 0.5},
+        },
+    }
+    spec = spec_from_document(document)
+    drawn = [spec.hardware_of(i, spec.draw(i)).actuator.coulomb_friction for i in range(4)]
+    assert all(2.5e-3 <= f <= 7.5e-3 for f in drawn) and len(set(drawn)) == 4
+    sticky = {**document["actuator"], "viscous_friction": 20.0}  # corners up to 30: c dt/J 0.6
+    with pytest.raises(ParameterError, match="c_v dt / J_w"):
+        spec_from_document({**document, "actuator": sticky})
+
+
 def test_both_plants_agree_with_friction_within_validates_limits() -> None:
     hardware = Hardware(actuator=FRICTION)
     base = validation_cases()["fig4"].with_(hardware=hardware, n_segments=14)

@@ -86,6 +86,7 @@ __all__ = [
     "WheelTracker",
     "build_batch_drive",
     "build_drive",
+    "check_friction",
     "drive_step",
     "friction_torque",
     "wheel_tracker",
@@ -152,7 +153,7 @@ def _run_coefficients(
     decay = math.exp(-dt / tau) if tau else 0.0
     mean_weight = -math.expm1(-dt / tau) * tau / dt if tau else 0.0
     rate = actuator.max_torque_rate
-    coulomb, viscous = _friction(actuator, dt, wheel_inertia)
+    coulomb, viscous = check_friction(actuator, dt, wheel_inertia)
     stop_speed = coulomb * dt / wheel_inertia if coulomb and wheel_inertia else 1.0
     return (
         actuator.deadband,
@@ -174,8 +175,10 @@ def _run_coefficients(
     )
 
 
-def _friction(actuator: ActuatorParams, dt: float, wheel_inertia: float | None) -> tuple:
-    """(T_c N*m, c_v N*m*s/rad), checked against the wheel (module docstring)."""
+def check_friction(actuator: ActuatorParams, dt: float, wheel_inertia: float | None) -> tuple:
+    """(T_c N*m, c_v N*m*s/rad) of ``actuator``, checked against the wheel's spin inertia
+    (kg*m^2) at the control period ``dt`` (s): ``c_v dt / J_w`` below
+    :data:`MAX_VISCOUS_STEP` (module docstring); else ParameterError."""
     if not actuator.has_friction:
         return 0.0, 0.0
     if wheel_inertia is None or wheel_inertia <= 0.0:

@@ -202,8 +202,11 @@ def _check_hardware_bounds(dispersion: Dispersion, low: float, high: float) -> N
 
 def _check_hardware_corners(spec: CampaignSpec) -> None:
     """Every corner of each hardware table's dispersed ranges (finite bounds) is a valid
-    table, and the sensors' a valid sampling at the control period: a run's hardware is
+    table, the sensors' a valid sampling at the control period and the wheel's friction a
+    stable one (on the design's wheel): a run's hardware is
     built only when its chunk runs, so an impossible value would stop the campaign there."""
+    from spaceslew.params import wheel_spin_inertia
+    from spaceslew.sim.actuator import check_friction
     from spaceslew.sim.sensors import sample_period
 
     for table in Hardware.TABLES:
@@ -219,6 +222,9 @@ def _check_hardware_corners(spec: CampaignSpec) -> None:
                 part = replace(getattr(spec.hardware, table), **changes)
                 if table == "sensors":
                     sample_period(part, spec.control_dt)
+                if table == "actuator":
+                    inertia = wheel_spin_inertia(spec.design, part)
+                    check_friction(part, spec.control_dt, inertia)
             except ParameterError as exc:
                 raise ParameterError(
                     f"[dispersions] of [{table}] can reach {changes}: {exc}"
