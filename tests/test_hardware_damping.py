@@ -212,6 +212,15 @@ def test_every_chain_mode_has_the_files_zeta_from_its_tendon(ratios: tuple) -> N
     )
 
 
+def test_an_undamped_mode_in_the_list_stays_undamped() -> None:
+    """zeta = (0.005, 0): a singular appendage block; the damped mode's own tendon."""
+    n = 6
+    model = mjcf.spacecraft_model(DEFAULT_SPACECRAFT, n, structure=StructureParams((0.005, 0.0)))
+    ratios = chain_damping_ratios(model, DEFAULT_SPACECRAFT.n_appendages, n, n)
+    assert model.ntendon == 1 and ratios[0] == pytest.approx(0.005, rel=1e-9)
+    np.testing.assert_allclose(ratios[1:], 0.0, atol=1e-12)
+
+
 def test_lightly_damped_chain_keeps_the_undamped_rk4_timestep_and_is_stable() -> None:
     n = 14
     for ratios, same in (((ZETA,), True), (LIST, True), ((0.6,), False)):

@@ -1,4 +1,4 @@
-"""Structural damping of the MuJoCo chain: one fixed tendon per flexible mode.
+"""Structural damping of the MuJoCo chain: fixed tendons carrying the modal damping matrix.
 
 ``[structure] damping_ratio`` gives every flexible mode ``i`` a viscous ratio ``zeta_i``
 (the last value of the list holding for the modes after it). The modal damping matrix of
@@ -10,13 +10,23 @@ the chain's antisymmetric family,
 (``M`` the joint-space mass matrix at rest, ``phi_i`` the M-normalised mode shapes and
 ``omega_i`` (rad/s) the frequencies of :func:`~spaceslew.models.linearize.antisymmetric_modes`,
 computed on the calibrated, undamped chain) is positive semi-definite and a sum of
-rank-one terms. Each term is a MuJoCo *fixed tendon* ``modal_damper{i}``: its length is
-``L_i = (M phi_i)^T q`` over the hinge joints of every appendage (the same coefficients on
-each), so ``L_i' = eta_i'``, the modal velocity, and its damping ``2 zeta_i omega_i``
-(N*m*s/rad in these units) applies the generalised force ``-2 zeta_i omega_i (M phi_i)
-eta_i'``. Hence ``Phi^T C Phi = diag(2 zeta omega)``: every one of the family's ``N``
-flexible modes gets exactly its ``zeta_i`` and keeps its undamped shape and frequency;
-the stiffness calibration is not touched and no damper is negative.
+rank-one terms. A MuJoCo *fixed tendon* of length ``L = v^T q`` (coefficients ``v`` on
+joints) and damping ``d`` applies the generalised force ``-d v v^T q_dot``: one rank-one
+term. So ``C`` is built of tendons, and then ``Phi^T C Phi = diag(2 zeta omega)``: every one
+of the family's ``N`` flexible modes gets exactly its ``zeta_i`` and keeps its undamped
+shape and frequency; the stiffness calibration is not touched and no damper is negative.
+
+Which rank-one terms. ``M phi_i`` is the same on every appendage's hinges, so on the
+hinges ``C = 1 1^T (x) C_a``, ``C_a = sum_i 2 zeta_i omega_i l_i l_i^T`` (N x N, ``l_i`` one
+appendage's rows of ``M phi_i``). The tendon per mode (``v = M phi_i``, ``d = 2 zeta_i
+omega_i``, whose length rate is the modal velocity ``eta_i'``) would span all ``n N``
+hinges; MuJoCo 4.0.1's ``mj_tendon`` costs about the square of a tendon's joints (measured:
+one 56-joint tendon 23 us, fourteen 14-joint ones 17 us together), so the tendons are the
+columns of the Cholesky factor ``C_a = L L^T`` instead (damping 1): tendon ``j`` spans
+hinges ``j .. N - 1`` of every appendage, 420 coefficients instead of 784 at N = 14 and
+about half the tendon cost. The matrix is the same to round-off (tested: ``Phi^T C Phi``
+within 1e-9 of ``diag(2 zeta omega)``). A mode at ``zeta = 0`` makes ``C_a`` singular; then
+the tendons are the damped modes' own (``v = sqrt(2 zeta_i omega_i) M phi_i``).
 
 What the tendons do not cover: the hub and wheel coefficients of ``M phi_i`` are zero (the
 rigid rotation ``(hub 1, wheel -1)`` is M-orthogonal to every flexible mode, and the wheel
@@ -42,6 +52,7 @@ integrators the explicit-damping limit ``omega dt < 2 (sqrt(1 + zeta^2) - zeta)`
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -62,13 +73,14 @@ from spaceslew.params import StructureParams
 from spaceslew.reference.rk4 import rk4_ray_limit
 
 __all__ = [
-    "ModalTendon",
-    "add_modal_tendons",
+    "DampingTendon",
+    "add_damping_tendons",
+    "appendage_damping",
     "chain_damping_ratios",
     "damped_eigenvalues",
     "damping_matrix",
+    "damping_tendons",
     "is_damped",
-    "modal_tendons",
     "stable_frequency",
 ]
 
@@ -79,49 +91,74 @@ _UNDAMPED = 1e-9
 
 
 @dataclass(frozen=True)
-class ModalTendon:
-    """The fixed tendon that damps one flexible mode (module docstring).
+class DampingTendon:
+    """One fixed tendon of the chain's damping (module docstring).
 
     Attributes:
-        mode: the flexible mode (1 = the first).
-        coefficients: kg^0.5*m, ``(M phi_i)`` on hinge ``j`` of every appendage, root
-            first (the tendon's length is the modal coordinate ``eta_i``).
-        damping: 1/s, ``2 zeta_i omega_i``, the tendon's linear damping.
+        first_joint: the root-most hinge it spans, on every appendage (it spans
+            ``first_joint .. N - 1``).
+        coefficients: its coefficient on each of those hinges, root first (the same on
+            every appendage), in sqrt(N*m*s)/rad units: its damping is 1 N*m*s/rad per
+            unit length rate squared.
     """
 
-    mode: int
+    first_joint: int
     coefficients: tuple[float, ...]
-    damping: float
+
+    #: The tendon's linear damping (the coefficients carry the scale).
+    DAMPING = 1.0
 
 
-def modal_tendons(
+def _modal_rows(
     model: mujoco.MjModel, n_appendages: int, n_segments: int, structure: StructureParams
-) -> tuple[ModalTendon, ...]:
-    """One :class:`ModalTendon` per flexible antisymmetric mode of the compiled, undamped
-    spacecraft ``model`` (``n_segments`` of them), mode ``i`` at ``structure.ratio(i)``;
-    modes at ``zeta = 0`` get none."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """(1/s, kg^0.5*m): each flexible mode's ``2 zeta_i omega_i`` and, in column ``i - 1``,
+    the hinge rows of ``M phi_i`` on one appendage (the same on every one)."""
     omega, shapes = antisymmetric_modes(model, n_appendages, n_segments)
     loads = mass_matrix(model) @ shapes  # column i: M phi_i
     first = [int(model.jnt_dofadr[model.joint(f"app0_j{j}").id]) for j in range(n_segments)]
-    tendons = []
-    for mode in range(1, n_segments + 1):
-        zeta = structure.ratio(mode)
-        if zeta:
-            coefficients = tuple(float(c) for c in loads[first, mode])
-            tendons.append(ModalTendon(mode, coefficients, 2.0 * zeta * float(omega[mode])))
-    return tuple(tendons)
+    rates = np.array(
+        [2.0 * structure.ratio(i) * float(omega[i]) for i in range(1, n_segments + 1)]
+    )
+    return rates, loads[first, 1:]
 
 
-def add_modal_tendons(
-    spec: mujoco.MjSpec, tendons: tuple[ModalTendon, ...], n_appendages: int
+def appendage_damping(
+    model: mujoco.MjModel, n_appendages: int, n_segments: int, structure: StructureParams
+) -> np.ndarray:
+    """N*m*s/rad, ``C_a = sum_i 2 zeta_i omega_i l_i l_i^T`` (N x N), the block of the
+    modal damping matrix between two appendages' hinges (every block is the same), ``l_i``
+    the hinge rows of ``M phi_i`` on one appendage, from the compiled, undamped ``model``."""
+    rates, rows = _modal_rows(model, n_appendages, n_segments, structure)
+    return np.asarray((rows * rates) @ rows.T)
+
+
+def damping_tendons(
+    model: mujoco.MjModel, n_appendages: int, n_segments: int, structure: StructureParams
+) -> tuple[DampingTendon, ...]:
+    """The fixed tendons whose damping is the modal damping matrix (module docstring):
+    the Cholesky factor's columns of :func:`appendage_damping` (tendon ``j`` spans hinges
+    ``j .. N - 1``); where a mode is undamped (a singular ``C_a``), one tendon per damped
+    mode along ``sqrt(2 zeta_i omega_i) l_i`` instead."""
+    rates, rows = _modal_rows(model, n_appendages, n_segments, structure)
+    try:
+        factor = np.linalg.cholesky((rows * rates) @ rows.T)  # lower: zero above row j
+        columns = [(j, factor[j:, j]) for j in range(n_segments)]
+    except np.linalg.LinAlgError:
+        columns = [(0, math.sqrt(r) * rows[:, i]) for i, r in enumerate(rates) if r > 0.0]
+    return tuple(DampingTendon(j, tuple(float(c) for c in column)) for j, column in columns)
+
+
+def add_damping_tendons(
+    spec: mujoco.MjSpec, tendons: tuple[DampingTendon, ...], n_appendages: int
 ) -> None:
-    """Each of ``tendons`` as the fixed tendon ``modal_damper{mode}`` of ``spec`` over the
+    """Each of ``tendons`` as the fixed tendon ``damper{index}`` of ``spec`` over its
     hinges ``app{k}_j{j}`` of every appendage."""
-    for tendon in tendons:
-        element = spec.add_tendon(name=f"modal_damper{tendon.mode}")
-        element.damping = [tendon.damping, 0.0, 0.0]  # linear (no polynomial terms)
+    for index, tendon in enumerate(tendons):
+        element = spec.add_tendon(name=f"damper{index}")
+        element.damping = [tendon.DAMPING, 0.0, 0.0]  # linear (no polynomial terms)
         for k in range(n_appendages):
-            for j, coefficient in enumerate(tendon.coefficients):
+            for j, coefficient in enumerate(tendon.coefficients, start=tendon.first_joint):
                 element.wrap_joint(f"app{k}_j{j}", coefficient)
 
 

@@ -426,13 +426,13 @@ def modal_damping(
     n_segments: int,
     calibration: str,
     structure: StructureParams,
-) -> tuple[damping.ModalTendon, ...]:
+) -> tuple[damping.DampingTendon, ...]:
     """The fixed tendons that give every flexible antisymmetric mode of the calibrated
     chain its ``zeta_i`` of ``structure`` (:mod:`spaceslew.models.damping`). Cached on the
     (frozen) arguments."""
     springs = spring_calibration(params, n_segments, calibration).stiffness
     model = _spacecraft_spec(params, n_segments, None, DEFAULT_INTEGRATOR, springs).compile()
-    return damping.modal_tendons(model, params.n_appendages, n_segments, structure)
+    return damping.damping_tendons(model, params.n_appendages, n_segments, structure)
 
 
 def stiffness_calibration(params: SpacecraftParams, n_segments: int) -> float:
@@ -497,7 +497,7 @@ def spacecraft_spec(
     checked_segments(n_segments)
     check_integrator(integrator)
     record = spring_calibration(params, n_segments, check_calibration(calibration))
-    tendons: tuple[damping.ModalTendon, ...] = ()
+    tendons: tuple[damping.DampingTendon, ...] = ()
     if not structure.is_ideal:
         tendons = modal_damping(params, n_segments, calibration, structure)
     spec = _spacecraft_spec(
@@ -515,7 +515,7 @@ def _spacecraft_spec(
     integrator: str,
     hinge_stiffness: Sequence[float] | None,
     wheel_inertia: float | None = None,
-    tendons: tuple[damping.ModalTendon, ...] = (),
+    tendons: tuple[damping.DampingTendon, ...] = (),
 ) -> mujoco.MjSpec:
     """The spacecraft with springs ``hinge_stiffness`` (N*m/rad per spring, root first,
     the same on every appendage; None: ``EI/h``), the wheel's spin inertia
@@ -552,7 +552,7 @@ def _spacecraft_spec(
         angle = 2.0 * math.pi * k / params.n_appendages
         root = polar(params.hub_radius, angle)
         add_appendage(hub, f"app{k}", root, angle, beam, n_segments, hinge_stiffness)
-    damping.add_modal_tendons(spec, tendons, params.n_appendages)
+    damping.add_damping_tendons(spec, tendons, params.n_appendages)
     add_sensor(
         spec, "hub_angle", mujoco.mjtSensor.mjSENS_JOINTPOS, mujoco.mjtObj.mjOBJ_JOINT, "hub_hinge"
     )
