@@ -18,15 +18,22 @@ results exactly:
     motor_time_constant = 0.0      # s, first-order motor lag (0: none)
     torque_quantum = 0.0           # N*m, command resolution (0: continuous)
     deadband = 0.0                 # N*m, commands below it give no torque (0: none)
+    coulomb_friction = 0.0         # N*m, the wheel bearing's dry friction (0: none)
+    viscous_friction = 0.0         # N*m*s/rad, its viscous friction (0: none)
     [sensors]
     sample_period = 0.0            # s, a multiple of the control period (0: the period)
+    attitude_sample_period = 0.0   # s, the attitude sensor's own (0: sample_period)
+    gyro_sample_period = 0.0       # s, the gyro's own (0: sample_period)
     delay_samples = 0              # whole sample periods between sampling and use
+    attitude_delay_samples = -1    # the attitude's, in its own samples (-1: delay_samples)
+    gyro_delay_samples = -1        # the gyro's, in its own samples (-1: delay_samples)
     attitude_noise = 0.0           # rad, 1-sigma white noise of the attitude sensor
     attitude_quantum = 0.0         # rad, attitude sensor resolution
     gyro_angle_random_walk = 0.0   # rad/s^0.5, white rate noise (ARW)
     gyro_bias = 0.0                # rad/s, constant bias
     gyro_bias_instability = 0.0    # rad/s, the bias instability (flat Allan floor / 0.664)
     gyro_bias_correlation_time = 100.0  # s, correlation time of the bias instability
+    gyro_scale_factor_error = 0.0  # 1, the gyro reads (1 + this) times the rate
     seed = 0                       # the sensor noise's seed
 """
 
@@ -126,7 +133,8 @@ class ActuatorParams(TomlParams):
 
     The torque path, at every control step: deadband, quantisation, saturation at the
     spacecraft's ``max_torque``, rate limit, motor lag, then the wheel's speed limit
-    (:mod:`spaceslew.sim.actuator`).
+    (:mod:`spaceslew.sim.actuator`); the bearing's friction acts between the wheel and the
+    hub besides.
 
     Attributes:
         wheel_inertia: kg*m^2, the wheel's spin inertia (0: WHEEL_INERTIA_RATIO times the
@@ -140,6 +148,10 @@ class ActuatorParams(TomlParams):
             (0: none).
         torque_quantum: N*m, the command's resolution (0: continuous).
         deadband: N*m, commands smaller in magnitude give no torque (0: none).
+        coulomb_friction: N*m, the bearing's dry friction ``T_c``, opposing the wheel's
+            spin relative to the hub (linear within the speed one control period of it
+            stops: :mod:`spaceslew.sim.actuator`; 0: none).
+        viscous_friction: N*m*s/rad, the bearing's viscous friction ``c_v`` (0: none).
     """
 
     TOML_TABLE: ClassVar[str] = "actuator"
@@ -151,6 +163,8 @@ class ActuatorParams(TomlParams):
         "motor_time_constant": "s",
         "torque_quantum": "N·m",
         "deadband": "N·m",
+        "coulomb_friction": "N·m",
+        "viscous_friction": "N·m·s/rad",
     }
     NON_NEGATIVE: ClassVar[frozenset[str]] = frozenset(UNITS) - {"initial_wheel_speed"}
     SIGNED: ClassVar[frozenset[str]] = frozenset({"initial_wheel_speed"})
@@ -162,6 +176,8 @@ class ActuatorParams(TomlParams):
     motor_time_constant: float = 0.0
     torque_quantum: float = 0.0
     deadband: float = 0.0
+    coulomb_friction: float = 0.0
+    viscous_friction: float = 0.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -176,7 +192,14 @@ class ActuatorParams(TomlParams):
     def is_ideal(self) -> bool:
         """True when the torque applied is the command, clamped at ``max_torque``."""
         shaping = ("max_wheel_speed", "max_torque_rate", "motor_time_constant")
-        return not any(getattr(self, name) for name in (*shaping, "torque_quantum", "deadband"))
+        friction = ("coulomb_friction", "viscous_friction")
+        rounding = ("torque_quantum", "deadband")
+        return not any(getattr(self, name) for name in (*shaping, *rounding, *friction))
+
+    @property
+    def has_friction(self) -> bool:
+        """True when the bearing has friction."""
+        return bool(self.coulomb_friction or self.viscous_friction)
 
 
 @dataclass(frozen=True)
@@ -186,7 +209,15 @@ class SensorParams(TomlParams):
     Attributes:
         sample_period: s, the sensors' sample period, a whole multiple of the control
             period; the laws hold the newest sample between samples (0: every control step).
+        attitude_sample_period: s, the attitude sensor's own sample period, a whole
+            multiple of the control period (0: ``sample_period``).
+        gyro_sample_period: s, the gyro's own sample period, likewise (0:
+            ``sample_period``); its noise is drawn at this period.
         delay_samples: sample periods between a sample's instant and its use.
+        attitude_delay_samples: the attitude's delay in its own sample periods (-1:
+            ``delay_samples``).
+        gyro_delay_samples: the gyro's delay in its own sample periods (-1:
+            ``delay_samples``).
         attitude_noise: rad, 1-sigma white noise on the attitude.
         attitude_quantum: rad, the attitude's resolution (0: continuous).
         gyro_angle_random_walk: rad/s^0.5, the gyro's angle random walk N (white rate
@@ -197,55 +228,92 @@ class SensorParams(TomlParams):
         gyro_bias_correlation_time: s, the longest correlation time of the bias
             instability's Gauss-Markov sum: its Allan floor ends near it
             (:mod:`spaceslew.sim.sensor_noise`).
+        gyro_scale_factor_error: 1, the gyro's scale-factor error ``k``: it reads ``(1 +
+            k)`` times the mean true rate (signed; 1e-4 is 100 ppm).
         seed: the seed of every noise sequence of a run.
     """
 
     TOML_TABLE: ClassVar[str] = "sensors"
     UNITS: ClassVar[Mapping[str, str]] = {
         "sample_period": "s",
+        "attitude_sample_period": "s",
+        "gyro_sample_period": "s",
         "delay_samples": "",
+        "attitude_delay_samples": "",
+        "gyro_delay_samples": "",
         "attitude_noise": "rad",
         "attitude_quantum": "rad",
         "gyro_angle_random_walk": "rad/s^0.5",
         "gyro_bias": "rad/s",
         "gyro_bias_instability": "rad/s",
         "gyro_bias_correlation_time": "s",
+        "gyro_scale_factor_error": "1",
         "seed": "",
     }
     NON_NEGATIVE: ClassVar[frozenset[str]] = frozenset(
         {
             "sample_period",
+            "attitude_sample_period",
+            "gyro_sample_period",
             "attitude_noise",
             "attitude_quantum",
             "gyro_angle_random_walk",
             "gyro_bias_instability",
         }
     )
-    SIGNED: ClassVar[frozenset[str]] = frozenset({"gyro_bias"})
+    SIGNED: ClassVar[frozenset[str]] = frozenset({"gyro_bias", "gyro_scale_factor_error"})
     INTEGER: ClassVar[Mapping[str, tuple[int, int]]] = {
         "delay_samples": (0, MAX_DELAY_SAMPLES),
+        "attitude_delay_samples": (-1, MAX_DELAY_SAMPLES),
+        "gyro_delay_samples": (-1, MAX_DELAY_SAMPLES),
         "seed": (0, 2**63 - 1),
     }
 
     sample_period: float = 0.0
+    attitude_sample_period: float = 0.0
+    gyro_sample_period: float = 0.0
     delay_samples: int = 0
+    attitude_delay_samples: int = -1
+    gyro_delay_samples: int = -1
     attitude_noise: float = 0.0
     attitude_quantum: float = 0.0
     gyro_angle_random_walk: float = 0.0
     gyro_bias: float = 0.0
     gyro_bias_instability: float = 0.0
     gyro_bias_correlation_time: float = 100.0
+    gyro_scale_factor_error: float = 0.0
     seed: int = 0
+
+    @property
+    def attitude_period_s(self) -> float:
+        """s, the attitude sensor's sample period as given (0: every control step)."""
+        return self.attitude_sample_period or self.sample_period
+
+    @property
+    def gyro_period_s(self) -> float:
+        """s, the gyro's sample period as given (0: every control step)."""
+        return self.gyro_sample_period or self.sample_period
+
+    @property
+    def attitude_delay(self) -> int:
+        """The attitude's delay, in attitude sample periods."""
+        own = self.attitude_delay_samples
+        return self.delay_samples if own < 0 else own
+
+    @property
+    def gyro_delay(self) -> int:
+        """The gyro's delay, in gyro sample periods."""
+        own = self.gyro_delay_samples
+        return self.delay_samples if own < 0 else own
 
     @property
     def is_ideal(self) -> bool:
         """True when the laws see the true hub state at every control step (the seed
         and the correlation time then change nothing)."""
         noise = ("attitude_noise", "attitude_quantum", "gyro_angle_random_walk")
-        bias = ("gyro_bias", "gyro_bias_instability")
-        return not any(getattr(self, name) for name in (*noise, *bias, "delay_samples")) and (
-            self.sample_period == 0.0
-        )
+        bias = ("gyro_bias", "gyro_bias_instability", "gyro_scale_factor_error")
+        timing = (self.attitude_period_s, self.gyro_period_s, self.attitude_delay, self.gyro_delay)
+        return not any(getattr(self, name) for name in (*noise, *bias)) and not any(timing)
 
 
 @dataclass(frozen=True)
