@@ -18,6 +18,7 @@ from spaceslew.control.estimator import HubEstimator, channels_of, design_estima
 from spaceslew.control.registry import build_controller
 from spaceslew.errors import NotAtRestError, ParameterError, SimulationError
 from spaceslew.params import DEFAULT_SPACECRAFT, SensorParams
+from spaceslew.params.hardware import Hardware
 from spaceslew.reference.modal import build_modal_model
 from spaceslew.studies.estimator_consistency import DESIGN_SENSORS, consistency, fly
 
@@ -254,3 +255,28 @@ def test_a_looped_batch_shares_one_estimator_and_reproduces_each_run() -> None:
             np.testing.assert_allclose(
                 outcome.series[name][:, i], single.series[name], rtol=1e-9, atol=1e-12
             )
+
+
+def test_each_sensor_has_its_own_rate_and_delay_and_a_slow_tracker_is_filtered() -> None:
+    """A 10 Hz star tracker with a 100 Hz gyro, each delayed one of its own samples: the
+    channels carry each period and delay in control steps, and the filter's hub angle
+    tracks the truth better than one tracker sample's noise (it integrates the gyro
+    between the tracker's samples)."""
+    dt = 1e-3
+    sensors = replace(
+        DESIGN_SENSORS, attitude_sample_period=0.1, gyro_sample_period=0.01, delay_samples=1
+    )
+    channels = channels_of(sensors, dt)
+    assert (channels.attitude.period_steps[0], channels.attitude.delay_steps[0]) == (100, 100)
+    assert (channels.gyro.period_steps[0], channels.gyro.delay_steps[0]) == (10, 10)
+    own = replace(sensors, attitude_delay_samples=0, gyro_delay_samples=2)
+    channels = channels_of(own, dt)
+    assert (channels.attitude.delay_steps[0], channels.gyro.delay_steps[0]) == (0, 20)
+    scenario = rest_to_rest(15.0, plant="modal", law="tracked-time-optimal", settings={})
+    result = run(scenario.with_(hardware=Hardware(sensors=sensors), duration=4.0))
+    s = result.series
+    angle_rms = float(np.sqrt(np.mean((s["estimated_angle"] - s["hub_angle"]) ** 2)))
+    assert angle_rms < sensors.attitude_noise
+    rate_rms = float(np.sqrt(np.mean((s["estimated_rate"] - s["hub_rate"]) ** 2)))
+    gyro_rms = float(np.sqrt(np.mean((s["measured_rate"] - s["hub_rate"]) ** 2)))
+    assert rate_rms < gyro_rms / 3.0

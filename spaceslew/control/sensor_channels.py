@@ -20,6 +20,11 @@ control period ``dt`` for ideal sensors):
   unknown to the law: the bias prior has ``sigma_b^2 = b^2 + sigma_bi^2``.
 * Attitude: ``R_a = sigma_a^2 + q^2 / 12`` (white noise, and the quantum ``q`` as uniform
   rounding noise).
+
+Each sensor has its own sample period and its delay in its own samples
+(``attitude_period_s``, ``gyro_period_s``, ``attitude_delay``, ``gyro_delay``). The gyro's
+scale-factor error is not modelled: the filter takes the gyro's scale as exact (a 1e-4
+error on a 10 deg/s slew is a 1e-3 deg/s rate error, below one sample's white noise).
 """
 
 from __future__ import annotations
@@ -100,9 +105,11 @@ def _period_steps(period: float, control_dt: float) -> int:
 
 
 def _run_channels(sensors: SensorParams, control_dt: float) -> tuple[float, ...]:
-    """One run's (steps, delay steps, sigma_a, sigma_g, integrating, T_s, sigma_b,
-    sigma_bi, T_c) (module docstring)."""
-    steps = _period_steps(sensors.sample_period, control_dt)
+    """One run's (attitude steps, attitude delay steps, gyro steps, gyro delay steps,
+    sigma_a, sigma_g, integrating, T_s, sigma_b, sigma_bi, T_c) (module docstring; each
+    sensor's delay is a whole number of its own samples)."""
+    attitude_steps = _period_steps(sensors.attitude_period_s, control_dt)
+    steps = _period_steps(sensors.gyro_period_s, control_dt)
     period = steps * control_dt
     b, t_c = sensors.gyro_bias_instability, sensors.gyro_bias_correlation_time
     fast = slow = 0.0
@@ -117,8 +124,10 @@ def _run_channels(sensors: SensorParams, control_dt: float) -> tuple[float, ...]
     sigma_a = math.sqrt(sensors.attitude_noise**2 + sensors.attitude_quantum**2 / 12.0)
     sigma_g = math.sqrt(sensors.gyro_angle_random_walk**2 / period + fast)
     return (
+        attitude_steps,
+        sensors.attitude_delay * attitude_steps,
         steps,
-        sensors.delay_samples * steps,
+        sensors.gyro_delay * steps,
         sigma_a,
         sigma_g,
         not sensors.is_ideal,
@@ -148,15 +157,15 @@ def channels_of(sensors: SensorParams | Sequence[SensorParams], control_dt: floa
     if all(spec == specs[0] for spec in specs):
         specs = specs[:1]  # the runs differ in their seeds only: one channel set for all
     cols = [np.array(c) for c in zip(*specs, strict=True)]
-    steps, delay = cols[0].astype(np.int64), cols[1].astype(np.int64)
+    steps = [cols[i].astype(np.int64) for i in range(4)]
     return Channels(
-        attitude=Channel(steps, delay, cols[2]),
-        gyro=Channel(steps, delay, cols[3]),
-        integrating=cols[4].astype(bool),
-        gyro_period=cols[5],
-        bias_sigma=cols[6],
-        drift_sigma=cols[7],
-        bias_time=cols[8],
+        attitude=Channel(steps[0], steps[1], cols[4]),
+        gyro=Channel(steps[2], steps[3], cols[5]),
+        integrating=cols[6].astype(bool),
+        gyro_period=cols[7],
+        bias_sigma=cols[8],
+        drift_sigma=cols[9],
+        bias_time=cols[10],
         control_dt=float(control_dt),
     )
 
