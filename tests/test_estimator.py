@@ -20,6 +20,8 @@ from spaceslew.errors import NotAtRestError, ParameterError, SimulationError
 from spaceslew.params import DEFAULT_SPACECRAFT, SensorParams
 from spaceslew.params.hardware import Hardware
 from spaceslew.reference.modal import build_modal_model
+from spaceslew.sim.scenario import rest_to_rest
+from spaceslew.sim.simulate import run
 from spaceslew.studies.estimator_consistency import DESIGN_SENSORS, consistency, fly
 
 DT_S = 1e-3
@@ -195,8 +197,6 @@ def test_bad_sensors_and_calls_are_refused() -> None:
 def test_a_noisy_run_records_the_estimate_and_its_replay_plots_it(tmp_path) -> None:
     from spaceslew.params.hardware import Hardware
     from spaceslew.sim.results import load_result, save_result
-    from spaceslew.sim.scenario import rest_to_rest
-    from spaceslew.sim.simulate import run
     from spaceslew.viz.spacecraft_replay import _series
 
     scenario = rest_to_rest(
@@ -237,8 +237,6 @@ def test_a_looped_batch_shares_one_estimator_and_reproduces_each_run() -> None:
     from spaceslew.params.hardware import Hardware
     from spaceslew.sim.batch_loop import run_batch
     from spaceslew.sim.batch_modal import BatchModalPlant
-    from spaceslew.sim.scenario import rest_to_rest
-    from spaceslew.sim.simulate import run
 
     runs = [replace(DESIGN_SENSORS, seed=s) for s in (0, 2)]
     e0 = np.full(2, -math.radians(15.0))
