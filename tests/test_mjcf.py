@@ -227,19 +227,46 @@ def test_user_timestep_validated_before_any_step() -> None:
             mjcf.spacecraft_spec(DEFAULT_SPACECRAFT, 10, timestep=bad)
 
 
-@pytest.mark.parametrize("fraction, stable", [(0.95, True), (1.05, False)])
-def test_stability_limit_is_where_rk4_diverges(fraction: float, stable: bool) -> None:
-    """The refusal is physical: an excited model stays bounded at 0.95 of the RK4 limit
-    and blows up (MuJoCo's bad-qvel warning) at 1.05."""
+#: Relative distance from the RK4 limit of the two test timesteps. The limit's own
+#: numerical uncertainty is far below it: omega_max from ``eigh`` carries ~nv eps ~ 5e-15
+#: relative, and the 1e-8 rad excitation shifts the frequency by ~(1e-8)^2 (geometric
+#: nonlinearity); 1000 steps at 1e-4 from the limit change the mode's amplitude by 2x.
+_RK4_MARGIN = 1e-4
+_RK4_STEPS = 1000
+
+
+def _rk4_amplification(frequency_step: float) -> float:
+    """``|R(i y)|`` of RK4 on an undamped mode, ``y = omega dt``."""
+    z = 1j * frequency_step
+    return abs(1.0 + z + z**2 / 2.0 + z**3 / 6.0 + z**4 / 24.0)
+
+
+@pytest.mark.parametrize("side", [-1.0, 1.0], ids=["below", "above"])
+def test_stability_limit_is_where_rk4_diverges(side: float) -> None:
+    """The refusal is physical: the stiffest mode of the MuJoCo model, excited alone,
+    decays just below the RK4 limit and grows just above it, by RK4's amplification
+    factor ``|R(i omega dt)|^n``. To 1e-3: at the limit ``d ln|R| / d ln dt = 7.1`` per
+    step, so a relative error of 1.4e-7 in the limit moves the ratio after 1000 steps by
+    1e-3; the amplification measured in MuJoCo agrees with RK4's to ~1e-5."""
     model = mjcf.spacecraft_model(DEFAULT_SPACECRAFT, 5)
+    mass, stiffness = mass_matrix(model), stiffness_matrix(model)
+    omega_sq, modes = scipy.linalg.eigh(stiffness, mass, subset_by_index=[model.nv - 1] * 2)
+    omega, mode = math.sqrt(omega_sq[0]), modes[:, 0]
+    assert omega == pytest.approx(highest_frequency(model), rel=1e-12)
+    fraction = 1.0 + side * _RK4_MARGIN
     model.opt.timestep = fraction * stability_limit(highest_frequency(model), "RK4")
     data = mujoco.MjData(model)
-    data.qpos[model.joint("app0_j4").qposadr[0]] = 1e-6
-    mujoco.mj_step(model, data, 2000)
-    diverged = data.warning[mujoco.mjtWarning.mjWARN_BADQVEL].number > 0
-    assert diverged != stable
-    if stable:
-        assert np.max(np.abs(data.qpos)) < 1e-5
+    data.qpos[:] = model.qpos0 + 1e-8 * mode  # hinges only: qpos and qvel align
+
+    def amplitude() -> float:
+        return math.hypot(mode @ mass @ (data.qpos - model.qpos0), mode @ mass @ data.qvel / omega)
+
+    start = amplitude()
+    mujoco.mj_step(model, data, _RK4_STEPS)
+    ratio = amplitude() / start
+    assert (ratio > 1.0) == (side > 0.0)
+    expected = _rk4_amplification(omega * model.opt.timestep) ** _RK4_STEPS
+    assert ratio == pytest.approx(expected, rel=1e-3)
 
 
 def test_substeps_divide_the_control_period() -> None:

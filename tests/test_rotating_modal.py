@@ -120,17 +120,31 @@ def test_clamped_beam_in_plane_frequency_shift_is_southwell_minus_one(
     radius_ratio: float,
 ) -> None:
     """In-plane: omega^2 = omega_0^2 + (k1 - 1) Omega^2 to first order in Omega^2, the
-    slope at Omega -> 0 being the Rayleigh quotient of C on the non-rotating mode."""
+    slope at Omega -> 0 being the Rayleigh quotient of C on the non-rotating mode.
+
+    The slope is the analytic eigenvalue derivative ``psi^T C psi``. The finite difference
+    of two eigenvalues checks it within its own error bound: LAPACK's absolute eigenvalue
+    error on the pencil is about ``eps * lambda_max`` (the stiff FE matrix's largest
+    eigenvalue, ~7e8 lambda_0 here), so the difference over ``Omega^2`` carries up to
+    ``2 eps lambda_max / Omega^2``; the second-order term is at most ``b Omega^2`` with
+    ``b = (|C psi|^2_{M^-1} - s^2) / (lambda_1 - lambda_0)`` (second-order perturbation
+    theory: every other eigenvalue is at least the gap away). The step minimises the sum.
+    """
     length = 1.6
     K, C, M = _clamped_rotating_problem(radius_ratio * length, length)
-    lam0, psi = scipy.linalg.eigh(K, M, subset_by_index=[0, 0])
+    lam, psi = scipy.linalg.eigh(K, M, subset_by_index=[0, 1])
     slope = float(psi[:, 0] @ C @ psi[:, 0])  # psi^T M psi = 1
     expected = _cantilever_southwell(radius_ratio) - 1.0
     assert slope == pytest.approx(expected, rel=1e-7)
-    # The eigenvalue itself: second-order terms are O(Omega^4 / omega_0^2).
-    rate = 0.02 * math.sqrt(lam0[0])
-    lam = scipy.linalg.eigh(K + rate**2 * C, M, eigvals_only=True, subset_by_index=[0, 0])
-    assert (lam[0] - lam0[0]) / rate**2 == pytest.approx(expected, rel=1e-3)
+    lam_max = scipy.linalg.eigh(K, M, eigvals_only=True, subset_by_index=[len(K) - 1] * 2)[0]
+    rounding = np.finfo(float).eps * lam_max  # (rad/s)^2, per eigenvalue
+    c_psi = C @ psi[:, 0]
+    second = (float(c_psi @ np.linalg.solve(M, c_psi)) - slope**2) / (lam[1] - lam[0])
+    rate_sq = math.sqrt(2.0 * rounding / second)  # (rad/s)^2, minimises the bound
+    bound = 2.0 * rounding / rate_sq + second * rate_sq
+    shifted = scipy.linalg.eigh(K + rate_sq * C, M, eigvals_only=True, subset_by_index=[0, 0])
+    assert abs((shifted[0] - lam[0]) / rate_sq - slope) <= bound
+    assert bound < 2e-3 * slope  # the check is sharp: a 0.2 % error in the slope fails
 
 
 # ----------------------------------------------------------------------------- Omega = 0
