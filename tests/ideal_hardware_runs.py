@@ -1,5 +1,5 @@
-"""The runs whose bytes ``tests/golden/ideal_hardware.json`` holds (issue 16: the ideal
-hardware leaves every result bit-identical).
+"""The runs whose bytes ``tests/golden/ideal_hardware.json`` holds (the ideal hardware
+leaves every result bit-identical).
 
 Each is a short run of one law on one plant, single-run or batched. The MuJoCo runs use
 a spacecraft no other test builds (hub inertia 10.5 kg*m^2, 6 segments) and one BLAS
@@ -9,7 +9,6 @@ is computed here, the same way as when the digests were made.
 
 from __future__ import annotations
 
-import hashlib
 import math
 from collections.abc import Callable
 from dataclasses import replace
@@ -73,7 +72,3 @@ RUNS: dict[str, Callable[..., dict[str, np.ndarray]]] = {
     "smooth/modal/batch": _batched("smooth", "modal"),
     "smooth/mujoco/batch": _batched("smooth", "mujoco"),
 }
-
-
-def digest(array: np.ndarray) -> str:
-    return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()
