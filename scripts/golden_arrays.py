@@ -44,7 +44,10 @@ def _ideal_runs(golden: dict) -> dict[str, tuple[dict[str, np.ndarray], None]]:
     from ideal_hardware_runs import RUNS
 
     keys = golden["digests"][0]["runs"]
-    return {name: ({k: v for k, v in run().items() if k in keys[name]}, None) for name, run in RUNS.items()}
+    return {
+        name: ({k: v for k, v in run().items() if k in keys[name]}, None)
+        for name, run in RUNS.items()
+    }
 
 
 def _before_first_reversal(torque: np.ndarray) -> int:
@@ -92,14 +95,18 @@ def record(name: str, note: str) -> bool:
             }
         golden["arrays"] = section
     path.write_text(json.dumps(golden, indent=1) + "\n")
-    print(f"{name}: recorded this stack's digests{' and the stored arrays' if 'arrays' in golden else ''}")
+    print(f"{name}: recorded this stack's digests (and, the first time, the stored arrays)")
     return True
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("name", choices=sorted(CHATTERING), help="golden file (tests/golden/NAME.json)")
-    parser.add_argument("--note", required=True, help="how the runs are known to be the golden ones")
+    parser.add_argument(
+        "name", choices=sorted(CHATTERING), help="golden file (tests/golden/NAME.json)"
+    )
+    parser.add_argument(
+        "--note", required=True, help="how the runs are known to be the golden ones"
+    )
     args = parser.parse_args()
     return 0 if record(args.name, args.note) else 1
 

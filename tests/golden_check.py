@@ -110,7 +110,11 @@ def stored_arrays(name: str) -> dict[str, dict[str, np.ndarray]]:
 
 
 def save_arrays(name: str, runs: Mapping[str, Mapping[str, np.ndarray]]) -> None:
-    flat = {f"{run}:{series}": array for run, arrays in runs.items() for series, array in arrays.items()}
+    flat = {
+        f"{run}:{series}": array
+        for run, arrays in runs.items()
+        for series, array in arrays.items()
+    }
     np.savez_compressed(GOLDEN_DIR / f"{name}.npz", **flat)
 
 
@@ -140,6 +144,12 @@ def deviations(
     }
 
 
-def assert_within_tolerance(got: Mapping[str, np.ndarray], stored: Mapping[str, np.ndarray]) -> None:
-    beyond = {series: ratio for series, ratio in deviations(got, stored).items() if not ratio <= 1.0}
-    assert not beyond, f"series beyond {RTOL:g} x peak + {ATOL:g} (deviation / tolerance): {beyond}"
+def assert_within_tolerance(
+    got: Mapping[str, np.ndarray], stored: Mapping[str, np.ndarray]
+) -> None:
+    beyond = {
+        series: ratio for series, ratio in deviations(got, stored).items() if not ratio <= 1.0
+    }
+    assert not beyond, (
+        f"series beyond {RTOL:g} x peak + {ATOL:g} (deviation / tolerance): {beyond}"
+    )

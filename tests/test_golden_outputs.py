@@ -89,4 +89,6 @@ def test_tolerance_catches_a_gain_change_of_2e_9() -> None:
     at most 2e-11), on any stack."""
     bumped = _smooth_with_t1(FIG3_SETTINGS["T1"] * (1.0 + 2e-9))
     assert max(deviations(bumped, STORED["sm_modal"]).values()) > 1.5
-    assert max(deviations(_smooth_with_t1(FIG3_SETTINGS["T1"]), STORED["sm_modal"]).values()) <= 1.0
+    assert (
+        max(deviations(_smooth_with_t1(FIG3_SETTINGS["T1"]), STORED["sm_modal"]).values()) <= 1.0
+    )
