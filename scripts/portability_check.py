@@ -83,7 +83,7 @@ def took_effect(extra: dict[str, str], in_use: list[list]) -> bool:
 def run_tests(python: str, env: dict[str, str]) -> tuple[bool, str, float]:
     """(passed, pytest's last line, wall seconds) of TESTS under ``env``."""
     start = time.monotonic()
-    command = [python, "-m", "pytest", "-q", "-p", "no:cacheprovider", *TESTS]
+    command = [python, "-m", "pytest", "-p", "no:cacheprovider", "-rfE", *TESTS]
     out = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True)
     lines = [line for line in out.stdout.splitlines() if line.strip()]
     summary = lines[-1] if lines else out.stderr.strip()[-200:]

@@ -265,7 +265,8 @@ def test_stability_limit_is_where_rk4_diverges(side: float) -> None:
     mujoco.mj_step(model, data, _RK4_STEPS)
     ratio = amplitude() / start
     assert (ratio > 1.0) == (side > 0.0)
-    expected = _rk4_amplification(omega * model.opt.timestep) ** _RK4_STEPS
+    # The amplification expected if the limit is right: a wrong limit moves y off it.
+    expected = _rk4_amplification(fraction * STABILITY_LIMIT["RK4"]) ** _RK4_STEPS
     assert ratio == pytest.approx(expected, rel=1e-3)
 
 
