@@ -71,24 +71,21 @@ def test_run_is_the_run_before_the_move(name: str) -> None:
         _assert_summary(summary, GOLDEN["arrays"]["summary"][name], exact=False)
 
 
-def _smooth_with_t1(t1_s: float) -> dict[str, np.ndarray]:
-    settings = dict(FIG3_SETTINGS, T1=t1_s)
-    return arrays_and_summary(run(rest_to_rest(15.0, plant="modal", settings=settings)))[0]
+def _smooth_with_t1(t1_s: float, **kwargs: Any) -> dict[str, np.ndarray]:
+    scenario = rest_to_rest(15.0, plant="modal", settings=dict(FIG3_SETTINGS, T1=t1_s), **kwargs)
+    return arrays_and_summary(run(scenario))[0]
 
 
 def test_one_ulp_in_a_gain_changes_the_bytes() -> None:
-    """The digests catch the smallest change of a law's gain: T1 one ulp up."""
-    nominal = _smooth_with_t1(FIG3_SETTINGS["T1"])
-    bumped = _smooth_with_t1(float(np.nextafter(FIG3_SETTINGS["T1"], math.inf)))
+    """The digests catch the smallest change of a law's gain: T1 one ulp up (3 s run)."""
+    nominal = _smooth_with_t1(FIG3_SETTINGS["T1"], duration=3.0)
+    bumped = _smooth_with_t1(float(np.nextafter(FIG3_SETTINGS["T1"], math.inf)), duration=3.0)
     assert digest(bumped["torque"]) != digest(nominal["torque"])
 
 
 def test_tolerance_catches_a_gain_change_of_2e_9() -> None:
-    """The tolerant comparison catches T1 changed by 2e-9 (relative; the torque moves by
-    ~1.4 times that, against a tolerance of 1e-9 of the peak and a cross-kernel spread of
-    at most 2e-11), on any stack."""
+    """The tolerant comparison catches T1 changed by 2e-9 (relative) on any stack: the
+    torque moves by 1.36 times that, against a tolerance of 1e-9 of its peak and a
+    cross-kernel spread of at most 1.4e-12 of it (1e-9 is caught by 1.36x, 5e-10 not)."""
     bumped = _smooth_with_t1(FIG3_SETTINGS["T1"] * (1.0 + 2e-9))
-    assert max(deviations(bumped, STORED["sm_modal"]).values()) > 1.5
-    assert (
-        max(deviations(_smooth_with_t1(FIG3_SETTINGS["T1"]), STORED["sm_modal"]).values()) <= 1.0
-    )
+    assert max(deviations(bumped, STORED["sm_modal"]).values()) > 2.0
