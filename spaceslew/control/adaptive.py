@@ -1,0 +1,328 @@
+"""Identify in flight, re-plan the minimum-time profile, track it: ``adaptive-time-optimal``.
+
+==========  =================================================================  ==========
+input       the hub's error ``e`` and rate ``e_dot`` to a fixed target, time   rad, rad/s, s
+output      the hub torque, ``|u| <= u0``                                      N*m
+==========  =================================================================  ==========
+
+1. **Design phase.** The design spacecraft's time-optimal rest-to-rest profile of its
+   first ``n_modes`` flexible modes (:func:`~spaceslew.control.time_optimal.
+   time_optimal_profile`) at ``identification_torque u0`` is flown open loop (its mean
+   over each hold), while the law keeps the attitude samples it reads and the torque it
+   commanded.
+2. **Identification** at ``t_id = identification_periods`` design first-mode periods (or
+   just before the design's first switch if that comes earlier; then once more at the
+   full window): :func:`~spaceslew.control.identify.identify` fits the flown spacecraft
+   (total inertia, EI, density, damping, angle offset) to the samples under the known
+   torque. A refused fit flies the design model (``identification_fallbacks``).
+3. **Re-plan.** The state at ``t_eff = t_id + plan_delay_steps`` control periods is
+   predicted exactly on the identified model (its response to the torque flown, from the
+   fitted offset; the torque held during the delay is the current plan's feedforward, so
+   it is known), and :func:`~spaceslew.control.replan.replan` gives the minimum-time
+   bang-bang from that state to rest at ``(1 - torque_margin) u0`` (robust: zero
+   frequency slope), warm-started by continuation from the current plan's remaining
+   switches. It takes effect at ``t_eff``: the planning time is a setting.
+4. **Tracking.** ``u = sat(u_ff + K_p (e_ref - e) + K_d (e_dot_ref - e_dot))``, ``e_ref``
+   the identified model's hub motion under the plan (every mode it cancels), ``K_p = I
+   omega_c^2``, ``K_d = 2 damping I omega_c``, ``omega_c = bandwidth omega_1`` on the
+   identified total inertia and first mode (the structure of
+   :class:`~spaceslew.control.tracked.TrackedTimeOptimal`). After the plan's end the
+   reference is the target at rest: the same PD is the terminal regulator. With
+   non-ideal sensors ``e, e_dot`` are the design estimator's
+   (:mod:`spaceslew.control.estimator`), raw samples otherwise.
+
+Every per-step operation is numpy arithmetic over ``(nsim,)`` arrays (a batch shares the
+schedule: every run identifies and re-plans at the same steps); a single run is a batch
+of one, returning floats.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from spaceslew.control.base import ErrorFeedback, Measurement, Target, fixed_target, rest_rate
+from spaceslew.control.replan import Plan, WarmStart, plan_state, replan
+from spaceslew.control.time_optimal import time_optimal_profile
+from spaceslew.errors import ParameterError, require_finite, require_int, require_positive
+from spaceslew.params import SpacecraftParams
+from spaceslew.reference.modal import build_modal_model
+
+#: Defaults (module docstring).
+DEFAULTS: dict[str, Any] = {
+    "n_modes": 3,
+    "identification_torque": 0.97,
+    "identification_periods": 0.9,
+    "plan_delay_steps": 1,
+    "torque_margin": 0.05,
+    "bandwidth": 0.3,
+    "damping": 0.9,
+    "robust": False,
+}
+#: The law's settings (:mod:`spaceslew.control.registry`).
+ADAPTIVE_SETTINGS = frozenset(DEFAULTS)
+#: A short window's identification comes this share of the first switch time early.
+SWITCH_LEAD = 0.95
+#: s, the attitude samples the fit gets with ideal sensors (every control step's is exact).
+IDEAL_SAMPLE_PERIOD = 0.01
+
+Identifier = Callable[[Any, Any, Any, float, Any], Any]
+
+
+class AdaptiveTimeOptimal(ErrorFeedback):
+    """The ``adaptive-time-optimal`` law of the module docstring.
+
+    Args:
+        design: the design spacecraft (the fit's geometry and start, the first plan).
+        control_step: s, the control period.
+        identifier: ``(t, angle, torque, control_dt, angle_sigma) -> Identification``
+            (default: :func:`~spaceslew.control.identify.identify` on ``design``); a
+            study may pass another (e.g. the truth).
+        **settings: :data:`DEFAULTS`' keys.
+    """
+
+    name = "adaptive-time-optimal"
+    rest_to_rest = True
+
+    def __init__(
+        self,
+        design: SpacecraftParams,
+        control_step: float,
+        identifier: Identifier | None = None,
+        **settings: Any,
+    ) -> None:
+        super().__init__(design.total_inertia, design.max_torque)
+        unknown = sorted(set(settings) - ADAPTIVE_SETTINGS)
+        if unknown:
+            raise ParameterError(f"{self.name} takes no setting(s) {unknown}")
+        s = {**DEFAULTS, **settings}
+        self.design = design
+        self.n_modes = require_int("n_modes", s["n_modes"], minimum=1)
+        self.identification_torque = _share("identification_torque", s["identification_torque"])
+        self.torque_margin = 1.0 - _share("1 - torque_margin", 1.0 - s["torque_margin"])
+        self.identification_periods = require_positive(
+            "identification_periods", s["identification_periods"]
+        )
+        self.plan_delay_steps = require_int("plan_delay_steps", s["plan_delay_steps"], minimum=1)
+        self.bandwidth = _share("bandwidth", s["bandwidth"])
+        self.damping = require_positive("damping", s["damping"])
+        self.robust = bool(s["robust"])
+        self.control_step = require_positive("control_step (s)", control_step)
+        model = build_modal_model(design)
+        self._design_omega = np.array(model.omega[: self.n_modes + 1])
+        self._design_gain = np.array(model.modal_input[: self.n_modes + 1])
+        self.identifier = identifier or _default_identifier(design, self.n_modes)
+        self.identification_fallbacks = 0
+        self.replan_fallbacks = 0
+        self.identifications: list[Any] = []
+
+    # ------------------------------------------------------------------ plan
+    def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
+        super().plan(t0, measurement, fixed_target(self.name, target))
+
+    def _plan(self, e0: Any, e_dot0: Any) -> None:
+        self._scalar = not isinstance(e0, np.ndarray)
+        e0 = np.atleast_1d(np.asarray(e0, dtype=float))
+        for rate in np.atleast_1d(e_dot0):
+            rest_rate(self.name, float(rate), self.rest_rate_sigma)
+        nsim = e0.size
+        u_id = self.identification_torque * float(np.max(self.max_torque))
+        profiles = {v: _design_profile(self.design, u_id, -v, self._design_omega) for v in set(e0)}
+        width = max(len(p.switch_times) for p in profiles.values())
+        times, amplitudes = np.zeros((nsim, width)), np.zeros((nsim, width))
+        for i, v in enumerate(e0):
+            p = profiles[v]
+            times[i, : len(p.switch_times)] = p.switch_times
+            times[i, len(p.switch_times) :] = p.switch_times[-1]
+            amplitudes[i, : len(p.amplitudes)] = p.amplitudes
+        self._plan_now = Plan(
+            times, amplitudes, np.full(nsim, u_id), np.ones(nsim), np.zeros(nsim, bool)
+        )
+        self._plan_start = 0.0
+        self._omega = np.broadcast_to(self._design_omega, (nsim, self.n_modes + 1)).copy()
+        self._gain = np.broadcast_to(self._design_gain, (nsim, self.n_modes + 1)).copy()
+        rest = np.zeros((nsim, self.n_modes + 1, 2))
+        rest[:, 0, 0] = e0
+        self._plan_state0 = rest
+        self._schedule = self._identification_steps(times)
+        self._pending: tuple[int, Plan, np.ndarray, Any] | None = None
+        self._k, self._samples_t, self._samples = 0, [], []
+        self._torques: list[np.ndarray] = []
+        self._feedback = False
+        self._set_gains(self._design_omega[1], self.inertia)
+
+    def _identification_steps(self, times: np.ndarray) -> list[int]:
+        """Control steps whose data the fits use (a short window's two, else one)."""
+        period = 2.0 * math.pi / float(self._design_omega[1])
+        window = self.identification_periods * period
+        first_switch = float(np.min(times[:, 1]))
+        steps = []
+        if first_switch < window:
+            steps.append(int(SWITCH_LEAD * first_switch / self.control_step))
+        steps.append(int(window / self.control_step))
+        return sorted(set(steps))
+
+    def _set_gains(self, omega_1: Any, inertia: Any) -> None:
+        omega_c = self.bandwidth * np.asarray(omega_1)
+        self.kp = inertia * omega_c**2
+        self.kd = 2.0 * self.damping * inertia * omega_c
+
+    # ------------------------------------------------------------------ step
+    def __call__(self, t: float, measurement: Measurement) -> Any:
+        e, e_dot = self.error(t, measurement)
+        if self.estimator is not None:
+            self.estimator.update(t, measurement, self._last_torque)
+            e, e_dot = self.error(t, Measurement(*self.estimator.estimate))
+        e, e_dot = np.atleast_1d(e), np.atleast_1d(e_dot)
+        k = self._k
+        self._collect(k, t, measurement)
+        if self._pending is not None and k == self._pending[0]:
+            _, self._plan_now, self._plan_state0, fit = self._pending
+            self._plan_start, self._pending, self._feedback = t - self._t0, None, True
+            self._omega, self._gain = fit
+            self._set_gains(self._omega[:, 1], 1.0 / self._gain[:, 0] ** 2)
+        if self._schedule and k == self._schedule[0]:
+            self._schedule.pop(0)
+            self._pending = self._replanned(k)
+        torque = self._command(t - self._t0, e, e_dot, k)
+        self._torques.append(torque)
+        self._k = k + 1
+        self._last_torque = torque[0] if self._scalar else torque
+        return self._last_torque
+
+    def _collect(self, k: int, t: float, measurement: Measurement) -> None:
+        """Keep the attitude samples at their taken instants (error coordinates)."""
+        period, delay = self._sampling()
+        if k >= delay and (k - delay) % period == 0:
+            target_angle = self._target.state(t)[0] if self._target is not None else 0.0
+            self._samples_t.append((k - delay) * self.control_step)
+            self._samples.append(np.atleast_1d(measurement.angle - target_angle).astype(float))
+
+    def _sampling(self) -> tuple[int, int]:
+        if self.estimator is None:
+            return max(1, round(IDEAL_SAMPLE_PERIOD / self.control_step)), 0
+        attitude = self.estimator.channels.attitude
+        return int(np.max(attitude.period_steps)), int(np.max(attitude.delay_steps))
+
+    def _command(self, tau: float, e: np.ndarray, e_dot: np.ndarray, k: int) -> np.ndarray:
+        local = tau - self._plan_start
+        feedforward = self._plan_now.mean_torque(local, self.control_step)
+        in_delay = self._pending is not None
+        if not self._feedback or in_delay:
+            return np.clip(feedforward, -self.max_torque, self.max_torque)
+        ref = plan_state(
+            self._omega, self._gain, self._plan_now.switch_times, self._plan_now.amplitudes,
+            self._plan_now.max_torque, min(local, float(np.max(self._plan_now.duration))),
+            self._plan_state0,
+        )  # fmt: skip
+        after = local >= self._plan_now.duration
+        e_ref = np.where(after, 0.0, ref[:, 0, 0] + np.sum(self._gain[:, 1:] * ref[:, 1:, 0], 1))
+        rate_ref = ref[:, 0, 1] + np.sum(self._gain[:, 1:] * ref[:, 1:, 1], 1)
+        rate_ref = np.where(after, 0.0, rate_ref)
+        command = feedforward + self.kp * (e_ref - e) + self.kd * (rate_ref - e_dot)
+        return np.clip(command, -self.max_torque, self.max_torque)  # type: ignore[no-any-return]
+
+    # ------------------------------------------------------------------ re-plan
+    def _replanned(self, k: int) -> tuple[int, Plan, np.ndarray, Any]:
+        """The plan from the data of step ``k``, to take effect ``plan_delay_steps`` later."""
+        k_eff = k + self.plan_delay_steps
+        dt = self.control_step
+        held = self._held_torques(k, k_eff)
+        fit = self._fit(held)
+        omega, gain, _ = (np.atleast_2d(a) for a in fit.modal(self.n_modes))
+        eta, eta_dot = (
+            np.atleast_2d(a) for a in fit.modal_state(k_eff * dt, held, dt, self.n_modes)
+        )
+        state = np.stack([eta, eta_dot], axis=-1)
+        state[:, 0, :] *= gain[:, :1]  # the rigid mode as its angle and rate
+        local = k_eff * dt - self._plan_start
+        start = plan_state(
+            self._omega, self._gain, self._plan_now.switch_times, self._plan_now.amplitudes,
+            self._plan_now.max_torque, local, self._plan_state0,
+        )  # fmt: skip
+        warm = _remaining(self._plan_now, local)
+        plan = replan(
+            omega, gain, state, (1.0 - self.torque_margin) * self.max_torque, self.robust,
+            WarmStart(warm[0], warm[1], self._omega, self._gain, start, self._plan_now.max_torque),
+        )  # fmt: skip
+        self.replan_fallbacks += int(np.sum(plan.fallback))
+        return k_eff, plan, state, (omega, gain)
+
+    def _held_torques(self, k: int, k_eff: int) -> np.ndarray:
+        """``(k_eff, nsim)``: the torques commanded so far and, over the delay, the current
+        plan's feedforward (flown without feedback, so known now)."""
+        later = [
+            np.broadcast_to(
+                self._plan_now.mean_torque(
+                    j * self.control_step - self._plan_start, self.control_step
+                ),
+                (self._plan_now.duration.size,),
+            )
+            for j in range(k, k_eff)
+        ]
+        return np.array(self._torques + later)
+
+    def _fit(self, held: np.ndarray) -> Any:
+        t = np.array(self._samples_t)
+        angle = np.array(self._samples)
+        sigma = 0.0 if self.estimator is None else np.max(self.estimator.channels.attitude.sigma)
+        fit = self.identifier(t, angle, held, self.control_step, sigma)
+        self.identification_fallbacks += int(np.sum(~np.atleast_1d(fit.accepted)))
+        self.identifications.append(fit)
+        return fit
+
+    @property
+    def manoeuvre_time(self) -> float:
+        """s, the current plan's end from the start (0 before ``plan``)."""
+        plan = getattr(self, "_plan_now", None)
+        return 0.0 if plan is None else float(np.max(plan.duration)) + self._plan_start
+
+    def settings(self) -> dict[str, float | str | bool]:
+        out: dict[str, Any] = dict(super().settings())
+        for key in sorted(DEFAULTS):
+            out[key] = getattr(self, key) if key != "torque_margin" else self.torque_margin
+        out["identification_fallback"] = "design model"
+        return out
+
+
+def _remaining(plan: Plan, local: float) -> tuple[np.ndarray, np.ndarray]:
+    """The plan's interior switches after ``local`` s and its end, from ``local``, and the
+    level's sign there (a switch already passed is dropped; padded steps at T too)."""
+    times = plan.switch_times
+    later = times[:, 1:] > local + 1e-12
+    counts = later.sum(axis=1)
+    if np.any(counts != counts[0]) or counts[0] < 2:
+        raise ParameterError(
+            "adaptive-time-optimal: the runs of a batch have passed different numbers of "
+            "switches, or the plan has ended, at the re-plan"
+        )
+    nonzero = plan.amplitudes[:, 1:] != 0.0
+    keep = later & (nonzero | (np.arange(times.shape[1] - 1) == times.shape[1] - 2))
+    rows = [times[i, 1:][keep[i]] - local for i in range(times.shape[0])]
+    width = min(r.size for r in rows)
+    remaining = np.array([r[-width:] for r in rows])
+    level = np.sum(np.where(times <= local, plan.amplitudes, 0.0), axis=1)
+    return remaining, np.sign(level)
+
+
+def _design_profile(design: SpacecraftParams, u: float, slew: float, omega: np.ndarray) -> Any:
+    return time_optimal_profile(design.total_inertia, u, slew, omega[1:])
+
+
+def _share(name: str, value: Any) -> float:
+    x = require_finite(name, value)
+    if not 0.0 < x <= 1.0:
+        raise ParameterError(f"{name} must be in (0, 1], got {value!r}")
+    return x
+
+
+def _default_identifier(design: SpacecraftParams, n_modes: int) -> Identifier:
+    def fit(t: Any, angle: Any, torque: Any, control_dt: float, sigma: Any) -> Any:
+        from spaceslew.control.identify import identify
+
+        return identify(design, t, angle, torque, control_dt, sigma, n_modes=n_modes)
+
+    return fit
