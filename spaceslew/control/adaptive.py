@@ -102,7 +102,9 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         self.design = design
         self.n_modes = require_int("n_modes", s["n_modes"], minimum=1)
         self.identification_torque = _share("identification_torque", s["identification_torque"])
-        self.torque_margin = 1.0 - _share("1 - torque_margin", 1.0 - s["torque_margin"])
+        self.torque_margin = require_finite("torque_margin", s["torque_margin"])
+        if not 0.0 <= self.torque_margin < 1.0:
+            raise ParameterError(f"torque_margin must be in [0, 1), got {self.torque_margin!r}")
         self.identification_periods = require_positive(
             "identification_periods", s["identification_periods"]
         )
@@ -175,15 +177,13 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         e, e_dot = self.error(t, measurement)
         if self.estimator is not None:
             self.estimator.update(t, measurement, self._last_torque)
-            e, e_dot = self.error(t, Measurement(*self.estimator.estimate))
-        e, e_dot = np.atleast_1d(e), np.atleast_1d(e_dot)
         k = self._k
         self._collect(k, t, measurement)
         if self._pending is not None and k == self._pending[0]:
-            _, self._plan_now, self._plan_state0, fit = self._pending
-            self._plan_start, self._pending, self._feedback = t - self._t0, None, True
-            self._omega, self._gain = fit
-            self._set_gains(self._omega[:, 1], 1.0 / self._gain[:, 0] ** 2)
+            self._switch(t)
+        if self.estimator is not None:
+            e, e_dot = self.error(t, Measurement(*self.estimator.estimate))
+        e, e_dot = np.atleast_1d(e), np.atleast_1d(e_dot)
         if self._schedule and k == self._schedule[0]:
             self._schedule.pop(0)
             self._pending = self._replanned(k)
@@ -192,6 +192,27 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         self._k = k + 1
         self._last_torque = torque[0] if self._scalar else torque
         return self._last_torque
+
+    def _switch(self, t: float) -> None:
+        """Fly the pending plan from now, on the identified model (and the estimator)."""
+        _, self._plan_now, self._plan_state0, (omega, gain, zeta) = self._pending
+        self._plan_start, self._pending, self._feedback = t - self._t0, None, True
+        self._omega, self._gain = omega, gain
+        self._set_gains(omega[:, 1], 1.0 / gain[:, 0] ** 2)
+        if self.estimator is None:
+            return
+        mean = np.atleast_2d(self.estimator.mean).copy()
+        n = omega.shape[1] - 1
+        if mean.shape[1] != 3 + 2 * n:
+            return  # the estimator carries another number of modes: it stays as it is
+        state = self._plan_state0
+        mean[:, 0] = state[:, 0, 0] + self._target.state(t)[0]
+        mean[:, 1] = state[:, 0, 1]
+        mean[:, 2 : 2 + 2 * n] = state[:, 1:, :].reshape(state.shape[0], 2 * n)
+        covariance = np.atleast_3d(self.estimator.covariance)
+        if covariance.ndim == 2:
+            covariance = covariance[None]
+        self.estimator.reinitialise(omega, gain, zeta, mean, covariance)
 
     def _collect(self, k: int, t: float, measurement: Measurement) -> None:
         """Keep the attitude samples at their taken instants (error coordinates)."""
@@ -232,7 +253,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         dt = self.control_step
         held = self._held_torques(k, k_eff)
         fit = self._fit(held)
-        omega, gain, _ = (np.atleast_2d(a) for a in fit.modal(self.n_modes))
+        omega, gain, zeta = (np.atleast_2d(a) for a in fit.modal(self.n_modes))
         eta, eta_dot = (
             np.atleast_2d(a) for a in fit.modal_state(k_eff * dt, held, dt, self.n_modes)
         )
@@ -243,13 +264,22 @@ class AdaptiveTimeOptimal(ErrorFeedback):
             self._omega, self._gain, self._plan_now.switch_times, self._plan_now.amplitudes,
             self._plan_now.max_torque, local, self._plan_state0,
         )  # fmt: skip
-        warm = _remaining(self._plan_now, local)
-        plan = replan(
-            omega, gain, state, (1.0 - self.torque_margin) * self.max_torque, self.robust,
-            WarmStart(warm[0], warm[1], self._omega, self._gain, start, self._plan_now.max_torque),
-        )  # fmt: skip
+        bound = (1.0 - self.torque_margin) * np.broadcast_to(self.max_torque, (state.shape[0],))
+        parts = []
+        for rows, (times, first) in _remaining(self._plan_now, local):
+            warm = WarmStart(
+                times, first, self._omega[rows], self._gain[rows], start[rows],
+                self._plan_now.max_torque[rows],
+            )  # fmt: skip
+            parts.append(
+                (
+                    rows,
+                    replan(omega[rows], gain[rows], state[rows], bound[rows], self.robust, warm),
+                )
+            )
+        plan = _joined(parts, state.shape[0])
         self.replan_fallbacks += int(np.sum(plan.fallback))
-        return k_eff, plan, state, (omega, gain)
+        return k_eff, plan, state, (omega, gain, zeta)
 
     def _held_torques(self, k: int, k_eff: int) -> np.ndarray:
         """``(k_eff, nsim)``: the torques commanded so far and, over the delay, the current
@@ -288,24 +318,42 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         return out
 
 
-def _remaining(plan: Plan, local: float) -> tuple[np.ndarray, np.ndarray]:
+def _remaining(plan: Plan, local: float) -> list[tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]]:
     """The plan's interior switches after ``local`` s and its end, from ``local``, and the
-    level's sign there (a switch already passed is dropped; padded steps at T too)."""
-    times = plan.switch_times
-    later = times[:, 1:] > local + 1e-12
-    counts = later.sum(axis=1)
-    if np.any(counts != counts[0]) or counts[0] < 2:
-        raise ParameterError(
-            "adaptive-time-optimal: the runs of a batch have passed different numbers of "
-            "switches, or the plan has ended, at the re-plan"
+    level's sign there, for each group of runs with as many left: ``[(rows, (times,
+    first))]`` (padded and zero steps dropped)."""
+    times, amplitudes = plan.switch_times, plan.amplitudes
+    last = times.shape[1] - 1
+    groups: dict[int, list[tuple[int, np.ndarray]]] = {}
+    for i in range(times.shape[0]):
+        keep = (times[i] > local + 1e-12) & (
+            (amplitudes[i] != 0.0) | (np.arange(last + 1) == last)
         )
-    nonzero = plan.amplitudes[:, 1:] != 0.0
-    keep = later & (nonzero | (np.arange(times.shape[1] - 1) == times.shape[1] - 2))
-    rows = [times[i, 1:][keep[i]] - local for i in range(times.shape[0])]
-    width = min(r.size for r in rows)
-    remaining = np.array([r[-width:] for r in rows])
-    level = np.sum(np.where(times <= local, plan.amplitudes, 0.0), axis=1)
-    return remaining, np.sign(level)
+        keep[last] = True
+        row = times[i][keep] - local
+        row = np.concatenate([row[:-1][row[:-1] < row[-1]], row[-1:]])
+        groups.setdefault(row.size, []).append((i, row))
+    level = np.sign(np.sum(np.where(times <= local, amplitudes, 0.0), axis=1))
+    out = []
+    for size, members in groups.items():
+        if size < 2:
+            raise ParameterError("adaptive-time-optimal: a plan ended before its re-plan")
+        rows = np.array([i for i, _ in members])
+        out.append((rows, (np.array([r for _, r in members]), level[rows])))
+    return out
+
+
+def _joined(parts: list[tuple[np.ndarray, Plan]], nsim: int) -> Plan:
+    """One plan of ``nsim`` runs from plans of groups of them (padded with zero steps)."""
+    width = max(p.switch_times.shape[1] for _, p in parts)
+    times, amplitudes = np.zeros((nsim, width)), np.zeros((nsim, width))
+    u, margin, fallback = np.zeros(nsim), np.zeros(nsim), np.zeros(nsim, dtype=bool)
+    for rows, p in parts:
+        k = p.switch_times.shape[1]
+        times[rows, :k], times[rows, k:] = p.switch_times, p.switch_times[:, -1:]
+        amplitudes[rows, :k] = p.amplitudes
+        u[rows], margin[rows], fallback[rows] = p.max_torque, p.margin, p.fallback
+    return Plan(times, amplitudes, u, margin, fallback)
 
 
 def _design_profile(design: SpacecraftParams, u: float, slew: float, omega: np.ndarray) -> Any:

@@ -19,6 +19,9 @@ name               what it is                                                  s
 ``optimal``
 ``tracked-time-``  robust time-optimal feedforward + PD on the design model's    hub only
 ``optimal``        predicted hub motion (:mod:`~spaceslew.control.tracked`)
+``adaptive-time-`` identifies the spacecraft over the first bang, re-plans the  hub only
+``optimal``        minimum-time profile from the predicted state, tracks it
+                   (:mod:`~spaceslew.control.adaptive`)
 =================  ==========================================================  =========
 
 Batches (:func:`spaceslew.control.batch.build_batch_controller`). Each law says how it
@@ -45,6 +48,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from spaceslew.control.adaptive import ADAPTIVE_SETTINGS, AdaptiveTimeOptimal
 from spaceslew.control.base import DEFAULT_CONTROL_DT, Controller
 from spaceslew.control.estimator import design_estimator
 from spaceslew.control.lqr import LQR_SETTINGS, TerminalLQRModal
@@ -205,6 +209,21 @@ def _tracked(
     return with_estimator(law, design, sensors, control_dt)
 
 
+def _adaptive(
+    design: SpacecraftParams,
+    settings: Mapping[str, Any],
+    control_dt: float,
+    sensors: Any = IDEAL_SENSORS,
+) -> Controller:
+    if not isinstance(design, SpacecraftParams):
+        raise ParameterError(
+            "adaptive-time-optimal batches runs of one design spacecraft (it identifies "
+            f"each run against that design), got per-run designs: {type(design).__name__}"
+        )
+    law = AdaptiveTimeOptimal(design, control_dt, **settings)
+    return with_estimator(law, design, sensors, control_dt)  # type: ignore[no-any-return]
+
+
 def with_estimator(law: Any, design: Any, sensors: Any, control_dt: float) -> Any:
     """``law`` planning from the design estimator of ``sensors``
     (:func:`~spaceslew.control.estimator.design_estimator`) when they are not ideal; with
@@ -225,6 +244,9 @@ LAWS: Mapping[str, Law] = {
         _time_optimal(robust=True), frozenset({"n_modes"}), rest_to_rest=True
     ),
     "tracked-time-optimal": Law(_tracked, TRACKED_SETTINGS, rest_to_rest=True),
+    "adaptive-time-optimal": Law(
+        _adaptive, ADAPTIVE_SETTINGS, "shared-design", rest_to_rest=True
+    ),
     **{kind: Law(_shaped_bang_bang(kind), shaper_keys(kind), "shared-design") for kind in KINDS},
     **{
         f"smooth-{kind}": Law(
