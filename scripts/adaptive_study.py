@@ -39,7 +39,8 @@ def corners(nominal: SpacecraftParams) -> list[SpacecraftParams]:
     """The 8 corners of the box about ``nominal``."""
     out = []
     for signs in itertools.product((-1.0, 1.0), repeat=3):
-        changes = {k: getattr(nominal, k) * (1.0 + s * d) for (k, d), s in zip(BOX.items(), signs)}
+        pairs = zip(BOX.items(), signs, strict=True)
+        changes = {k: getattr(nominal, k) * (1.0 + s * d) for (k, d), s in pairs}
         out.append(replace(nominal, **changes))
     return out
 
@@ -60,6 +61,9 @@ class Oracle:
     def modal(self, n_modes: int) -> tuple[Any, Any, Any]:
         return self.omega[:, : n_modes + 1], self.gain[:, : n_modes + 1], self.zeta[:, :n_modes]
 
+    def rows(self, rows: Any) -> Oracle:
+        return Oracle(self.omega[rows], self.gain[rows], self.zeta[rows], self.offset[rows])
+
     def modal_state(self, t: float, torque: Any, control_dt: float, n_modes: int) -> Any:
         omega, gain, zeta = self.modal(n_modes)
         ratios = np.concatenate([np.zeros((omega.shape[0], 1)), zeta], axis=1)
@@ -75,7 +79,7 @@ def oracle_for(crafts: list[SpacecraftParams], e0: float, zeta: float, n: int = 
     gain = np.array([m.modal_input[: n + 1] for m in models])
     z = np.full((len(crafts), n), zeta)
     oracle = Oracle(omega, gain, z, np.full(len(crafts), e0))
-    return lambda t, angle, torque, dt, sigma: oracle
+    return lambda t, angle, torque, dt, sigma, rows: oracle.rows(rows)
 
 
 def run_corners(

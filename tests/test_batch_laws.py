@@ -35,7 +35,9 @@ def _one_blas_thread():
 
 
 #: Laws planned for rest-to-rest slews only (they refuse an initial rate or a moving target).
-REST_TO_REST = frozenset({"time-optimal", "robust-time-optimal", "tracked-time-optimal"})
+REST_TO_REST = frozenset(
+    {"time-optimal", "robust-time-optimal", "tracked-time-optimal", "adaptive-time-optimal"}
+)
 
 
 def _runs(law: str, n: int) -> tuple[list, list, list]:

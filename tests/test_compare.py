@@ -90,6 +90,7 @@ def test_default_entries_are_the_issues_laws():
         "time-optimal",
         "robust-time-optimal",
         "tracked-time-optimal",
+        "adaptive-time-optimal",
     ]
 
 

@@ -64,12 +64,18 @@ DEFAULTS: dict[str, Any] = {
 }
 #: The law's settings (:mod:`spaceslew.control.registry`).
 ADAPTIVE_SETTINGS = frozenset(DEFAULTS)
+#: The relative 1-sigma error of the predicted modal state at the switch (the identified
+#: model's phase and amplitude error over the window), added to the estimator's modal
+#: covariance there so that it learns the residual vibration from the sensors.
+PREDICTION_ERROR = 0.02
 #: A short window's identification comes this share of the first switch time early.
 SWITCH_LEAD = 0.95
 #: s, the attitude samples the fit gets with ideal sensors (every control step's is exact).
 IDEAL_SAMPLE_PERIOD = 0.01
 
-Identifier = Callable[[Any, Any, Any, float, Any], Any]
+#: ``(t, angle, torque, control_dt, angle_sigma, rows) -> Identification`` of the batch's
+#: runs ``rows`` (the default ignores ``rows``: the samples are theirs already).
+Identifier = Callable[[Any, Any, Any, float, Any, Any], Any]
 
 
 class AdaptiveTimeOptimal(ErrorFeedback):
@@ -78,9 +84,8 @@ class AdaptiveTimeOptimal(ErrorFeedback):
     Args:
         design: the design spacecraft (the fit's geometry and start, the first plan).
         control_step: s, the control period.
-        identifier: ``(t, angle, torque, control_dt, angle_sigma) -> Identification``
-            (default: :func:`~spaceslew.control.identify.identify` on ``design``); a
-            study may pass another (e.g. the truth).
+        identifier: :data:`Identifier` (default: :func:`~spaceslew.control.identify.
+            identify` on ``design``); a study may pass another (e.g. the truth).
         **settings: :data:`DEFAULTS`' keys.
     """
 
@@ -143,29 +148,28 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         self._plan_now = Plan(
             times, amplitudes, np.full(nsim, u_id), np.ones(nsim), np.zeros(nsim, bool)
         )
-        self._plan_start = 0.0
+        self._plan_start = np.zeros(nsim)
         self._omega = np.broadcast_to(self._design_omega, (nsim, self.n_modes + 1)).copy()
         self._gain = np.broadcast_to(self._design_gain, (nsim, self.n_modes + 1)).copy()
         rest = np.zeros((nsim, self.n_modes + 1, 2))
         rest[:, 0, 0] = e0
         self._plan_state0 = rest
-        self._schedule = self._identification_steps(times)
-        self._pending: tuple[int, Plan, np.ndarray, Any] | None = None
+        self._steps = self._identification_steps(times)
+        self._pending: list[tuple[int, np.ndarray, Plan, np.ndarray, Any]] = []
         self._k, self._samples_t, self._samples = 0, [], []
         self._torques: list[np.ndarray] = []
-        self._feedback = False
-        self._set_gains(self._design_omega[1], self.inertia)
+        self._feedback = np.zeros(nsim, dtype=bool)
+        self._waiting = np.zeros(nsim, dtype=bool)
+        self._set_gains(np.full(nsim, self._design_omega[1]), np.full(nsim, self.inertia))
 
-    def _identification_steps(self, times: np.ndarray) -> list[int]:
-        """Control steps whose data the fits use (a short window's two, else one)."""
+    def _identification_steps(self, times: np.ndarray) -> np.ndarray:
+        """``(nsim, 2)``: each run's control steps whose data its fits use (a short
+        window's two, else one and -1)."""
         period = 2.0 * math.pi / float(self._design_omega[1])
-        window = self.identification_periods * period
-        first_switch = float(np.min(times[:, 1]))
-        steps = []
-        if first_switch < window:
-            steps.append(int(SWITCH_LEAD * first_switch / self.control_step))
-        steps.append(int(window / self.control_step))
-        return sorted(set(steps))
+        window = int(self.identification_periods * period / self.control_step)
+        early = (SWITCH_LEAD * times[:, 1] / self.control_step).astype(int)
+        short = early < window
+        return np.column_stack([np.where(short, early, window), np.where(short, window, -1)])
 
     def _set_gains(self, omega_1: Any, inertia: Any) -> None:
         omega_c = self.bandwidth * np.asarray(omega_1)
@@ -179,40 +183,60 @@ class AdaptiveTimeOptimal(ErrorFeedback):
             self.estimator.update(t, measurement, self._last_torque)
         k = self._k
         self._collect(k, t, measurement)
-        if self._pending is not None and k == self._pending[0]:
-            self._switch(t)
+        for item in [p for p in self._pending if p[0] == k]:
+            self._pending.remove(item)
+            self._switch(t, *item[1:])
         if self.estimator is not None:
             e, e_dot = self.error(t, Measurement(*self.estimator.estimate))
         e, e_dot = np.atleast_1d(e), np.atleast_1d(e_dot)
-        if self._schedule and k == self._schedule[0]:
-            self._schedule.pop(0)
-            self._pending = self._replanned(k)
-        torque = self._command(t - self._t0, e, e_dot, k)
+        rows = np.flatnonzero(np.any(self._steps == k, axis=1))
+        if rows.size:
+            self._pending.append(self._replanned(k, rows))
+        torque = self._command(t - self._t0, e, e_dot)
         self._torques.append(torque)
         self._k = k + 1
         self._last_torque = torque[0] if self._scalar else torque
         return self._last_torque
 
-    def _switch(self, t: float) -> None:
-        """Fly the pending plan from now, on the identified model (and the estimator)."""
-        _, self._plan_now, self._plan_state0, (omega, gain, zeta) = self._pending
-        self._plan_start, self._pending, self._feedback = t - self._t0, None, True
-        self._omega, self._gain = omega, gain
-        self._set_gains(omega[:, 1], 1.0 / gain[:, 0] ** 2)
-        if self.estimator is None:
-            return
+    def _switch(
+        self, t: float, rows: np.ndarray, plan: Plan, state: np.ndarray, model: Any
+    ) -> None:
+        """Fly ``plan`` from now in ``rows``, on the identified model (and estimator)."""
+        omega, gain, zeta = model
+        self._plan_now = _put(self._plan_now, rows, plan)
+        self._plan_state0[rows] = state
+        self._plan_start[rows], self._feedback[rows], self._waiting[rows] = (
+            t - self._t0,
+            True,
+            False,
+        )
+        self._omega[rows], self._gain[rows] = omega, gain
+        self._zeta = getattr(self, "_zeta", np.zeros((self._omega.shape[0], omega.shape[1] - 1)))
+        self._zeta[rows] = zeta
+        self._set_gains(self._omega[:, 1], 1.0 / self._gain[:, 0] ** 2)
+        if self.estimator is not None:
+            self._reinitialise(t, rows)
+
+    def _reinitialise(self, t: float, rows: np.ndarray) -> None:
+        """The estimator on the identified models from the predicted state in ``rows``
+        (the other runs' mean and covariance as they are)."""
         mean = np.atleast_2d(self.estimator.mean).copy()
-        n = omega.shape[1] - 1
+        n = self._omega.shape[1] - 1
         if mean.shape[1] != 3 + 2 * n:
             return  # the estimator carries another number of modes: it stays as it is
-        state = self._plan_state0
-        mean[:, 0] = state[:, 0, 0] + self._target.state(t)[0]
-        mean[:, 1] = state[:, 0, 1]
-        mean[:, 2 : 2 + 2 * n] = state[:, 1:, :].reshape(state.shape[0], 2 * n)
-        covariance = np.atleast_3d(self.estimator.covariance)
-        if covariance.ndim == 2:
-            covariance = covariance[None]
-        self.estimator.reinitialise(omega, gain, zeta, mean, covariance)
+        state = self._plan_state0[rows]
+        mean[rows, 0] = state[:, 0, 0] + self._target.state(t)[0]
+        mean[rows, 1] = state[:, 0, 1]
+        mean[rows, 2 : 2 + 2 * n] = state[:, 1:, :].reshape(rows.size, 2 * n)
+        covariance = np.array(self.estimator.covariance, dtype=float)
+        covariance = covariance[None] if covariance.ndim == 2 else covariance
+        omega = self._omega[rows]
+        amplitude = np.hypot(state[:, 1:, 0], state[:, 1:, 1] / omega[:, 1:])
+        spread = (PREDICTION_ERROR * amplitude) ** 2  # (rows, n)
+        index = np.arange(n)
+        covariance[rows[:, None], 2 + 2 * index, 2 + 2 * index] += spread
+        covariance[rows[:, None], 3 + 2 * index, 3 + 2 * index] += spread * omega[:, 1:] ** 2
+        self.estimator.reinitialise(self._omega, self._gain, self._zeta, mean, covariance)
 
     def _collect(self, k: int, t: float, measurement: Measurement) -> None:
         """Keep the attitude samples at their taken instants (error coordinates)."""
@@ -228,78 +252,79 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         attitude = self.estimator.channels.attitude
         return int(np.max(attitude.period_steps)), int(np.max(attitude.delay_steps))
 
-    def _command(self, tau: float, e: np.ndarray, e_dot: np.ndarray, k: int) -> np.ndarray:
+    def _command(self, tau: float, e: np.ndarray, e_dot: np.ndarray) -> np.ndarray:
         local = tau - self._plan_start
         feedforward = self._plan_now.mean_torque(local, self.control_step)
-        in_delay = self._pending is not None
-        if not self._feedback or in_delay:
-            return np.clip(feedforward, -self.max_torque, self.max_torque)
+        closed = self._feedback & ~self._waiting
+        if not closed.any():
+            return np.clip(feedforward, -self.max_torque, self.max_torque)  # type: ignore[no-any-return]
+        duration = self._plan_now.duration
         ref = plan_state(
             self._omega, self._gain, self._plan_now.switch_times, self._plan_now.amplitudes,
-            self._plan_now.max_torque, min(local, float(np.max(self._plan_now.duration))),
-            self._plan_state0,
+            self._plan_now.max_torque, np.minimum(local, duration), self._plan_state0,
         )  # fmt: skip
-        after = local >= self._plan_now.duration
+        after = local >= duration
         e_ref = np.where(after, 0.0, ref[:, 0, 0] + np.sum(self._gain[:, 1:] * ref[:, 1:, 0], 1))
         rate_ref = ref[:, 0, 1] + np.sum(self._gain[:, 1:] * ref[:, 1:, 1], 1)
         rate_ref = np.where(after, 0.0, rate_ref)
         command = feedforward + self.kp * (e_ref - e) + self.kd * (rate_ref - e_dot)
+        command = np.where(closed, command, feedforward)
         return np.clip(command, -self.max_torque, self.max_torque)  # type: ignore[no-any-return]
 
     # ------------------------------------------------------------------ re-plan
-    def _replanned(self, k: int) -> tuple[int, Plan, np.ndarray, Any]:
-        """The plan from the data of step ``k``, to take effect ``plan_delay_steps`` later."""
+    def _replanned(
+        self, k: int, rows: np.ndarray
+    ) -> tuple[int, np.ndarray, Plan, np.ndarray, Any]:
+        """The plan of ``rows`` from the data of step ``k``, to take effect
+        ``plan_delay_steps`` later (flown without feedback until then)."""
         k_eff = k + self.plan_delay_steps
         dt = self.control_step
-        held = self._held_torques(k, k_eff)
-        fit = self._fit(held)
+        self._waiting[rows] = True
+        held = self._held_torques(k, k_eff)[:, rows]
+        fit = self._fit(held, rows)
         omega, gain, zeta = (np.atleast_2d(a) for a in fit.modal(self.n_modes))
         eta, eta_dot = (
             np.atleast_2d(a) for a in fit.modal_state(k_eff * dt, held, dt, self.n_modes)
         )
         state = np.stack([eta, eta_dot], axis=-1)
         state[:, 0, :] *= gain[:, :1]  # the rigid mode as its angle and rate
-        local = k_eff * dt - self._plan_start
+        current = _take(self._plan_now, rows)
+        local = k_eff * dt - self._plan_start[rows]
         start = plan_state(
-            self._omega, self._gain, self._plan_now.switch_times, self._plan_now.amplitudes,
-            self._plan_now.max_torque, local, self._plan_state0,
+            self._omega[rows], self._gain[rows], current.switch_times, current.amplitudes,
+            current.max_torque, local, self._plan_state0[rows],
         )  # fmt: skip
-        bound = (1.0 - self.torque_margin) * np.broadcast_to(self.max_torque, (state.shape[0],))
+        bound = (1.0 - self.torque_margin) * np.broadcast_to(self.max_torque, (rows.size,))
         parts = []
-        for rows, (times, first) in _remaining(self._plan_now, local):
+        for group, (times, first) in _remaining(current, local):
             warm = WarmStart(
-                times, first, self._omega[rows], self._gain[rows], start[rows],
-                self._plan_now.max_torque[rows],
+                times, first, self._omega[rows][group], self._gain[rows][group], start[group],
+                current.max_torque[group],
             )  # fmt: skip
-            parts.append(
-                (
-                    rows,
-                    replan(omega[rows], gain[rows], state[rows], bound[rows], self.robust, warm),
-                )
-            )
-        plan = _joined(parts, state.shape[0])
+            plan = replan(omega[group], gain[group], state[group], bound[group], self.robust, warm)
+            parts.append((group, plan))
+        plan = _joined(parts, rows.size)
         self.replan_fallbacks += int(np.sum(plan.fallback))
-        return k_eff, plan, state, (omega, gain, zeta)
+        return k_eff, rows, plan, state, (omega, gain, zeta)
 
     def _held_torques(self, k: int, k_eff: int) -> np.ndarray:
         """``(k_eff, nsim)``: the torques commanded so far and, over the delay, the current
         plan's feedforward (flown without feedback, so known now)."""
         later = [
-            np.broadcast_to(
-                self._plan_now.mean_torque(
-                    j * self.control_step - self._plan_start, self.control_step
-                ),
-                (self._plan_now.duration.size,),
-            )
+            self._plan_now.mean_torque(j * self.control_step - self._plan_start, self.control_step)
             for j in range(k, k_eff)
         ]
         return np.array(self._torques + later)
 
-    def _fit(self, held: np.ndarray) -> Any:
+    def _fit(self, held: np.ndarray, rows: np.ndarray) -> Any:
         t = np.array(self._samples_t)
-        angle = np.array(self._samples)
-        sigma = 0.0 if self.estimator is None else np.max(self.estimator.channels.attitude.sigma)
-        fit = self.identifier(t, angle, held, self.control_step, sigma)
+        angle = np.array(self._samples)[:, rows]
+        sigma = 0.0
+        if self.estimator is not None:
+            sigma = np.broadcast_to(
+                self.estimator.channels.attitude.sigma, (self._omega.shape[0],)
+            )[rows]
+        fit = self.identifier(t, angle, held, self.control_step, sigma, rows)
         self.identification_fallbacks += int(np.sum(~np.atleast_1d(fit.accepted)))
         self.identifications.append(fit)
         return fit
@@ -308,7 +333,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
     def manoeuvre_time(self) -> float:
         """s, the current plan's end from the start (0 before ``plan``)."""
         plan = getattr(self, "_plan_now", None)
-        return 0.0 if plan is None else float(np.max(plan.duration)) + self._plan_start
+        return 0.0 if plan is None else float(np.max(plan.duration + self._plan_start))
 
     def settings(self) -> dict[str, float | str | bool]:
         out: dict[str, Any] = dict(super().settings())
@@ -318,22 +343,24 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         return out
 
 
-def _remaining(plan: Plan, local: float) -> list[tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]]:
-    """The plan's interior switches after ``local`` s and its end, from ``local``, and the
+def _remaining(plan: Plan, local: Any) -> list[tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]]:
+    """The plan's interior switches after ``local`` s (each run's) and its end, from
+    ``local``, and the
     level's sign there, for each group of runs with as many left: ``[(rows, (times,
     first))]`` (padded and zero steps dropped)."""
     times, amplitudes = plan.switch_times, plan.amplitudes
+    local = np.broadcast_to(np.asarray(local, dtype=float), (times.shape[0],))
     last = times.shape[1] - 1
     groups: dict[int, list[tuple[int, np.ndarray]]] = {}
     for i in range(times.shape[0]):
-        keep = (times[i] > local + 1e-12) & (
+        keep = (times[i] > local[i] + 1e-12) & (
             (amplitudes[i] != 0.0) | (np.arange(last + 1) == last)
         )
         keep[last] = True
-        row = times[i][keep] - local
+        row = times[i][keep] - local[i]
         row = np.concatenate([row[:-1][row[:-1] < row[-1]], row[-1:]])
         groups.setdefault(row.size, []).append((i, row))
-    level = np.sign(np.sum(np.where(times <= local, amplitudes, 0.0), axis=1))
+    level = np.sign(np.sum(np.where(times <= local[:, None], amplitudes, 0.0), axis=1))
     out = []
     for size, members in groups.items():
         if size < 2:
@@ -343,12 +370,28 @@ def _remaining(plan: Plan, local: float) -> list[tuple[np.ndarray, tuple[np.ndar
     return out
 
 
+def _take(plan: Plan, rows: np.ndarray) -> Plan:
+    return Plan(
+        plan.switch_times[rows], plan.amplitudes[rows], plan.max_torque[rows],
+        plan.margin[rows], plan.fallback[rows],
+    )  # fmt: skip
+
+
+def _put(plan: Plan, rows: np.ndarray, new: Plan) -> Plan:
+    """``plan`` with ``new`` in ``rows`` (both padded to one width with zero steps)."""
+    nsim = plan.switch_times.shape[0]
+    others = np.setdiff1d(np.arange(nsim), rows)
+    return _joined([(others, _take(plan, others)), (rows, new)], nsim)
+
+
 def _joined(parts: list[tuple[np.ndarray, Plan]], nsim: int) -> Plan:
     """One plan of ``nsim`` runs from plans of groups of them (padded with zero steps)."""
     width = max(p.switch_times.shape[1] for _, p in parts)
     times, amplitudes = np.zeros((nsim, width)), np.zeros((nsim, width))
     u, margin, fallback = np.zeros(nsim), np.zeros(nsim), np.zeros(nsim, dtype=bool)
     for rows, p in parts:
+        if rows.size == 0:
+            continue
         k = p.switch_times.shape[1]
         times[rows, :k], times[rows, k:] = p.switch_times, p.switch_times[:, -1:]
         amplitudes[rows, :k] = p.amplitudes
@@ -368,7 +411,7 @@ def _share(name: str, value: Any) -> float:
 
 
 def _default_identifier(design: SpacecraftParams, n_modes: int) -> Identifier:
-    def fit(t: Any, angle: Any, torque: Any, control_dt: float, sigma: Any) -> Any:
+    def fit(t: Any, angle: Any, torque: Any, control_dt: float, sigma: Any, rows: Any) -> Any:
         from spaceslew.control.identify import identify
 
         return identify(design, t, angle, torque, control_dt, sigma, n_modes=n_modes)

@@ -244,9 +244,7 @@ LAWS: Mapping[str, Law] = {
         _time_optimal(robust=True), frozenset({"n_modes"}), rest_to_rest=True
     ),
     "tracked-time-optimal": Law(_tracked, TRACKED_SETTINGS, rest_to_rest=True),
-    "adaptive-time-optimal": Law(
-        _adaptive, ADAPTIVE_SETTINGS, "shared-design", rest_to_rest=True
-    ),
+    "adaptive-time-optimal": Law(_adaptive, ADAPTIVE_SETTINGS, "shared-design", rest_to_rest=True),
     **{kind: Law(_shaped_bang_bang(kind), shaper_keys(kind), "shared-design") for kind in KINDS},
     **{
         f"smooth-{kind}": Law(

@@ -90,6 +90,7 @@ def default_entries(tuned: Mapping[str, Any] | None = None) -> list[Entry]:
         Entry("time-optimal", "time-optimal", {"n_modes": TIME_OPTIMAL_MODES}),
         Entry("robust-time-optimal", "robust-time-optimal", {"n_modes": TIME_OPTIMAL_MODES}),
         Entry("tracked-time-optimal", "tracked-time-optimal"),
+        Entry("adaptive-time-optimal", "adaptive-time-optimal"),
     ]
 
 

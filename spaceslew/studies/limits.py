@@ -56,13 +56,14 @@ PLANTS = ("modal", "mujoco")
 
 def limit_entries(tuned: Mapping[str, Any] | None = None) -> list[Entry]:
     """The rows, the reference first: rigid, time-optimal 1-3, robust, ZV, ZVD, EI, LQR,
-    smooth (Fig 3, Fig 4, tuned) and the tracked time-optimal law."""
+    smooth (Fig 3, Fig 4, tuned), the tracked and the adaptive time-optimal laws."""
     compared = {e.label: e for e in default_entries(tuned)}
     rows = [Entry(REFERENCE, "time-optimal", {"n_modes": 0})]
     rows += [Entry(f"time-optimal-{n}", "time-optimal", {"n_modes": n}) for n in (1, 2, 3)]
     rows.append(compared["robust-time-optimal"])
     rows += [compared["zv"], compared["zvd"], Entry("ei", "ei", {"n_modes": SHAPER_MODES})]
-    labels = ("lqr-modal", "smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal")
+    labels = ("lqr-modal", "smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal",
+              "adaptive-time-optimal")  # fmt: skip
     return rows + [compared[label] for label in labels]
 
 
