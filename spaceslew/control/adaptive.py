@@ -189,7 +189,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         if self.estimator is not None:
             e, e_dot = self.error(t, Measurement(*self.estimator.estimate))
         e, e_dot = np.atleast_1d(e), np.atleast_1d(e_dot)
-        rows = np.flatnonzero(np.any(self._steps == k, axis=1))
+        rows = self._replannable(np.flatnonzero(np.any(self._steps == k, axis=1)), k)
         if rows.size:
             self._pending.append(self._replanned(k, rows))
         torque = self._command(t - self._t0, e, e_dot)
@@ -306,6 +306,17 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         plan = _joined(parts, rows.size)
         self.replan_fallbacks += int(np.sum(plan.fallback))
         return k_eff, rows, plan, state, (omega, gain, zeta)
+
+    def _replannable(self, rows: np.ndarray, k: int) -> np.ndarray:
+        """``rows`` whose plan still has a switch ahead at the re-plan's effect step (a
+        plan in its last bang is flown to its end: nothing is left to re-plan)."""
+        if rows.size == 0:
+            return rows
+        local = (k + self.plan_delay_steps) * self.control_step - self._plan_start[rows]
+        times = self._plan_now.switch_times[rows]
+        ahead = (times[:, 1:-1] > local[:, None]) & (times[:, 1:-1] < times[:, -1:])
+        ahead &= self._plan_now.amplitudes[rows][:, 1:-1] != 0.0
+        return rows[np.any(ahead, axis=1)]
 
     def _held_torques(self, k: int, k_eff: int) -> np.ndarray:
         """``(k_eff, nsim)``: the torques commanded so far and, over the delay, the current
