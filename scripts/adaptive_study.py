@@ -136,7 +136,7 @@ def main() -> None:
         f"tip={args.tip_mass} delay={args.delay} robust={args.robust}: "
         f"settle/t_rigid {np.round(ratios, 4).tolist()} max {np.max(ratios):.4f}; "
         f"id fallbacks {law.identification_fallbacks}, replan fallbacks "
-        f"{law.replan_fallbacks}; wall {wall:.1f} s"
+        f"{law.replan_fallbacks}, replan refusals {law.replan_refusals}; wall {wall:.1f} s"
     )
 
 

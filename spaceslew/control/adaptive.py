@@ -124,6 +124,8 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         self.identifier = identifier or _default_identifier(design, self.n_modes)
         self.identification_fallbacks = 0
         self.replan_fallbacks = 0
+        #: Runs whose re-plan no solver certified: they fly their current plan on.
+        self.replan_refusals = 0
         self.identifications: list[Any] = []
 
     # ------------------------------------------------------------------ plan
@@ -191,7 +193,9 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         e, e_dot = np.atleast_1d(e), np.atleast_1d(e_dot)
         rows = self._replannable(np.flatnonzero(np.any(self._steps == k, axis=1)), k)
         if rows.size:
-            self._pending.append(self._replanned(k, rows))
+            item = self._replanned(k, rows)
+            if item[1].size:
+                self._pending.append(item)
         torque = self._command(t - self._t0, e, e_dot)
         self._torques.append(torque)
         self._k = k + 1
@@ -295,17 +299,23 @@ class AdaptiveTimeOptimal(ErrorFeedback):
             current.max_torque, local, self._plan_state0[rows],
         )  # fmt: skip
         bound = (1.0 - self.torque_margin) * np.broadcast_to(self.max_torque, (rows.size,))
-        parts = []
+        parts, refused = [], []
         for group, (times, first) in _remaining(current, local):
             warm = WarmStart(
                 times, first, self._omega[rows][group], self._gain[rows][group], start[group],
                 current.max_torque[group],
             )  # fmt: skip
-            plan = replan(omega[group], gain[group], state[group], bound[group], self.robust, warm)
-            parts.append((group, plan))
-        plan = _joined(parts, rows.size)
+            args = (omega, gain, state, bound)
+            done, lost = _replanned_runs(group, warm, args, self.robust)
+            parts += done
+            refused += lost
+        ok = np.setdiff1d(np.arange(rows.size), np.array(refused, dtype=np.int64))
+        self._waiting[rows[refused]] = False  # they fly their current plan on
+        self.replan_refusals += len(refused)
+        plan = _take(_joined(parts, rows.size), ok)
         self.replan_fallbacks += int(np.sum(plan.fallback))
-        return k_eff, rows, plan, state, (omega, gain, zeta)
+        model = (omega[ok], gain[ok], zeta[ok])
+        return k_eff, rows[ok], plan, state[ok], model
 
     def _replannable(self, rows: np.ndarray, k: int) -> np.ndarray:
         """``rows`` whose plan still has a switch ahead at the re-plan's effect step (a
@@ -381,6 +391,30 @@ def _remaining(plan: Plan, local: Any) -> list[tuple[np.ndarray, tuple[np.ndarra
     return out
 
 
+def _replanned_runs(
+    group: np.ndarray, warm: WarmStart, args: tuple[np.ndarray, ...], robust: bool
+) -> tuple[list[tuple[np.ndarray, Plan]], list[int]]:
+    """``group``'s re-plans (all at once, else one by one) and the runs none certified."""
+    omega, gain, state, bound = (a[group] for a in args)
+    try:
+        return [(group, replan(omega, gain, state, bound, robust, warm))], []
+    except ParameterError:
+        pass
+    done, lost = [], []
+    for j, run in enumerate(group):
+        one = WarmStart(*(np.asarray(getattr(warm, f))[j : j + 1] for f in _WARM_FIELDS))
+        try:
+            plan = replan(omega[j], gain[j], state[j], bound[j : j + 1], robust, one)
+        except ParameterError:
+            lost.append(int(run))
+            continue
+        done.append((np.array([run]), plan))
+    return done, lost
+
+
+_WARM_FIELDS = ("switch_times", "first", "omega", "gain", "state", "max_torque")
+
+
 def _take(plan: Plan, rows: np.ndarray) -> Plan:
     return Plan(
         plan.switch_times[rows], plan.amplitudes[rows], plan.max_torque[rows],
@@ -397,7 +431,7 @@ def _put(plan: Plan, rows: np.ndarray, new: Plan) -> Plan:
 
 def _joined(parts: list[tuple[np.ndarray, Plan]], nsim: int) -> Plan:
     """One plan of ``nsim`` runs from plans of groups of them (padded with zero steps)."""
-    width = max(p.switch_times.shape[1] for _, p in parts)
+    width = max([2] + [p.switch_times.shape[1] for _, p in parts])
     times, amplitudes = np.zeros((nsim, width)), np.zeros((nsim, width))
     u, margin, fallback = np.zeros(nsim), np.zeros(nsim), np.zeros(nsim, dtype=bool)
     for rows, p in parts:
