@@ -66,14 +66,7 @@ DEFAULT_SEEDS = TOLERANCE_SEEDS
 DEFAULT_ENTRIES = tuple(
     entry
     for entry in default_entries()
-    if entry.label
-    in (
-        "smooth-fig3",
-        "smooth-fig4",
-        "smooth-tuned",
-        "tracked-time-optimal",
-        "adaptive-time-optimal",
-    )  # fmt: skip
+    if entry.label in ("smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal")
 )
 #: s, the window of the pointing jitter, at the end of the run.
 JITTER_WINDOW_S = 5.0
