@@ -51,7 +51,11 @@ def register(subparsers: Any) -> None:
         "--plant", choices=PLANTS, default=None, help="plant of every run (default: the spec's)"
     )
     parser.add_argument(
-        "--law", nargs="+", default=None, help="registered law(s) to fly (default: the spec's)"
+        "--law",
+        nargs="+",
+        default=None,
+        help="law(s) to fly: registered names, or a user law module:Class or "
+        "path/to/file.py:Class (docs/evaluate.md) (default: the spec's)",
     )
     parser.add_argument(
         "--samples",
@@ -95,7 +99,13 @@ def register(subparsers: Any) -> None:
         metavar="I",
         help="rerun only: the index of the run to re-run alone (required there; default: none)",
     )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    parser.add_argument(
+        "--quiet",
+        "--no-progress",
+        dest="quiet",
+        action="store_true",
+        help="no progress bar on stderr (--no-progress is the same flag)",
+    )
     parser.set_defaults(func=run_command)
 
 
@@ -118,7 +128,7 @@ def run_command(args: argparse.Namespace) -> int:
         chunk=args.chunk,
     )
     document = run_campaign(
-        spec, args.out, args.scheduler, args.threads, args.keep_series, not args.no_progress
+        spec, args.out, args.scheduler, args.threads, args.keep_series, not args.quiet
     )
     summary = {k: document[k] for k in ("samples", "laws", "plant", "wall_time_s", "ok_runs")}
     print_json(summary)

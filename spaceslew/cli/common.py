@@ -356,6 +356,23 @@ def craft_from_args(args: argparse.Namespace) -> dict[str, SpacecraftParams | Ha
     return {"spacecraft": spacecraft, "hardware": hardware}
 
 
+def user_law_entries(labels: Sequence[str] | None) -> list[Any]:
+    """The compare entries (:class:`spaceslew.studies.compare.Entry`) of the user laws
+    (``module:Class`` or ``path/to/file.py:Class``, :mod:`spaceslew.control.user_law`)
+    among ``labels``, each labelled by its law's name, with no settings (its defaults)."""
+    from spaceslew.control.user_law import is_user_law, user_law_label
+    from spaceslew.studies.compare import Entry
+
+    return [Entry(user_law_label(spec), spec) for spec in labels or () if is_user_law(spec)]
+
+
+def registered_labels(labels: Sequence[str] | None) -> list[str] | None:
+    """``labels`` without the user laws (``None`` stays ``None``: every row)."""
+    from spaceslew.control.user_law import is_user_law
+
+    return None if labels is None else [label for label in labels if not is_user_law(label)]
+
+
 def print_json(document: Any) -> None:
     """One JSON document on stdout (NaN is refused: JSON has no NaN)."""
     try:

@@ -33,8 +33,10 @@ from spaceslew.cli.common import (
     output_dir,
     print_json,
     refuse_segments_without_mujoco,
+    registered_labels,
     run_limits,
     staged_output,
+    user_law_entries,
 )
 from spaceslew.errors import ParameterError
 from spaceslew.io.settings_file import load_settings
@@ -52,8 +54,9 @@ def register(subparsers: Any) -> None:
         nargs="+",
         metavar="LABEL",
         default=None,
-        help="only these rows, by the table's law column; bang-bang, the energy reference, "
-        "always runs; an unknown label lists the rows (default: every row)",
+        help="only these rows, by the table's law column, or a user law module:Class or "
+        "path/to/file.py:Class (docs/evaluate.md); bang-bang, the energy reference, always "
+        "runs; an unknown label lists the rows (default: every row)",
     )
     add_discretisation_options(parser)
     add_duration_option(parser)
@@ -75,13 +78,19 @@ def _entries(args: argparse.Namespace) -> list:
 
     tuned = load_settings(args.tuned, "smooth") if args.tuned else None
     entries = default_entries(tuned)
-    if args.laws is None:
-        return entries
+    users = user_law_entries(args.laws)
+    labels = registered_labels(args.laws)
     known = [e.label for e in entries]
-    unknown = sorted(set(args.laws) - set(known))
+    taken = sorted({e.label for e in users} & set(known))
+    if taken:
+        raise ParameterError(f"user law(s) named {taken} clash with the rows of the same name")
+    if labels is None:
+        return entries
+    unknown = sorted(set(labels) - set(known))
     if unknown:
         raise ParameterError(f"unknown row(s) {unknown}; available: {known}")
-    return [e for e in entries if e.label == "bang-bang" or e.label in args.laws]
+    chosen = [e for e in entries if e.label == "bang-bang" or e.label in labels]
+    return chosen + users
 
 
 def run_command(args: argparse.Namespace) -> int:

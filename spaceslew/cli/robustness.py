@@ -33,7 +33,9 @@ from spaceslew.cli.common import (
     positive_int,
     print_json,
     refuse_segments_without_mujoco,
+    registered_labels,
     staged_output,
+    user_law_entries,
 )
 from spaceslew.io.settings_file import load_settings
 from spaceslew.sim.scenario import PLANTS, rest_to_rest
@@ -69,7 +71,8 @@ def register(subparsers: Any) -> None:
         nargs="+",
         default=list(ROBUSTNESS_LAWS),
         metavar="LABEL",
-        help="laws to fly, by their `spaceslew compare` label; an unknown label lists them "
+        help="laws to fly, by their `spaceslew compare` label, or a user law module:Class or "
+        "path/to/file.py:Class; an unknown label lists them "
         f"(default: {' '.join(ROBUSTNESS_LAWS)})",
     )
     add_tuned_option(parser)
@@ -95,7 +98,8 @@ def run_command(args: argparse.Namespace) -> int:
     craft = craft_from_args(args)
     nominal = craft["spacecraft"]
     tuned = load_settings(args.tuned, "smooth") if args.tuned else None
-    entries = robustness_entries(args.laws, tuned)
+    users = user_law_entries(args.laws)
+    entries = robustness_entries(registered_labels(args.laws), tuned) + users
     if args.grid:
         plants = grid_plants(nominal)
     else:

@@ -58,7 +58,8 @@ def register(subparsers: Any) -> None:
         "--law",
         default="smooth",
         metavar="LAW",
-        help=f"control law, one of: {', '.join(law_names())} (default: %(default)s)",
+        help=f"control law, one of: {', '.join(law_names())}, or a user law module:Class or "
+        "path/to/file.py:Class (docs/evaluate.md) (default: %(default)s)",
     )
     add_motion_options(parser)
     add_smooth_options(parser, FIG3_SETTINGS)

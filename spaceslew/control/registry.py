@@ -21,6 +21,9 @@ name               what it is                                                  s
 ``optimal``        predicted hub motion (:mod:`~spaceslew.control.tracked`)
 =================  ==========================================================  =========
 
+A user's own law, ``module:Class`` or ``path/to/file.py:Class``, is not in the table:
+:func:`law_entry` builds its entry from the class (:mod:`~spaceslew.control.user_law`).
+
 Batches (:func:`spaceslew.control.batch.build_batch_controller`). Each law says how it
 runs a batch of ``nsim`` runs (``Law.batch``): ``"arrays"``, the same object evaluates
 ``(nsim,)`` arrays of measurements, targets, design values (I, u0) and numeric
@@ -58,6 +61,7 @@ from spaceslew.control.shaping import (
 from spaceslew.control.smooth import SmoothSlew
 from spaceslew.control.time_optimal import TimeOptimalBangBang
 from spaceslew.control.tracked import TRACKED_SETTINGS, TrackedTimeOptimal
+from spaceslew.control.user_law import is_user_law, user_law_parts
 from spaceslew.errors import ParameterError, require_int
 from spaceslew.params import SpacecraftParams
 from spaceslew.reference.modal import build_modal_model
@@ -225,12 +229,21 @@ def build_controller(
 def law_entry(law: str, settings: Mapping[str, Any] | None = None) -> Law:
     """The registered ``law``, after checking that it takes every key of ``settings``.
 
+    A ``module:Class`` or ``path/to/file.py:Class`` is a user's law
+    (:mod:`~spaceslew.control.user_law`), checked against the laws' contract when built.
+
     Raises:
         ParameterError: unknown law, or a setting the law does not take.
     """
-    if law not in LAWS:
-        raise ParameterError(f"unknown law {law!r}; available laws: {law_names()}")
-    entry = LAWS[law]
+    if is_user_law(law):
+        entry = Law(**user_law_parts(law))
+    elif law not in LAWS:
+        raise ParameterError(
+            f"unknown law {law!r}; available laws: {law_names()}, or a user law "
+            "module:Class or path/to/file.py:Class"
+        )
+    else:
+        entry = LAWS[law]
     unknown = sorted(set(settings or {}) - entry.settings)
     if unknown:
         raise ParameterError(

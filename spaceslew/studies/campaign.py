@@ -26,6 +26,7 @@ import pandas as pd
 from spaceslew.control.base import Target
 from spaceslew.control.batch import build_batch_controller
 from spaceslew.control.rigid import arc_times
+from spaceslew.control.user_law import law_directory, law_of_directory
 from spaceslew.errors import ParameterError
 from spaceslew.io.atomic import staged_file
 from spaceslew.io.run_dir import output_lock
@@ -113,7 +114,7 @@ def _chunks(spec: CampaignSpec) -> Iterator[tuple[str, int, int]]:
 
 
 def _chunk_file(out: Path, law: str, start: int, stop: int) -> Path:
-    return out / "chunks" / law / f"{start:09d}-{stop:09d}.parquet"
+    return out / "chunks" / law_directory(law) / f"{start:09d}-{stop:09d}.parquet"
 
 
 def _chunk_files(out: Path) -> list[Path]:
@@ -126,7 +127,7 @@ def _done(out: Path) -> set[tuple[str, int]]:
     done: set[tuple[str, int]] = set()
     for path in _chunk_files(out):
         start, stop = (int(x) for x in path.stem.split("-"))
-        done.update((path.parent.name, i) for i in range(start, stop))
+        done.update((law_of_directory(path.parent.name), i) for i in range(start, stop))
     return done
 
 
@@ -175,7 +176,7 @@ def _save_kept(out: Path, spec: CampaignSpec, law: str, kept: list, duration: fl
         }  # fmt: skip
         name = "eta" if spec.plant == "modal" else "qpos"
         result = SlewResult(series, name, coordinates, metadata)
-        save_result(result, out / "series" / law / f"run_{index:09d}")
+        save_result(result, out / "series" / law_directory(law) / f"run_{index:09d}")
 
 
 def run_campaign(
