@@ -38,10 +38,15 @@ SUBCOMMANDS = tuple(COMMANDS)
 
 
 class OneLineErrorParser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line on stderr and exit status 2."""
+    """An ArgumentParser whose usage errors are one line on stderr and exit status 2,
+    naming the subcommand given (``command``), also for what only the top-level parser
+    sees (unrecognised arguments)."""
+
+    command = ""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+        prog = f"{self.prog} {self.command}" if self.command else self.prog
+        self.exit(2, f"{prog}: error: {message} (see --help)\n")
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
@@ -55,6 +60,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         "describes each command.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {spaceslew.__version__}")
+    parser.command = command or ""
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, summary in COMMANDS.items():
         if command is None or name == command:

@@ -18,6 +18,7 @@ from typing import Any
 
 from spaceslew.cli.common import (
     add_command,
+    add_json_option,
     non_negative_int,
     output_dir,
     positive_int,
@@ -106,6 +107,7 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="no progress bar on stderr (--no-progress is the same flag)",
     )
+    add_json_option(parser, "the summary and the table")
     parser.set_defaults(func=run_command)
 
 
@@ -130,8 +132,19 @@ def run_command(args: argparse.Namespace) -> int:
     document = run_campaign(
         spec, args.out, args.scheduler, args.threads, args.keep_series, not args.quiet
     )
+    import pandas as pd
+
+    from spaceslew.studies.campaign import RUNS_FILE
+    from spaceslew.studies.campaign_table import campaign_table
+
+    runs = pd.read_parquet(args.out / RUNS_FILE)
+    table, rows = campaign_table(spec, runs, document["duration"])
     summary = {k: document[k] for k in ("samples", "laws", "plant", "wall_time_s", "ok_runs")}
-    print_json(summary)
+    if args.json:
+        print_json(summary | {"table": [row.as_dict() for row in rows]})
+    else:
+        sys.stdout.write(f"{summary['samples']} samples per law, {summary['plant']} plant, ")
+        sys.stdout.write(f"{summary['wall_time_s']:.1f} s; {args.out}\n{table}\n")
     return 0
 
 

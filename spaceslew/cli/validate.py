@@ -16,9 +16,11 @@ from spaceslew.cli.common import (
     add_command,
     add_json_option,
     add_n_segments_option,
+    add_quiet_option,
     add_run_limit_options,
     add_spacecraft_option,
     craft_from_args,
+    hardware_heading,
     print_json,
 )
 
@@ -29,6 +31,7 @@ def register(subparsers: Any) -> None:
     add_n_segments_option(parser)
     add_run_limit_options(parser, unstable=False)
     add_json_option(parser, "the report")
+    add_quiet_option(parser)
     parser.set_defaults(func=run_command)
 
 
@@ -40,11 +43,12 @@ def run_command(args: argparse.Namespace) -> int:
 
     craft = craft_from_args(args)
     report = validate(
-        craft["spacecraft"], args.n_segments, progress=progress, force=args.force,
+        craft["spacecraft"], args.n_segments, progress=None if args.quiet else progress,
+        force=args.force,
         hardware=craft["hardware"],
     )  # fmt: skip
     if args.json:
         print_json(report.to_dict())
     else:
-        sys.stdout.write(format_report(report) + "\n")
+        sys.stdout.write(hardware_heading(craft["hardware"]) + format_report(report) + "\n")
     return 0 if report.passed else 1

@@ -208,8 +208,9 @@ def _run_campaign(
     done = _done(out)
     todo = [c for c in _chunks(spec) if any((c[0], i) not in done for i in range(c[1], c[2]))]
     started = time.perf_counter()
-    bar = tqdm(total=spec.samples * len(spec.laws), unit="run", disable=not progress)
-    bar.update(spec.samples * len(spec.laws) - sum(stop - start for _, start, stop in todo))
+    total = spec.samples * len(spec.laws)
+    finished = total - sum(stop - start for _, start, stop in todo)  # kept from before
+    bar = tqdm(total=total, initial=finished, unit="run", disable=not progress, desc="campaign")
 
     def finish(chunk: tuple[str, int, int], rows: pd.DataFrame, kept: list) -> None:
         with staged_file(_chunk_file(out, *chunk)) as staged:
@@ -221,6 +222,7 @@ def _run_campaign(
     try:
         if pool is None:
             for chunk in todo:
+                bar.set_description(f"campaign {chunk[0]}")
                 finish(chunk, *run_chunk(spec, *chunk, duration, threads, keep))
         else:
             from dask.distributed import as_completed
@@ -231,6 +233,7 @@ def _run_campaign(
                 for c in todo
             }
             for future in as_completed(futures):
+                bar.set_description(f"campaign {futures[future][0]}")
                 finish(futures[future], *future.result())
     finally:
         bar.close()
@@ -256,9 +259,10 @@ def _run_campaign(
     }  # fmt: skip
     with staged_file(out / CAMPAIGN_FILE) as staged:
         staged.write_text(json.dumps(document, indent=2, allow_nan=False), encoding="utf-8")
+    from spaceslew.studies.campaign_table import figure_context
     from spaceslew.viz.campaign_figures import write_campaign_figures
 
-    write_campaign_figures(runs, spec.parameters, out / "figures")
+    write_campaign_figures(runs, spec.parameters, out / "figures", **figure_context(spec))
     return document
 
 

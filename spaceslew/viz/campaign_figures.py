@@ -3,13 +3,15 @@
 Written by :func:`write_campaign_figures` from the ``runs.parquet`` table (never from a
 re-run): histograms of the settle time and of the residual elastic energy per law, the
 settle time against each dispersed parameter, and per law the fraction of runs that
-settled (status ``ok`` and a settle time) with its 95 % Wilson score interval.
+settled (status ``ok`` and a settle time) with its 95 % Wilson score interval. Settle
+times are in t_rigid (each run's rigid-body minimum time, eq 10), with the project's goal
+line; every title names the laws and what the caller adds (plant, slew, samples).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -32,57 +34,130 @@ def wilson_interval(successes: int, trials: int, z: float = Z_95) -> tuple[float
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def _axes() -> tuple[Any, Any]:
-    """A new figure (object API: no pyplot state) and its axes."""
+#: The project's goal on the settle time, in t_rigid (as
+#: :data:`spaceslew.studies.compare.GOAL_SETTLE_RATIO`; viz sits below studies).
+GOAL_SETTLE_RATIO = 1.3
+
+
+def _axes(title: str) -> tuple[Any, Any]:
+    """A new figure (object API: no pyplot state) and its axes, titled."""
     from matplotlib.figure import Figure
 
-    figure = Figure(figsize=(6, 4), layout="constrained")
-    return figure, figure.subplots()
+    figure = Figure(figsize=(7, 4.5), layout="constrained")
+    axes = figure.subplots()
+    axes.set_title(title, fontsize=9)
+    return figure, axes
 
 
 def _save(figure: Any, path: Path) -> None:
     for axes in figure.axes:
         if axes.get_legend_handles_labels()[0]:
-            axes.legend()
+            axes.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     with staged_file(path) as staged:
         figure.savefig(staged, format="png", dpi=100)
 
 
-def _histogram(runs: Any, column: str, label: str, path: Path) -> None:
-    figure, axes = _axes()
+def _settled(rows: Any) -> Any:
+    return (rows["status"] == "ok") & rows["settle_time"].notna()
+
+
+def _settle_ratio(rows: Any) -> Any:
+    """settle time / t_rigid of each run (NaN: not settled)."""
+    return (rows["settle_time"] / rows["t_rigid"]).where(_settled(rows))
+
+
+def _goal_line(axes: Any, vertical: bool) -> None:
+    line = axes.axvline if vertical else axes.axhline
+    line(GOAL_SETTLE_RATIO, color="k", linestyle="--", linewidth=1, label="goal 1.3 t_rigid")
+
+
+def _settle_histogram(runs: Any, title: str, path: Path) -> None:
+    figure, axes = _axes(title)
     for law, rows in runs.groupby("law", sort=False):
-        values = rows[column].dropna()
+        values = _settle_ratio(rows).dropna()
         if len(values):
-            axes.hist(values, bins=30, alpha=0.6, label=f"{law} ({len(values)} settled)")
-    axes.set_xlabel(label)
+            axes.hist(
+                values, bins=30, alpha=0.6, label=f"{law} ({len(values)}/{len(rows)} settled)"
+            )
+    _goal_line(axes, vertical=True)
+    axes.set_xlabel("settle time / t_rigid (1; t_rigid the rigid-body minimum time, eq 10)")
     axes.set_ylabel("runs")
     _save(figure, path)
 
 
-def write_campaign_figures(runs: Any, parameters: Sequence[str], directory: Path) -> list[Path]:
-    """Write the campaign's PNG figures into ``directory``; return their paths."""
-    directory = Path(directory)
-    paths = [directory / "settle_time_hist.png", directory / "residual_energy_hist.png"]
-    _histogram(runs, "settle_time", "settle time (s)", paths[0])
-    _histogram(runs, "residual_elastic_energy", "residual elastic energy (J)", paths[1])
-    for parameter in parameters:
-        figure, axes = _axes()
+def _energy_histogram(runs: Any, title: str, path: Path) -> None:
+    import numpy as np
+    from matplotlib.ticker import LogFormatterSciNotation, LogLocator
+
+    figure, axes = _axes(title)
+    values = runs["residual_elastic_energy"].where(_settled(runs)).dropna()
+    positive = values[values > 0]
+    if len(positive):
+        low, high = np.log10(positive.min()), np.log10(positive.max())
+        bins = np.logspace(low - 0.05, high + 0.05, 31)
         for law, rows in runs.groupby("law", sort=False):
-            axes.plot(rows[parameter], rows["settle_time"], ".", label=law, alpha=0.6)
-        axes.set_xlabel(f"{parameter} (SI)")
-        axes.set_ylabel("settle time (s)")
-        paths.append(directory / f"settle_time_vs_{parameter}.png")
-        _save(figure, paths[-1])
-    figure, axes = _axes()
+            energy = rows["residual_elastic_energy"].where(_settled(rows)).dropna()
+            if len(energy[energy > 0]):
+                axes.hist(energy[energy > 0], bins=bins, alpha=0.6, label=law)
+        axes.set_xscale("log")
+        axes.xaxis.set_major_locator(LogLocator(numticks=6))
+        axes.xaxis.set_major_formatter(LogFormatterSciNotation())
+    axes.set_xlabel("residual elastic energy at the settle time (J, log scale; settled runs)")
+    axes.set_ylabel("runs")
+    _save(figure, path)
+
+
+def _sensitivity(runs: Any, parameter: str, unit: str, title: str, path: Path) -> None:
+    figure, axes = _axes(title)
+    for law, rows in runs.groupby("law", sort=False):
+        axes.plot(rows[parameter], _settle_ratio(rows), ".", label=law, alpha=0.6)
+    _goal_line(axes, vertical=False)
+    axes.set_xlabel(f"{parameter} ({unit})")
+    axes.set_ylabel("settle time / t_rigid (1)")
+    _save(figure, path)
+
+
+def _pass_fraction(runs: Any, title: str, path: Path) -> None:
+    figure, axes = _axes(title)
+    laws = list(runs["law"].unique())
     for k, (_law, rows) in enumerate(runs.groupby("law", sort=False)):
-        passed = int(((rows["status"] == "ok") & rows["settle_time"].notna()).sum())
+        passed = int(_settled(rows).sum())
         low, high = wilson_interval(passed, len(rows))
         fraction = passed / len(rows)
-        bars = [[max(fraction - low, 0.0)], [max(high - fraction, 0.0)]]  # round-off
-        axes.errorbar([k], [fraction], yerr=bars, fmt="o")
-    axes.set_xticks(range(runs["law"].nunique()), list(runs["law"].unique()))
-    axes.set_ylabel("fraction settled (95 % Wilson interval)")
+        axes.bar([k], [high - low], bottom=[low], width=0.5, alpha=0.3, color=f"C{k}")
+        axes.plot([k - 0.25, k + 0.25], [fraction, fraction], color=f"C{k}", linewidth=2)
+        axes.annotate(
+            f"{passed}/{len(rows)}\n[{low:.3f}, {high:.3f}]",
+            (k, low), textcoords="offset points", xytext=(0, -4), ha="center", va="top",
+            fontsize=8,
+        )  # fmt: skip
+    axes.set_xticks(range(len(laws)), laws, rotation=20, ha="right", fontsize=8)
+    axes.set_xlim(-0.6, len(laws) - 0.4)
+    axes.set_ylabel("fraction of runs settled (1); bar: 95 % Wilson interval")
     axes.set_ylim(0.0, 1.05)
+    _save(figure, path)
+
+
+def write_campaign_figures(
+    runs: Any,
+    parameters: Sequence[str],
+    directory: Path,
+    title: str = "",
+    units: Mapping[str, str] | None = None,
+) -> list[Path]:
+    """Write the campaign's PNG figures into ``directory``; return their paths.
+
+    ``title``: what every figure's title adds after the laws (the plant, the slew, the
+    samples); ``units``: each dispersed parameter's SI unit (its axis label)."""
+    directory = Path(directory)
+    heading = ", ".join(map(str, runs["law"].unique())) + (f"\n{title}" if title else "")
+    paths = [directory / "settle_time_hist.png", directory / "residual_energy_hist.png"]
+    _settle_histogram(runs, heading, paths[0])
+    _energy_histogram(runs, heading, paths[1])
+    for parameter in parameters:
+        paths.append(directory / f"settle_time_vs_{parameter}.png")
+        unit = (units or {}).get(parameter, "SI")
+        _sensitivity(runs, parameter, unit, heading, paths[-1])
     paths.append(directory / "pass_fraction.png")
-    _save(figure, paths[-1])
+    _pass_fraction(runs, heading, paths[-1])
     return paths
