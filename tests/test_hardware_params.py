@@ -82,7 +82,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
 def test_a_command_that_flies_no_hardware_refuses_it(tmp_path: Path) -> None:
     path = tmp_path / "flown.toml"
     path.write_text(spacecraft_file_text(DEFAULT_SPACECRAFT, FLOWN))
-    done = _cli("modes", "--spacecraft", str(path))
+    done = _cli("figures", "--spacecraft", str(path), "--out", str(tmp_path / "figs"))
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and "[actuator]" in done.stderr
 

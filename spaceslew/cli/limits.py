@@ -30,8 +30,11 @@ from spaceslew.cli.common import (
     craft_from_args,
     finite_float,
     print_json,
+    registered_labels,
     staged_output,
+    user_law_entries,
 )
+from spaceslew.errors import ParameterError
 from spaceslew.io.settings_file import load_settings
 from spaceslew.sim.scenario import rest_to_rest
 from spaceslew.studies.defaults import LIMITS_MAX_ERROR_PCT, LIMITS_STEP_PCT
@@ -44,6 +47,15 @@ def register(subparsers: Any) -> None:
     add_angle_option(parser)
     add_spacecraft_option(parser)
     add_tuned_option(parser)
+    parser.add_argument(
+        "--laws",
+        nargs="+",
+        metavar="LABEL",
+        default=None,
+        help="only these rows, by the table's law column, or a user law module:Class or "
+        "path/to/file.py:Class (docs/evaluate.md); the rigid reference always runs; an "
+        "unknown label lists the rows (default: every row)",
+    )
     parser.add_argument(
         "--max-error",
         type=finite_float,
@@ -66,6 +78,19 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(func=run_command)
 
 
+def _entries(entries: list, laws: list[str] | None) -> list:
+    """The rows of ``laws`` (the reference first, always), user laws appended."""
+    labels = registered_labels(laws)
+    if labels is None:
+        return entries
+    known = [e.label for e in entries]
+    unknown = sorted(set(labels) - set(known))
+    if unknown:
+        raise ParameterError(f"unknown row(s) {unknown}; available: {known}")
+    chosen = [e for k, e in enumerate(entries) if k == 0 or e.label in labels]
+    return chosen + user_law_entries(laws)
+
+
 def run_command(args: argparse.Namespace) -> int:
     from spaceslew.studies.compare import write_json
     from spaceslew.studies.limits import format_table, limit_entries, limits, sweep_errors
@@ -79,10 +104,9 @@ def run_command(args: argparse.Namespace) -> int:
         control_dt=args.control_dt,
         force=args.force,
     )
+    entries = _entries(limit_entries(tuned), args.laws)
     with staged_output(args.out, [RESULT_FILE]) as staging:
-        study = limits(
-            base, limit_entries(tuned), errors, workers=args.workers, progress=not args.quiet
-        )
+        study = limits(base, entries, errors, workers=args.workers, progress=not args.quiet)
         document = study.as_dict()
         if staging is not None:
             write_json(document, Path(staging) / RESULT_FILE)

@@ -117,7 +117,11 @@ class CompareRow:
         return float(energy) / reference
 
     @property
-    def meets_goal(self) -> bool:
+    def meets_goal(self) -> bool | None:
+        """Whether the row meets the goal; ``None`` when bang-bang, the energy reference,
+        has not settled (with noisy sensors it can chatter to the end)."""
+        if not self.reference_energy:
+            return None
         ratio, energy = self.settle_time_ratio, self.residual_energy_ratio
         return (
             ratio is not None
@@ -220,10 +224,17 @@ _COLUMNS = (
 )
 
 
+def _cell(row: CompareRow, key: str, fmt: str) -> str:
+    """``n/a`` where the energy reference is missing (bang-bang never settled)."""
+    if key in ("residual_energy_ratio", "meets_goal") and not row.reference_energy:
+        return "n/a"
+    return format_metric(row.as_dict()[key], fmt)
+
+
 def format_table(rows: Sequence[CompareRow]) -> str:
     """An aligned text table of the rows, with t_rigid and the goal underneath."""
     head = [title for _, title, _ in _COLUMNS]
-    body = [[format_metric(row.as_dict()[key], fmt) for key, _, fmt in _COLUMNS] for row in rows]
+    body = [[_cell(row, key, fmt) for key, _, fmt in _COLUMNS] for row in rows]
     lines = [text_table(head, body)]
     t_rigid = rows[0].metrics["t_rigid"] if rows else math.nan
     lines.append(
@@ -231,4 +242,6 @@ def format_table(rows: Sequence[CompareRow]) -> str:
         f"residual energy <= {GOAL_ENERGY_RATIO:g} x bang-bang's. Settled: {SETTLE_RULE}; "
         "residual energy: elastic energy at that time."
     )
+    if rows and not rows[0].reference_energy:
+        lines.append("n/a: bang-bang, the energy reference, has not settled by the run's end.")
     return "\n".join(lines)
