@@ -54,3 +54,42 @@ def test_each_command_runs_as_written(argv, status, workdir, monkeypatch, capsys
     assert main(argv) == status, capsys.readouterr().err
     out = capsys.readouterr().out
     assert out.strip(), argv  # every step prints its verdict
+
+
+def test_the_campaign_flies_the_guides_spacecraft():
+    """examples/spacecraft_campaign.toml repeats examples/spacecraft.toml's four tables."""
+    import tomllib
+
+    craft = tomllib.loads((ROOT / "examples" / "spacecraft.toml").read_text(encoding="utf-8"))
+    spec = tomllib.loads(
+        (ROOT / "examples" / "spacecraft_campaign.toml").read_text(encoding="utf-8")
+    )
+    for table in ("spacecraft", "structure", "actuator", "sensors"):
+        assert spec[table] == craft[table], table
+
+
+@pytest.mark.parametrize("script", ["python_api.py", "campaign_api.py"])
+def test_the_python_examples_run(script, tmp_path):
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / script), str(tmp_path / "out")],
+        capture_output=True, text=True, timeout=600, cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "settle" in done.stdout
+
+
+def _readme_python_blocks() -> list[str]:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    return re.findall(r"^```python\n(.*?)^```", text, re.DOTALL | re.MULTILINE)
+
+
+@pytest.mark.parametrize("block", _readme_python_blocks(), ids=lambda b: b.split("\n")[0][:30])
+def test_the_readmes_python_runs(block, monkeypatch):
+    if "gymnasium" in block:
+        pytest.importorskip("gymnasium")
+        pytest.importorskip("shimmy")
+    monkeypatch.chdir(ROOT)
+    exec(compile(block, "README.md", "exec"), {})

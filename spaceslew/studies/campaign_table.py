@@ -9,8 +9,8 @@ From ``runs.parquet`` (never a re-run), one row per law:
   ("never"): the percentiles are order statistics of every run (numpy's
   ``inverted_cdf``, a run's own value, no interpolation);
 * the median residual elastic energy over the reference energy ``E_bb``, bang-bang's
-  residual energy on the nominal spacecraft, same plant, slew and hardware (one extra run,
-  :func:`reference_energy`);
+  residual energy on the nominal spacecraft with the ideal hardware, same plant and slew
+  (one extra run, :func:`reference_energy`);
 * the fraction of runs that meet the project's goal
   (:data:`~spaceslew.studies.compare.GOAL_SETTLE_RATIO` and
   :data:`~spaceslew.studies.compare.GOAL_ENERGY_RATIO`, as ``spaceslew compare``), with its
@@ -128,7 +128,8 @@ def format_campaign_table(summaries: Sequence[LawSummary], reference: float | No
     ]  # fmt: skip
     energy = "bang-bang did not settle" if reference is None else f"{reference:.3e} J"
     notes = (
-        f"E_bb = {energy}: bang-bang's residual elastic energy on the nominal spacecraft. "
+        f"E_bb = {energy}: bang-bang's residual elastic energy on the nominal spacecraft, "
+        "ideal hardware. "
         f"Goal: settle <= {GOAL_SETTLE_RATIO} t_rigid with E <= {GOAL_ENERGY_RATIO:g} E_bb. "
         "never: the percentile falls on a run that did not settle."
     )
@@ -136,11 +137,15 @@ def format_campaign_table(summaries: Sequence[LawSummary], reference: float | No
 
 
 def reference_energy(spec: CampaignSpec, duration: float) -> float | None:
-    """J, bang-bang's residual elastic energy on the nominal spacecraft (the campaign's
-    plant, slew, hardware and ``duration`` s); ``None`` if that run does not settle."""
+    """J, bang-bang's residual elastic energy on the nominal spacecraft with the ideal
+    hardware (the campaign's plant, slew and ``duration`` s): the vibration a rigid
+    minimum-time slew leaves in the structure. Flown with noisy sensors, bang-bang chatters
+    to the end of the run and leaves no reference. ``None`` if it does not settle."""
+    from spaceslew.params import IDEAL_HARDWARE
     from spaceslew.sim.simulate import run
 
-    energy = run(spec.nominal_scenario("bang-bang", duration)).metrics()["residual_elastic_energy"]
+    nominal = spec.nominal_scenario("bang-bang", duration).with_(hardware=IDEAL_HARDWARE)
+    energy = run(nominal).metrics()["residual_elastic_energy"]
     return None if energy is None else float(energy)
 
 
