@@ -1,6 +1,7 @@
 """Benchmark: physics steps per second, raw MuJoCo vs the closed loop, and the modal plant.
 
-Prints one JSON object ``{"rows": [...]}``. Section ``single`` (``"section": "single"``),
+Prints each row as one JSON line on stdout the moment it is measured (JSON Lines: the
+whole run takes over 10 minutes). Section ``single`` (``"section": "single"``),
 one row per segment count N in 5, 10, 20, 40:
 ``n_segments``, ``timestep`` (s), ``raw_steps_per_s`` (``mj_step`` with ``nstep``, no
 Python in the loop), ``closed_loop_steps_per_s`` (physics steps per second of a smooth
@@ -30,6 +31,7 @@ import math
 import os
 import sys
 import time
+from collections.abc import Iterator
 
 import mujoco
 import numpy as np
@@ -158,50 +160,51 @@ def modal_batch_rate(nsim: int, repeats: int) -> float:
     return best_rate(measure, repeats)
 
 
-def batch_rows(args: argparse.Namespace) -> list[dict]:
+def batch_rows(args: argparse.Namespace) -> Iterator[dict]:
     threads = args.threads or os.cpu_count() or 1
-    rows = []
     for n_segments in args.batch_segments:
         single = single_thread_rate(n_segments, 2.0, args.repeats)
         per_run, _ = closed_loop_rate(n_segments, 2.0)
         for nsim in args.nsim:
             print(f"batch: N = {n_segments}, nsim = {nsim}", file=sys.stderr, flush=True)
             rates = batch_rates(n_segments, nsim, threads, args.repeats)
-            rows.append(
-                {
-                    "section": "batch",
-                    "n_segments": n_segments,
-                    "nsim": nsim,
-                    "threads": threads,
-                    **rates,
-                    "single_thread_steps_per_s": single,
-                    "per_run_loop_steps_per_s": per_run,
-                }
-            )
-    return rows
+            yield {
+                "section": "batch",
+                "n_segments": n_segments,
+                "nsim": nsim,
+                "threads": threads,
+                **rates,
+                "single_thread_steps_per_s": single,
+                "per_run_loop_steps_per_s": per_run,
+            }
 
 
-def single_rows(args: argparse.Namespace) -> list[dict]:
+def single_rows(args: argparse.Namespace) -> Iterator[dict]:
     rk4, zoh = modal_rate("rk4", args.seconds), modal_rate("zoh", args.seconds)
-    rows = []
     for n_segments in SEGMENT_COUNTS:
         closed, raw = closed_loop_rate(n_segments, args.seconds)
         plant_dt = MujocoPlant(
             DEFAULT_SPACECRAFT, Target(), 0.0, 0.0, CONTROL_DT_S, n_segments
         ).timestep
-        rows.append(
-            {
-                "section": "single",
-                "n_segments": n_segments,
-                "timestep": plant_dt,
-                "raw_steps_per_s": raw,
-                "closed_loop_steps_per_s": closed,
-                "overhead": raw / closed,
-                "modal_rk4_steps_per_s": rk4,
-                "modal_zoh_steps_per_s": zoh,
-            }
-        )
-    return rows
+        yield {
+            "section": "single",
+            "n_segments": n_segments,
+            "timestep": plant_dt,
+            "raw_steps_per_s": raw,
+            "closed_loop_steps_per_s": closed,
+            "overhead": raw / closed,
+            "modal_rk4_steps_per_s": rk4,
+            "modal_zoh_steps_per_s": zoh,
+        }
+
+
+def modal_batch_rows(args: argparse.Namespace) -> Iterator[dict]:
+    for n in args.nsim:
+        yield {
+            "section": "modal_batch",
+            "nsim": n,
+            "sim_steps_per_s": modal_batch_rate(n, args.repeats),
+        }
 
 
 def main() -> None:
@@ -216,22 +219,11 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=None, help="MuJoCo threads (all)")
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
-    rows = []
+    sections = {"single": single_rows, "batch": batch_rows, "modal_batch": modal_batch_rows}
     with threadpool_limits(1):
-        if "single" in args.sections:
-            rows += single_rows(args)
-        if "batch" in args.sections:
-            rows += batch_rows(args)
-        if "modal_batch" in args.sections:
-            rows += [
-                {
-                    "section": "modal_batch",
-                    "nsim": n,
-                    "sim_steps_per_s": modal_batch_rate(n, args.repeats),
-                }
-                for n in args.nsim
-            ]
-    print(json.dumps({"rows": rows}, indent=2))
+        for name in args.sections:
+            for row in sections[name](args):
+                print(json.dumps(row), flush=True)
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ from spaceslew.models.physics import SpacecraftPhysics
 from spaceslew.params import DEFAULT_SPACECRAFT, Hardware, StructureParams
 from spaceslew.reference.modal import build_modal_model
 from spaceslew.reference.modal_plant import ModalPlant
-from spaceslew.studies.validate import format_report, validate, validation_cases
+from spaceslew.studies.validate import format_report, validate
 
 SAMPLE_S = 1e-3  # s, the sampling of the tip deflection
 
@@ -112,9 +112,9 @@ def main() -> None:
             f"({time.perf_counter() - start:.1f} s wall)"
         )
     if args.validate:
+        # validate() flies its ``hardware`` on every case (a case's own is replaced).
         hardware = Hardware(structure=structure)
-        cases = {k: s.with_(hardware=hardware) for k, s in validation_cases().items()}
-        print(format_report(validate(cases=cases, progress=print)))
+        print(format_report(validate(hardware=hardware, progress=print)))
 
 
 if __name__ == "__main__":

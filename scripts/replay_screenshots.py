@@ -1,6 +1,7 @@
 """Screenshots of the rerun viewer showing the README's replays, made headless.
 
-    python scripts/replay_screenshots.py [--out docs/figures] [--keep DIR]
+    python scripts/replay_screenshots.py --out DIR [--keep DIR]   # e.g. --out shots
+    python scripts/replay_screenshots.py --out docs/figures       # replace the README's
 
 For each case (the Fig 3 slew of the spacecraft and the synchronised R2P2 slew, both on
 MuJoCo) the script runs the slew, writes its replay exactly as ``spaceslew ... --rerun``
@@ -14,7 +15,7 @@ panel shows the whole slew. (A separate ``.rbl`` blueprint file given to the vie
 beside the recording is applied or not depending on which loads first.) The viewer renders
 on the CPU (llvmpipe: Debian packages ``xvfb`` and ``mesa-vulkan-drivers``). The PNG,
 saved by the viewer at twice the window size, is halved to 1600x1000 and written to
-``--out`` as ``replay_<case>.png``. ``CI=1`` keeps the viewer's usage analytics off.
+``--out`` (required: the tracked docs/figures/ only when asked) as ``replay_<case>.png``. ``CI=1`` keeps the viewer's usage analytics off.
 About 1 minute per case on 2 cores (the MuJoCo run, then ~30 s for the viewer).
 """
 
@@ -101,7 +102,7 @@ def screenshot(replay: Path, png: Path) -> Path:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--out", type=Path, default=ROOT / "docs" / "figures", help="PNG directory"
+        "--out", type=Path, required=True, help="PNG directory (docs/figures: the README's)"
     )
     parser.add_argument("--keep", type=Path, default=None, help="keep the runs in DIR")
     parser.add_argument("--only", nargs="+", choices=sorted(CASES), default=sorted(CASES))
