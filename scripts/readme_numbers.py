@@ -67,25 +67,37 @@ def find_quote(quote: Quote) -> str:
 
 
 @functools.cache
-def compare_rows(plant: str) -> dict[str, dict]:
-    """``spaceslew compare --plant PLANT --json``, by row label."""
+def _metrics(plant: str, label: str) -> dict:
+    """The metrics of ``spaceslew compare``'s row ``label`` on ``plant`` (its scenario)."""
     from spaceslew.sim.scenario import rest_to_rest
-    from spaceslew.studies.compare import compare
+    from spaceslew.sim.simulate import run
+    from spaceslew.studies.compare import default_entries
 
-    rows, _ = compare(rest_to_rest(15.0, plant=plant), progress=False)
-    return {row.entry.label: row.as_dict() for row in rows}
+    entry = {e.label: e for e in default_entries()}[label]
+    base = rest_to_rest(15.0, plant=plant)
+    return run(base.with_(law=entry.law, settings=dict(entry.settings))).metrics()
+
+
+def compare_row(plant: str, label: str) -> dict:
+    """``spaceslew compare --plant PLANT --json``'s row ``label`` (bang-bang's energy the
+    reference), running only that row and bang-bang."""
+    from spaceslew.studies.compare import CompareRow, default_entries
+
+    entry = {e.label: e for e in default_entries()}[label]
+    reference = _metrics(plant, "bang-bang")["residual_elastic_energy"]
+    return CompareRow(entry, _metrics(plant, label), reference).as_dict()
 
 
 def row(plant: str, label: str, key: str) -> Callable[[], float]:
-    return lambda: float(compare_rows(plant)[label][key])
+    return lambda: float(compare_row(plant, label)[key])
 
 
 def energy_gap_pct(label: str) -> Callable[[], float]:
     """% by which the modal plant's residual energy is below MuJoCo's."""
 
     def measure() -> float:
-        modal = compare_rows("modal")[label]["residual_elastic_energy"]
-        mujoco = compare_rows("mujoco")[label]["residual_elastic_energy"]
+        modal = compare_row("modal", label)["residual_elastic_energy"]
+        mujoco = compare_row("mujoco", label)["residual_elastic_energy"]
         return 100.0 * (1.0 - modal / mujoco)
 
     return measure
@@ -99,8 +111,8 @@ def max_energy_gap_pct(skip: tuple[str, ...]) -> Callable[[], float]:
     def measure() -> float:
         gaps = [
             abs(
-                compare_rows("modal")[k]["residual_elastic_energy"]
-                / compare_rows("mujoco")[k]["residual_elastic_energy"]
+                compare_row("modal", k)["residual_elastic_energy"]
+                / compare_row("mujoco", k)["residual_elastic_energy"]
                 - 1.0
             )
             for k in labels
@@ -109,6 +121,23 @@ def max_energy_gap_pct(skip: tuple[str, ...]) -> Callable[[], float]:
         return 100.0 * max(gaps)
 
     return measure
+
+
+@functools.cache
+def rigid_profile_energy() -> float:
+    """J, the rigid bang-bang profile's residual energy on the modal plant (limits' E_rigid:
+    at the end of the run, as it never settles)."""
+    from spaceslew.sim.scenario import rest_to_rest
+    from spaceslew.sim.simulate import run
+    from spaceslew.studies.limits import residual_energy
+
+    scenario = rest_to_rest(15.0, plant="modal", law="time-optimal", settings={"n_modes": 0})
+    return residual_energy(run(scenario).metrics())
+
+
+def over_rigid_profile(label: str) -> Callable[[], float]:
+    """``label``'s residual energy on the modal plant over :func:`rigid_profile_energy`."""
+    return lambda: compare_row("modal", label)["residual_elastic_energy"] / rigid_profile_energy()
 
 
 def total_inertia() -> float:
@@ -133,6 +162,28 @@ def fig6_static_energy() -> float:
     return build_modal_model(DEFAULT_SPACECRAFT).static_elastic_energy(torque)
 
 
+@functools.cache
+def fig6_energy(plant: str) -> tuple:
+    """(t s, elastic energy J) of the Fig 6 run on ``plant``."""
+    from spaceslew.sim.scenario import fig6_tracking
+    from spaceslew.sim.simulate import run
+
+    result = run(fig6_tracking(plant=plant))
+    return result.t, result.elastic_energy
+
+
+def fig6_energy_at(t_s: float) -> Callable[[], float]:
+    """J, the rotating reference's elastic energy at ``t_s`` in the Fig 6 run."""
+
+    def measure() -> float:
+        import numpy as np
+
+        t, energy = fig6_energy("modal-rotating")
+        return float(energy[int(np.searchsorted(t, t_s))])
+
+    return measure
+
+
 def wall_s(command: list[str]) -> Callable[[], float]:
     """s of wall time of ``spaceslew COMMAND`` in a fresh process."""
 
@@ -155,6 +206,7 @@ def _table(label: str, column: int) -> str:
 
 COMPARE = "spaceslew compare --json (MuJoCo, 15 deg, default spacecraft)"
 COMPARE_MODAL = "spaceslew compare --plant modal --json"
+FIG6 = "spaceslew slew --plant modal-rotating (Fig 6: -57.3 deg, 2 deg/s, 5 deg/s^2, 40 s)"
 README = "README.md"
 #: The README's compare table: (row label, compare label).
 TABLE_ROWS = (
@@ -184,14 +236,15 @@ QUOTES: list[Quote] = [
     Quote("t_rigid (s)", README, r"t_rigid =\s+(?P<value>[0-9.]+) s, ",
           COMPARE_MODAL, row("modal", "bang-bang", "t_rigid"), fast=True),
     Quote("bang-bang sign changes, modal", README,
-          r"\((?P<value>[0-9,]+) on the modal plant", COMPARE_MODAL,
+          r"(?P<value>[0-9,]+)\s+sign changes of bang-bang's torque on the modal plant",
+          COMPARE_MODAL,
           row("modal", "bang-bang", "torque_sign_changes"), fast=True),
     Quote("bang-bang sign changes (laws table)", README,
           r"chatters between ±u0 \((?P<value>[0-9,]+) sign changes", COMPARE,
           row("mujoco", "bang-bang", "torque_sign_changes")),
     Quote("ZV energy on modal below MuJoCo's (%)", README,
           r"except ZV's, (?P<value>[0-9]+) % lower", f"{COMPARE} and {COMPARE_MODAL}",
-          energy_gap_pct("zv"), spread=2.0),
+          energy_gap_pct("zv"), spread=1.0),
     Quote("other energies modal vs MuJoCo (%)", README,
           r"residual energies within (?P<value>[0-9.]+) %", f"{COMPARE} and {COMPARE_MODAL}",
           max_energy_gap_pct(skip=("zv",)), spread=0.5),
@@ -199,11 +252,15 @@ QUOTES: list[Quote] = [
           r"settles at \*\*(?P<value>[0-9.]+) t_rigid\*\*", COMPARE_MODAL,
           row("modal", "tracked-time-optimal", "settle_time_ratio"), fast=True),
     Quote("tracked time-optimal energy ratio, modal", README,
-          r"t_rigid\*\* with \*\*(?P<value>[0-9.e-]+)\*\*", COMPARE_MODAL,
-          row("modal", "tracked-time-optimal", "residual_energy_ratio"), fast=True),
+          r"t_rigid\*\* with \*\*(?P<value>[0-9.e-]+)\*\*", f"{COMPARE_MODAL}; limits' E_rigid",
+          over_rigid_profile("tracked-time-optimal"), fast=True),
     Quote("Fig 6 static elastic energy (J)", "docs/reproducing.md",
-          r"stays at about (?P<value>[0-9.e-]+) J", "ModalModel.static_elastic_energy",
+          r"/ ωᵢ\)² = (?P<value>[0-9.e-]+) J", "ModalModel.static_elastic_energy",
           fig6_static_energy, fast=True),
+    Quote("Fig 6 energy at 15 s, rotating (J)", "docs/reproducing.md",
+          r"falls from (?P<value>[0-9.e-]+) J at 15 s", FIG6, fig6_energy_at(15.0), fast=True),
+    Quote("Fig 6 energy at 40 s, rotating (J)", "docs/reproducing.md",
+          r"J at 15 s to (?P<value>[0-9.e-]+) J", FIG6, fig6_energy_at(39.9), fast=True),
     *(
         Quote(f"compare table: {label}, {what}", README, _table(text, column), COMPARE,
               row("mujoco", label, key))
