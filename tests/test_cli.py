@@ -43,8 +43,8 @@ def test_slew_table_gives_every_metric_a_unit_and_never_for_an_unsettled_run(cap
     head, _, _, *rows = out.strip().splitlines()
     assert "modal plant" in head and "segments" not in head  # no segments on the modal plant
     table = {line.split()[0]: line.split()[1:] for line in rows}
-    assert table["settle_time"] == ["never", "s"]
-    assert table["residual_elastic_energy"] == ["never", "J"]
+    assert table["settle_time"] == ["never"]  # no unit beside "never": it is no quantity
+    assert table["residual_elastic_energy"] == ["never"]
     assert table["peak_torque"][1] == "N·m" and table["final_error_deg"][1] == "deg"
     assert set(table) <= set(METRIC_UNITS)
 

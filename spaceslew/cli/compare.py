@@ -6,7 +6,7 @@ settings of spaceslew.studies.compare), the terminal LQR (privileged modal state
 and ZVD shaped bang-bang (two flexible modes), the open-loop time-optimal and robust
 time-optimal profiles (three modes) and the tracked time-optimal law (hub only).
 Columns: settle time (s; "never" if the run has not settled by its end) and its ratio to
-t_rigid, residual elastic energy (J) and its ratio to bang-bang's, peak torque (N*m),
+t_rigid, residual elastic energy (J) and its ratio to bang-bang's, peak torque (N·m),
 torque sign changes, and whether the row meets the project's goal. The runs go in
 parallel over the machine's cores.
 """

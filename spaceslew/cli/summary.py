@@ -44,12 +44,18 @@ def summary_table(summary: Mapping[str, Any], metadata: Mapping[str, Any]) -> st
     from spaceslew.sim.results import format_metric
 
     rows = [
-        [key, format_metric(value, _format_of(value)), METRIC_UNITS.get(key, "")]
+        [key, format_metric(value, _format_of(value)), _unit(key, value)]
         for key, value in summary.items()
         if key not in HEADING_KEYS
     ]
     table = format_table(["quantity", "value", "unit"], rows, left=1)
     return heading(summary, metadata) + "\n" + table
+
+
+def _unit(key: str, value: Any) -> str:
+    """``key``'s unit, or none beside ``never`` (an unsettled run has no settle time and no
+    residual energy: "never J" would read as a quantity)."""
+    return "" if value is None else METRIC_UNITS.get(key, "")
 
 
 def _format_of(value: Any) -> str:

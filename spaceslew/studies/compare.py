@@ -218,7 +218,7 @@ _COLUMNS = (
     ("settle_time_ratio", "settle / t_rigid", "{:.2f}"),
     ("residual_elastic_energy", "residual E (J)", "{:.2e}"),
     ("residual_energy_ratio", "E / bang-bang's", "{:.1e}"),
-    ("peak_torque", "peak |u| (N*m)", "{:.3f}"),
+    ("peak_torque", "peak |u| (N·m)", "{:.3f}"),
     ("torque_sign_changes", "sign changes", "{:d}"),
     ("meets_goal", "goal", "{}"),
 )
