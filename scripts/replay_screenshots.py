@@ -15,7 +15,8 @@ panel shows the whole slew. (A separate ``.rbl`` blueprint file given to the vie
 beside the recording is applied or not depending on which loads first.) The viewer renders
 on the CPU (llvmpipe: Debian packages ``xvfb`` and ``mesa-vulkan-drivers``). The PNG,
 saved by the viewer at twice the window size, is halved to 1600x1000 and written to
-``--out`` (required: the tracked docs/figures/ only when asked) as ``replay_<case>.png``. ``CI=1`` keeps the viewer's usage analytics off.
+``--out`` (required: the tracked docs/figures/ only when asked) as
+``replay_<case>.png``. ``CI=1`` keeps the viewer's usage analytics off.
 About 1 minute per case on 2 cores (the MuJoCo run, then ~30 s for the viewer).
 """
 
