@@ -64,18 +64,23 @@ def _r2p2() -> SlewResult:
     return run(R2P2Scenario(scenario="synchronized"), progress=True)
 
 
-#: case -> (what it is, how to run it): the replays the README shows.
-CASES: dict[str, tuple[str, Callable[[], SlewResult]]] = {
-    "fig3": ("spaceslew slew --angle 15 --T1 0.35 --alpha 0.93 --beta 0.97 --rerun", _fig3),
-    "r2p2": ("spaceslew r2p2 --scenario synchronized --rerun", _r2p2),
+#: case -> (what it is, how to run it, bending exaggeration): the replays the README shows.
+CASES: dict[str, tuple[str, Callable[[], SlewResult], float]] = {
+    "fig3": (
+        "spaceslew slew --angle 15 --T1 0.35 --alpha 0.93 --beta 0.97 --out run; "
+        "spaceslew replay run --exaggeration 20",
+        _fig3,
+        20.0,
+    ),
+    "r2p2": ("spaceslew r2p2 --scenario synchronized --rerun", _r2p2, 1.0),
 }
 
 
 def at_end(scene: Scene) -> Scene:
     """``scene`` with its layout's time cursor at the end of the run."""
 
-    def blueprint(result: SlewResult) -> object:
-        layout = scene.blueprint(result)
+    def blueprint(result: SlewResult, exaggeration: float = 1.0) -> object:
+        layout = scene.blueprint(result, exaggeration)
         rrb = rerun_module().blueprint
         layout.time_panel = rrb.TimePanel(state="hidden", play_state="following")
         return layout
@@ -112,11 +117,11 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as scratch:
         work = args.keep or Path(scratch)
         for case in args.only:
-            what, run_case = CASES[case]
+            what, run_case, exaggeration = CASES[case]
             print(f"{case}: {what}", file=sys.stderr)
             result = run_case()
             scene = at_end(SCENES[result.metadata.get("system", "spacecraft")])
-            replay = write_scene(scene, result, work / case / REPLAY_FILE)
+            replay = write_scene(scene, result, work / case / REPLAY_FILE, exaggeration)
             shot = screenshot(replay, work / case / "shot.png")
             shutil.copyfile(shot, args.out / f"replay_{case}.png")
             print(args.out / f"replay_{case}.png")

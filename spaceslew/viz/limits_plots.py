@@ -43,7 +43,7 @@ def plot_sensitivity(document: Mapping[str, Any]) -> Figure:
         ax.grid(True, which="both", alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)
-        ax.set_ylabel("residual elastic energy / rigid bang-bang's (1)")
+        ax.set_ylabel("residual elastic energy / rigid bang-bang's (ratio, log scale)")
     fig.suptitle(
         f"{document['angle_deg']:g} deg rest-to-rest, modal plant: residual energy against "
         f"frequency error (dashed: {document['threshold']:g}, the robustness-width threshold)"
@@ -65,8 +65,20 @@ def plot_pareto(document: Mapping[str, Any]) -> Figure:
         ax.scatter(upper - lower, ratio, marker=marker, s=50)
         ax.annotate(row["law"], (upper - lower, ratio), textcoords="offset points", xytext=(5, 4))
     ax.axhline(1.0, color="k", linestyle=":", linewidth=1)
-    ax.set_xlabel("robustness width: frequency-error band below 5 % of bang-bang's energy (%)")
-    ax.set_ylabel("settle time / t_rigid, modal plant (1)")
+    errors = document["frequency_errors_pct"]
+    swept = max(errors) - min(errors)
+    ax.axvline(swept, color="grey", linestyle="--", linewidth=1)
+    ax.annotate(
+        f"sweep limit: {min(errors):+g} to {max(errors):+g} %;\nlaws here span it (clipped)",
+        (swept, 1.0), textcoords="offset points", xytext=(-6, 8), ha="right", fontsize=8,
+        color="grey",
+    )  # fmt: skip
+    threshold = 100 * document["threshold"]
+    ax.set_xlabel(
+        "robustness width (% of flexible frequency): the band of frequency error in which "
+        f"the residual energy stays below {threshold:g} % of the rigid bang-bang's"
+    )
+    ax.set_ylabel("settle time / t_rigid (ratio; 1 = the rigid minimum time), modal plant")
     ax.set_title(
         f"{document['angle_deg']:g} deg rest-to-rest: time against robustness\n"
         "(squares open loop, circles closed loop; laws that never settle omitted)"

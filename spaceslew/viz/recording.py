@@ -203,25 +203,35 @@ def log_bodies(rec: Any, rr: Any, poses: Poses) -> Any:
     return time
 
 
+def _log_phase_ticks(
+    rec: Any, rr: Any, e_lim: tuple[float, float], rate_lim: tuple[float, float]
+) -> None:
+    """The phase plane's scale: each axis's end values as labelled ticks (a 3D view has no
+    axes of its own), the axis names beyond the positive ends."""
+    ticks = [[e, 0.0, 0.0] for e in e_lim] + [[0.0, r, 0.0] for r in rate_lim]
+    labels = [f"{e:+.3g}°" for e in e_lim] + [f"{r:+.3g}°/s" for r in rate_lim]
+    radius = 0.006 * max(e_lim[1] - e_lim[0], rate_lim[1] - rate_lim[0])
+    rec.log(
+        "/phase/ticks",
+        rr.Points3D(ticks, radii=radius, colors=COLOURS["axes"], labels=labels),
+        static=True,
+    )
+
+
 def log_phase(rec: Any, rr: Any, result: SlewResult, poses: Poses) -> None:
     e, rate = np.degrees(result.error), np.degrees(result.error_rate)
     plane = np.stack([e, rate, np.zeros_like(e)], axis=1)
     rec.log("/phase", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     rec.log(
-        "/phase/trajectory",
-        rr.LineStrips3D([plane], colors=COLOURS["trajectory"], labels="e (deg), ė (deg/s)"),
-        static=True,
+        "/phase/trajectory", rr.LineStrips3D([plane], colors=COLOURS["trajectory"]), static=True
     )
     e_lim, rate_lim = plots.phase_limits([result])
     axes = [
         [[e_lim[0], 0.0, 0.0], [e_lim[1], 0.0, 0.0]],
         [[0.0, rate_lim[0], 0.0], [0.0, rate_lim[1], 0.0]],
     ]
-    rec.log(
-        "/phase/axes",
-        rr.LineStrips3D(axes, colors=COLOURS["axes"], labels=["e (deg)", "ė (deg/s)"]),
-        static=True,
-    )
+    rec.log("/phase/axes", rr.LineStrips3D(axes, colors=COLOURS["axes"]), static=True)
+    _log_phase_ticks(rec, rr, e_lim, rate_lim)
     switching = plots.result_switching_function(result)
     if switching is not None:
         lines = [
@@ -296,14 +306,14 @@ class Scene:
         prepare: the result as the scene reads it (checks it is of the scene's system).
         poses: ``(result, exaggeration, frames per simulated second) -> Poses``.
         log: ``(rec, rr, result, poses)``: everything the recording holds.
-        blueprint: ``result ->`` the viewer layout.
+        blueprint: ``(result, exaggeration) ->`` the viewer layout.
         name: ``(result, exaggeration) ->`` the recording's name.
     """
 
     prepare: Callable[[SlewResult], SlewResult]
     poses: Callable[[SlewResult, float, float], Poses]
     log: Callable[[Any, Any, SlewResult, Poses], None]
-    blueprint: Callable[[SlewResult], Any]
+    blueprint: Callable[[SlewResult, float], Any]
     name: Callable[[SlewResult, float], str]
 
 
@@ -336,25 +346,64 @@ def write_scene(
     def log(rec: Any, rr: Any) -> None:
         scene.log(rec, rr, result, poses)
 
-    return write_recording(path, scene.name(result, exaggeration), scene.blueprint(result), log)
+    return write_recording(
+        path, scene.name(result, exaggeration), scene.blueprint(result, exaggeration), log
+    )
+
+
+#: Fraction of a time series panel's data range added above it, where the legend sits
+#: (top left), so that no legend covers a curve.
+LEGEND_HEADROOM = 0.45
+
+
+def series_range(values: Any, entries: int) -> tuple[float, float]:
+    """The y range of a time series panel holding ``values`` (every curve's, flattened):
+    the data's range, widened above it by :data:`LEGEND_HEADROOM` per legend entry (an
+    ``entries``-line legend at the top left then stays clear of the curves)."""
+    low, high = float(np.nanmin(values)), float(np.nanmax(values))
+    span = high - low or max(abs(high), 1.0)
+    return low - 0.05 * span, high + span * LEGEND_HEADROOM * max(1, entries) / 2.0
+
+
+def panel_views(
+    specs: list[tuple[str, str]],
+    series: dict[str, tuple[Any, str]],
+    limits: dict[str, list[float]] | None = None,
+) -> list[tuple[str, str, tuple[float, float]]]:
+    """(origin, name, y range) of each time series panel of ``specs`` (origin, name):
+    its range from the curves logged under it (``series``: path -> (values, legend)) and
+    its horizontal limit lines (``limits``: origin -> values, each drawn as a +/- pair)."""
+    limits = limits or {}
+    views = []
+    for origin, name in specs:
+        curves = [
+            np.asarray(v, dtype=float)
+            for p, (v, _) in series.items()
+            if p.startswith(origin + "/")
+        ]
+        lines = [np.asarray(limits.get(origin, []), dtype=float)]
+        entries = len(curves) + lines[0].size
+        views.append((origin, name, series_range(np.concatenate(curves + lines), entries)))
+    return views
 
 
 def two_column_blueprint(
     result: SlewResult,
     world: tuple[str, list[float], list[float]],
     phase_name: str,
-    views: list[tuple[str, str]],
+    views: list[tuple[str, str, tuple[float, float]]],
 ) -> Any:
     """The layout of every scene: 3D top view and phase plane left, time series right.
 
     ``world``: (view name, eye position m, look target m) of the top view; ``views``:
-    (entity origin, view name) of each time series, top to bottom.
+    (entity origin, view name, y range) of each time series, top to bottom, its legend at
+    the top left, in the headroom of the range (:func:`series_range`).
     """
     rrb = rerun_module().blueprint
     name, eye, look = world
     e_lim, rate_lim = plots.phase_limits([result])
     centre = [0.5 * sum(e_lim), 0.5 * sum(rate_lim), 0.0]
-    span = 1.6 * max(e_lim[1] - e_lim[0], rate_lim[1] - rate_lim[0])
+    span = 1.05 * max(e_lim[1] - e_lim[0], rate_lim[1] - rate_lim[0])
     up = [0.0, 1.0, 0.0]
     top_view = rrb.EyeControls3D(position=eye, look_target=look, eye_up=up)
     phase_view = rrb.EyeControls3D(
@@ -363,7 +412,15 @@ def two_column_blueprint(
     left = rrb.Vertical(
         rrb.Spatial3DView(origin="/world", name=name, eye_controls=top_view),
         rrb.Spatial3DView(origin="/phase", name=phase_name, eye_controls=phase_view),
-        row_shares=[3, 2],
+        row_shares=[1, 1],
     )
-    right = rrb.Vertical(*(rrb.TimeSeriesView(origin=o, name=n) for o, n in views))
-    return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[3, 2]), collapse_panels=True)
+    legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
+    right = rrb.Vertical(
+        *(
+            rrb.TimeSeriesView(
+                origin=o, name=n, plot_legend=legend, axis_y=rrb.ScalarAxis(range=r)
+            )
+            for o, n, r in views
+        )
+    )
+    return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[1, 1]), collapse_panels=True)

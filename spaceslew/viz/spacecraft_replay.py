@@ -56,6 +56,7 @@ from spaceslew.viz.recording import (
     kinematics,
     log_bodies,
     log_phase,
+    panel_views,
     two_column_blueprint,
     yaw_xyzw,
 )
@@ -187,7 +188,6 @@ def _log_markers(rec: Any, rr: Any, result: SlewResult, poses: Poses, time: Any)
             vectors=[[reach, 0.0, 0.0]],
             origins=[[0.0, 0.0, 0.05]],
             colors=COLOURS["pointer"],
-            labels="hub attitude",
         ),
         static=True,
     )
@@ -197,7 +197,6 @@ def _log_markers(rec: Any, rr: Any, result: SlewResult, poses: Poses, time: Any)
             vectors=[[reach, 0.0, 0.0]],
             origins=[[0.0, 0.0, 0.06]],
             colors=COLOURS["target"],
-            labels="target",
         ),
         static=True,
     )
@@ -256,18 +255,26 @@ def _log_series(rec: Any, rr: Any, result: SlewResult) -> None:
         rec.send_columns(path, indexes=[ends], columns=rr.Scalars.columns(scalars=[sign * u0] * 2))
 
 
-def blueprint(result: SlewResult) -> Any:
-    """The layout: 3D (top view) and phase plane left, the time series right."""
+def blueprint(result: SlewResult, exaggeration: float = 1.0) -> Any:
+    """The layout: 3D (top view) and phase plane left, the time series right; the 3D view's
+    name says what its marks are and how much the bending is exaggerated."""
     params = _spacecraft_of(result)
-    height = 3.0 * (params.hub_radius + params.appendage_length)
-    world = ("spacecraft (slew axis towards you)", [0.0, 0.0, height], [0.0, 0.0, 0.0])
-    views = [
+    height = 2.2 * (params.hub_radius + params.appendage_length)
+    bending = "true bending" if exaggeration == 1.0 else f"bending exaggerated ×{exaggeration:g}"
+    name = (
+        f"spacecraft along the slew axis ({bending}): blue arrow hub attitude, green "
+        "arrow target, red bar the wheel's spin"
+    )
+    world = (name, [0.0, 0.0, height], [0.0, 0.0, 0.0])
+    specs = [
         ("/plots/error", "error e (deg)"),
         ("/plots/rate", "rates (deg/s)"),
         ("/plots/torque", "torque u (N·m), ±u0"),
         ("/plots/energy", "log10 elastic energy (log10 J)"),
         ("/plots/tip", "tip deflection (mm)"),
     ]
+    u0 = float(result.metadata["max_torque"])
+    views = panel_views(specs, _series(result), {"/plots/torque": [u0, -u0]})
     return two_column_blueprint(result, world, "phase plane: e (deg) → , ė (deg/s) ↑", views)
 
 

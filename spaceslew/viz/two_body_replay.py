@@ -44,6 +44,7 @@ from spaceslew.viz.recording import (
     kinematics,
     log_bodies,
     log_phase,
+    panel_views,
     two_column_blueprint,
     yaw_xyzw,
 )
@@ -102,7 +103,7 @@ def _log_joint_and_pointers(rec: Any, rr: Any, result: SlewResult, poses: Poses)
     reach = 1.2 * (params.core_radius_b + params.appendage_length_b)
     rec.log(
         "/world/gimbal/joint",
-        rr.Points3D([[0.0, 0.0, 0.08]], radii=0.06, colors=COLOURS["marker"], labels="joint"),
+        rr.Points3D([[0.0, 0.0, 0.08]], radii=0.06, colors=COLOURS["marker"]),
         static=True,
     )
     rec.log(
@@ -110,18 +111,16 @@ def _log_joint_and_pointers(rec: Any, rr: Any, result: SlewResult, poses: Poses)
         rr.LineStrips3D(
             [[[params.arm_a, -0.3, 0.07], [params.arm_a, 0.3, 0.07]]],
             colors=COLOURS["axes"],
-            labels="slide (Y)",
         ),
         static=True,
     )
-    for body, colour, label in (("body_a", "hub", "A attitude"), ("body_b", "pointer", "B")):
+    for body, colour in (("body_a", "hub"), ("body_b", "pointer")):
         rec.log(
             f"/world/{body}/pointer",
             rr.Arrows3D(
                 vectors=[[0.6 * reach, 0.0, 0.0]],
                 origins=[[0.0, 0.0, 0.09]],
                 colors=COLOURS[colour],
-                labels=label,
             ),
             static=True,
         )
@@ -132,7 +131,6 @@ def _log_joint_and_pointers(rec: Any, rr: Any, result: SlewResult, poses: Poses)
             vectors=[[0.6 * reach, 0.0, 0.0]],
             origins=[start],
             colors=COLOURS["target"],
-            labels="B target",
         ),
         static=True,
     )
@@ -181,13 +179,18 @@ def _log_series(rec: Any, rr: Any, result: SlewResult) -> None:
             )
 
 
-def blueprint(result: SlewResult) -> Any:
+def blueprint(result: SlewResult, exaggeration: float = 1.0) -> Any:
     """The layout: 3D (top view) and B's phase plane left, the time series right."""
     params = _params_of(result)
     span_xy = params.arm_a + params.arm_b + params.core_radius_b + params.appendage_length_b
     centre_x = 0.5 * (params.arm_a + params.arm_b)
-    world = ("bodies A and B, joint", [centre_x, 0.0, 2.5 * span_xy], [centre_x, 0.0, 0.0])
-    views = [
+    bending = "true bending" if exaggeration == 1.0 else f"bending exaggerated ×{exaggeration:g}"
+    name = (
+        f"bodies A and B ({bending}): arrows A's attitude (grey), B's (blue), B's target "
+        "(green); red dot the gimbal joint, grey bar its slide Y"
+    )
+    world = (name, [centre_x, 0.0, 1.8 * span_xy], [centre_x, 0.0, 0.0])
+    specs = [
         ("/plots/error", "B error e (deg)"),
         ("/plots/rate", "rates (deg/s)"),
         ("/plots/U_A", "U_A (N·m)"),
@@ -198,6 +201,9 @@ def blueprint(result: SlewResult) -> Any:
         ("/plots/energy", "log10 elastic energy (log10 J)"),
         ("/plots/tip", "tip deflection (mm)"),
     ]
+    limits = result.metadata["limits"]
+    bounds = {f"/plots/{n}": [abs(float(limits[n])), -abs(float(limits[n]))] for n, _ in _COMMANDS}
+    views = panel_views(specs, _series(result), bounds)
     return two_column_blueprint(result, world, "B phase plane: e (deg) → , ė (deg/s) ↑", views)
 
 
