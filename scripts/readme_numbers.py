@@ -198,6 +198,21 @@ def wall_s(command: list[str]) -> Callable[[], float]:
     return measure
 
 
+def campaign_wall_s() -> float:
+    """s, the runs of a fresh 1,000-run modal campaign of the smooth law
+    (examples/campaign.toml): campaign.json's ``wall_time_s``."""
+    import json
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as scratch:
+        command = ["campaign", "examples/campaign.toml", "--law", "smooth", "--quiet"]
+        out = f"{scratch}/campaign"
+        subprocess.run([sys.executable, "-m", "spaceslew", *command, "--out", out],
+                       check=True, capture_output=True, cwd=ROOT)  # fmt: skip
+        return float(json.loads(Path(out, "campaign.json").read_text())["wall_time_s"])
+
+
 def _table(label: str, column: int) -> str:
     """The pattern of README's compare table cell ``column`` (1-based) of row ``label``."""
     cells = r"\s*[^|]*\|" * (column - 1)
@@ -268,9 +283,17 @@ QUOTES: list[Quote] = [
         for column, key, what in TABLE_COLUMNS
     ),
     Quote("robustness --grid wall time (min)", README,
-          r"modal plant, (?P<value>[0-9.]+) min on 2 shared cores\)",
-          "spaceslew robustness --grid --quiet", lambda: wall_s(["robustness", "--grid",
-          "--quiet"])() / 60.0, spread=1.0, timing=True),
+          r"modal plant, (?P<value>[0-9.]+) min measured under a\s+load",
+          "spaceslew robustness --grid --quiet",
+          lambda: wall_s(["robustness", "--grid", "--quiet"])() / 60.0, spread=3.0, timing=True),
+    Quote("robustness wall time (min)", README, r"seed 0; (?P<value>[0-9.]+) min under the",
+          "spaceslew robustness --quiet",
+          lambda: wall_s(["robustness", "--quiet"])() / 60.0, spread=2.0, timing=True),
+    Quote("1,000-run modal campaign (s)", README,
+          r"campaign of the 15° smooth slew in (?P<value>[0-9.]+) s",
+          "spaceslew campaign examples/campaign.toml --law smooth --samples 1000 --quiet",
+          campaign_wall_s,
+          spread=10.0, timing=True),
 ]  # fmt: skip
 
 

@@ -13,7 +13,8 @@ The replay is written by the scene's own writer with one change to its layout: t
 cursor at the end of the run (``play_state="following"``, time panel hidden), so every
 panel shows the whole slew. (A separate ``.rbl`` blueprint file given to the viewer
 beside the recording is applied or not depending on which loads first.) The viewer renders
-on the CPU (llvmpipe: Debian packages ``xvfb`` and ``mesa-vulkan-drivers``). The PNG,
+on the CPU (llvmpipe: Debian packages ``xvfb`` and ``mesa-vulkan-drivers``; ``xdotool``
+moves the pointer off the data). The PNG,
 saved by the viewer at twice the window size, is halved to 1600x1000 and written to
 ``--out`` (required: the tracked docs/figures/ only when asked) as
 ``replay_<case>.png``. ``CI=1`` keeps the viewer's usage analytics off.
@@ -48,6 +49,10 @@ from spaceslew.viz.replay import REPLAY_FILE, SCENES  # noqa: E402
 
 #: Viewer window, px (the PNG is written at twice this size on the virtual display).
 WINDOW = (1600, 1000)
+#: px, where the pointer is put before the viewer starts (xdotool, if installed): an empty
+#: corner of the 3D view, so that no hover tooltip covers the screenshot (the virtual
+#: display's pointer starts at its centre).
+POINTER = (5, 300)
 #: s, the most the viewer may take to load a replay and save its screenshot.
 VIEWER_TIMEOUT_S = 300
 
@@ -96,8 +101,10 @@ def screenshot(replay: Path, png: Path) -> Path:
     if rerun is None or shutil.which("xvfb-run") is None:
         raise SystemExit("needs the rerun CLI (rerun-sdk) and xvfb-run (Debian: xvfb)")
     size = f"{WINDOW[0]}x{WINDOW[1]}"
-    command = ["xvfb-run", "-a", str(rerun), str(replay)]
-    command += ["--screenshot-to", str(png), "--window-size", size]
+    command = ["xvfb-run", "-a"]
+    if shutil.which("xdotool") is not None:  # the pointer off the data: no hover tooltip
+        command += ["sh", "-c", f'xdotool mousemove {POINTER[0]} {POINTER[1]}; exec "$0" "$@"']
+    command += [str(rerun), str(replay), "--screenshot-to", str(png), "--window-size", size]
     env = {**rerun_cli_env(), "CI": "1"}
     subprocess.run(command, check=True, env=env, timeout=VIEWER_TIMEOUT_S, capture_output=True)
     with Image.open(png) as image:
@@ -105,12 +112,28 @@ def screenshot(replay: Path, png: Path) -> Path:
     return png
 
 
+def _result(case: str, run_case: Callable[[], SlewResult], keep: Path | None) -> SlewResult:
+    """The case's run: loaded from ``keep/<case>/`` if a previous call kept it there,
+    else run (and kept there with ``--keep``)."""
+    from spaceslew.sim.results import load_result, save_result
+
+    saved = None if keep is None else keep / case / "run"
+    if saved is not None and (saved / "result.npz").is_file():
+        return load_result(saved)
+    result = run_case()
+    if saved is not None:
+        save_result(result, saved)
+    return result
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--out", type=Path, required=True, help="PNG directory (docs/figures: the README's)"
     )
-    parser.add_argument("--keep", type=Path, default=None, help="keep the runs in DIR")
+    parser.add_argument(
+        "--keep", type=Path, default=None, help="keep the runs in DIR (and reuse them from it)"
+    )
     parser.add_argument("--only", nargs="+", choices=sorted(CASES), default=sorted(CASES))
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
@@ -119,7 +142,7 @@ def main() -> int:
         for case in args.only:
             what, run_case, exaggeration = CASES[case]
             print(f"{case}: {what}", file=sys.stderr)
-            result = run_case()
+            result = _result(case, run_case, args.keep)
             scene = at_end(SCENES[result.metadata.get("system", "spacecraft")])
             replay = write_scene(scene, result, work / case / REPLAY_FILE, exaggeration)
             shot = screenshot(replay, work / case / "shot.png")

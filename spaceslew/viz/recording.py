@@ -353,7 +353,7 @@ def write_scene(
 
 #: Fraction of a time series panel's data range added above it, where the legend sits
 #: (top left), so that no legend covers a curve.
-LEGEND_HEADROOM = 0.45
+LEGEND_HEADROOM = 0.6
 
 
 def series_range(values: Any, entries: int) -> tuple[float, float]:
@@ -393,7 +393,8 @@ def two_column_blueprint(
     phase_name: str,
     views: list[tuple[str, str, tuple[float, float]]],
 ) -> Any:
-    """The layout of every scene: 3D top view and phase plane left, time series right.
+    """The layout of every scene: 3D top view and phase plane left, the time series in
+    two columns on the right.
 
     ``world``: (view name, eye position m, look target m) of the top view; ``views``:
     (entity origin, view name, y range) of each time series, top to bottom, its legend at
@@ -415,12 +416,11 @@ def two_column_blueprint(
         row_shares=[1, 1],
     )
     legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
-    right = rrb.Vertical(
-        *(
-            rrb.TimeSeriesView(
-                origin=o, name=n, plot_legend=legend, axis_y=rrb.ScalarAxis(range=r)
-            )
-            for o, n, r in views
-        )
-    )
-    return rrb.Blueprint(rrb.Horizontal(left, right, column_shares=[1, 1]), collapse_panels=True)
+    panels = [
+        rrb.TimeSeriesView(origin=o, name=n, plot_legend=legend, axis_y=rrb.ScalarAxis(range=r))
+        for o, n, r in views
+    ]
+    half = (len(panels) + 1) // 2  # two columns of series: taller panels, more y ticks
+    columns = [rrb.Vertical(*panels[:half]), rrb.Vertical(*panels[half:])]
+    layout = rrb.Horizontal(left, *columns, column_shares=[1.2, 1, 1])
+    return rrb.Blueprint(layout, collapse_panels=True)

@@ -259,12 +259,9 @@ def blueprint(result: SlewResult, exaggeration: float = 1.0) -> Any:
     """The layout: 3D (top view) and phase plane left, the time series right; the 3D view's
     name says what its marks are and how much the bending is exaggerated."""
     params = _spacecraft_of(result)
-    height = 2.2 * (params.hub_radius + params.appendage_length)
+    height = 1.8 * (params.hub_radius + params.appendage_length)
     bending = "true bending" if exaggeration == 1.0 else f"bending exaggerated ×{exaggeration:g}"
-    name = (
-        f"spacecraft along the slew axis ({bending}): blue arrow hub attitude, green "
-        "arrow target, red bar the wheel's spin"
-    )
+    name = f"spacecraft ({bending}); arrows: hub blue, target green; red bar: wheel spin"
     world = (name, [0.0, 0.0, height], [0.0, 0.0, 0.0])
     specs = [
         ("/plots/error", "error e (deg)"),

@@ -185,10 +185,7 @@ def blueprint(result: SlewResult, exaggeration: float = 1.0) -> Any:
     span_xy = params.arm_a + params.arm_b + params.core_radius_b + params.appendage_length_b
     centre_x = 0.5 * (params.arm_a + params.arm_b)
     bending = "true bending" if exaggeration == 1.0 else f"bending exaggerated ×{exaggeration:g}"
-    name = (
-        f"bodies A and B ({bending}): arrows A's attitude (grey), B's (blue), B's target "
-        "(green); red dot the gimbal joint, grey bar its slide Y"
-    )
+    name = f"A and B ({bending}); arrows: A grey, B blue, B target green; red dot: joint"
     world = (name, [centre_x, 0.0, 1.8 * span_xy], [centre_x, 0.0, 0.0])
     specs = [
         ("/plots/error", "B error e (deg)"),
