@@ -28,10 +28,12 @@ on one timeline ``time`` (s):
   (issue 16), also the error the law saw beside the true one and the torque command
   beside the applied torque.
 * ``/phase``: the phase plane (e in deg on x, e_dot in deg/s on y): the whole
-  trajectory, the current state, and the switching curve ``s = 0`` of the run's law.
+  trajectory, the current state, the switching curve ``s = 0`` of the run's law, and the
+  axes' end values as labelled ticks.
 
-A blueprint lays these out (3D and phase plane on the left, the time series on the
-right). Everything is logged in bulk with ``send_columns`` through the shared writer of
+A blueprint lays these out (3D and phase plane on the left, the time series in two
+columns on the right, each legend in headroom above its curves; the 3D view's name says
+what its marks are and how much the bending is exaggerated). Everything is logged in bulk with ``send_columns`` through the shared writer of
 :mod:`spaceslew.viz.recording`.
 """
 
