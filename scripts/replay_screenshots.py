@@ -49,10 +49,12 @@ from spaceslew.viz.replay import REPLAY_FILE, SCENES  # noqa: E402
 
 #: Viewer window, px (the PNG is written at twice this size on the virtual display).
 WINDOW = (1600, 1000)
-#: px, where the pointer is put before the viewer starts (xdotool, if installed): an empty
+#: px, where the pointer is put once the viewer runs (xdotool, if installed): an empty
 #: corner of the 3D view, so that no hover tooltip covers the screenshot (the virtual
 #: display's pointer starts at its centre).
 POINTER = (5, 300)
+#: s after the viewer starts at which the pointer is moved (once its window is mapped).
+POINTER_DELAY_S = 4
 #: s, the most the viewer may take to load a replay and save its screenshot.
 VIEWER_TIMEOUT_S = 300
 
@@ -103,7 +105,8 @@ def screenshot(replay: Path, png: Path) -> Path:
     size = f"{WINDOW[0]}x{WINDOW[1]}"
     command = ["xvfb-run", "-a"]
     if shutil.which("xdotool") is not None:  # the pointer off the data: no hover tooltip
-        command += ["sh", "-c", f'xdotool mousemove {POINTER[0]} {POINTER[1]}; exec "$0" "$@"']
+        move = f"(sleep {POINTER_DELAY_S}; xdotool mousemove {POINTER[0]} {POINTER[1]}) &"
+        command += ["sh", "-c", f'{move} exec "$0" "$@"']
     command += [str(rerun), str(replay), "--screenshot-to", str(png), "--window-size", size]
     env = {**rerun_cli_env(), "CI": "1"}
     subprocess.run(command, check=True, env=env, timeout=VIEWER_TIMEOUT_S, capture_output=True)

@@ -353,7 +353,7 @@ def write_scene(
 
 #: Fraction of a time series panel's data range added above it, where the legend sits
 #: (top left), so that no legend covers a curve.
-LEGEND_HEADROOM = 0.6
+LEGEND_HEADROOM = 0.8
 
 
 def series_range(values: Any, entries: int) -> tuple[float, float]:

@@ -33,7 +33,8 @@ on one timeline ``time`` (s):
 
 A blueprint lays these out (3D and phase plane on the left, the time series in two
 columns on the right, each legend in headroom above its curves; the 3D view's name says
-what its marks are and how much the bending is exaggerated). Everything is logged in bulk with ``send_columns`` through the shared writer of
+what its marks are and how much the bending is exaggerated). Everything is logged in
+bulk with ``send_columns`` through the shared writer of
 :mod:`spaceslew.viz.recording`.
 """
 
@@ -263,7 +264,7 @@ def blueprint(result: SlewResult, exaggeration: float = 1.0) -> Any:
     params = _spacecraft_of(result)
     height = 1.8 * (params.hub_radius + params.appendage_length)
     bending = "true bending" if exaggeration == 1.0 else f"bending exaggerated ×{exaggeration:g}"
-    name = f"spacecraft ({bending}); arrows: hub blue, target green; red bar: wheel spin"
+    name = f"{bending}; hub arrow blue, target green, red: wheel"
     world = (name, [0.0, 0.0, height], [0.0, 0.0, 0.0])
     specs = [
         ("/plots/error", "error e (deg)"),
