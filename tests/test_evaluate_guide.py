@@ -93,3 +93,17 @@ def test_the_readmes_python_runs(block, monkeypatch):
         pytest.importorskip("shimmy")
     monkeypatch.chdir(ROOT)
     exec(compile(block, "README.md", "exec"), {})
+
+
+def test_the_hardware_pages_example_is_a_spacecraft_file(tmp_path):
+    """docs/hardware.md's first TOML block loads as it stands, every table not ideal."""
+    from spaceslew.params import load_spacecraft_file
+
+    text = (ROOT / "docs" / "hardware.md").read_text(encoding="utf-8")
+    block = re.search(r"^```toml\n(.*?)^```", text, re.DOTALL | re.MULTILINE).group(1)
+    path = tmp_path / "spacecraft.toml"
+    path.write_text(block, encoding="utf-8")
+    _, hardware = load_spacecraft_file(path)
+    assert not any(
+        getattr(hardware, table).is_ideal for table in ("structure", "actuator", "sensors")
+    )
