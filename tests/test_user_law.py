@@ -153,7 +153,7 @@ def test_a_campaign_flies_a_user_law_as_the_single_run_path(tmp_path):
         assert runs.iloc[2][key] == pytest.approx(alone[key], rel=1e-9), key
 
 
-def test_robustness_and_limits_fly_the_user_law(capsys):
+def test_robustness_flies_the_user_law(capsys):
     argv = ["--plant", "modal", "--laws", EXAMPLE, "--samples", "2", "--quiet", "--workers", "1"]
     assert main(["robustness", *argv]) == 0
     assert any(line.startswith("pd ") for line in capsys.readouterr().out.splitlines())
