@@ -290,7 +290,7 @@ QUOTES: list[Quote] = [
           "spaceslew robustness --quiet",
           lambda: wall_s(["robustness", "--quiet"])() / 60.0, spread=2.0, timing=True),
     Quote("1,000-run modal campaign (s)", README,
-          r"campaign of the 15° smooth slew in (?P<value>[0-9.]+) s",
+          r"campaign of the 15° smooth slew in (?P<value>[0-9.]+)–[0-9.]+ s",
           "spaceslew campaign examples/campaign.toml --law smooth --samples 1000 --quiet",
           campaign_wall_s,
           spread=10.0, timing=True),
