@@ -75,10 +75,10 @@ def plot_pareto(document: Mapping[str, Any]) -> Figure:
     )  # fmt: skip
     threshold = 100 * document["threshold"]
     ax.set_xlabel(
-        f"robustness width (%): frequency-error band with residual energy < {threshold:g} % "
-        "of the rigid bang-bang's"
+        f"robustness width: frequency-error band with residual energy < {threshold:g} % of "
+        "the rigid bang-bang's (%)"
     )
-    ax.set_ylabel("settle time / t_rigid (ratio; 1: rigid minimum), modal plant")
+    ax.set_ylabel("settle time / t_rigid on the modal plant (ratio; 1: the rigid minimum)")
     ax.set_title(
         f"{document['angle_deg']:g} deg rest-to-rest: time against robustness\n"
         "(squares open loop, circles closed loop; laws that never settle omitted)"
