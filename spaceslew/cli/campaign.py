@@ -18,6 +18,7 @@ from typing import Any
 
 from spaceslew.cli.common import (
     add_command,
+    add_json_option,
     non_negative_int,
     output_dir,
     positive_int,
@@ -51,7 +52,11 @@ def register(subparsers: Any) -> None:
         "--plant", choices=PLANTS, default=None, help="plant of every run (default: the spec's)"
     )
     parser.add_argument(
-        "--law", nargs="+", default=None, help="registered law(s) to fly (default: the spec's)"
+        "--law",
+        nargs="+",
+        default=None,
+        help="law(s) to fly: registered names, or a user law module:Class or "
+        "path/to/file.py:Class (docs/evaluate.md) (default: the spec's)",
     )
     parser.add_argument(
         "--samples",
@@ -95,7 +100,14 @@ def register(subparsers: Any) -> None:
         metavar="I",
         help="rerun only: the index of the run to re-run alone (required there; default: none)",
     )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    parser.add_argument(
+        "--quiet",
+        "--no-progress",
+        dest="quiet",
+        action="store_true",
+        help="no progress bar on stderr (--no-progress is the same flag)",
+    )
+    add_json_option(parser, "the summary and the table")
     parser.set_defaults(func=run_command)
 
 
@@ -118,10 +130,21 @@ def run_command(args: argparse.Namespace) -> int:
         chunk=args.chunk,
     )
     document = run_campaign(
-        spec, args.out, args.scheduler, args.threads, args.keep_series, not args.no_progress
+        spec, args.out, args.scheduler, args.threads, args.keep_series, not args.quiet
     )
+    import pandas as pd
+
+    from spaceslew.studies.campaign import RUNS_FILE
+    from spaceslew.studies.campaign_table import campaign_table
+
+    runs = pd.read_parquet(args.out / RUNS_FILE)
+    table, rows = campaign_table(spec, runs, document["duration"])
     summary = {k: document[k] for k in ("samples", "laws", "plant", "wall_time_s", "ok_runs")}
-    print_json(summary)
+    if args.json:
+        print_json(summary | {"table": [row.as_dict() for row in rows]})
+    else:
+        sys.stdout.write(f"{summary['samples']} samples per law, {summary['plant']} plant, ")
+        sys.stdout.write(f"{summary['wall_time_s']:.1f} s; {args.out}\n{table}\n")
     return 0
 
 

@@ -19,6 +19,7 @@ from spaceslew.cli.common import (
     add_command,
     add_json_option,
     add_n_segments_option,
+    add_quiet_option,
     add_run_limit_options,
     add_spacecraft_option,
     craft_from_args,
@@ -43,6 +44,7 @@ def register(subparsers: Any) -> None:
         "hardware flies one)",
     )
     add_json_option(parser, "the report")
+    add_quiet_option(parser)
     parser.set_defaults(func=run_command)
 
 
@@ -54,8 +56,9 @@ def run_command(args: argparse.Namespace) -> int:
 
     craft = craft_from_args(args)
     report = validate(
-        craft["spacecraft"], args.n_segments, progress=progress, force=args.force,
-        hardware=craft["hardware"], seeds=args.seeds, spacecraft_file=args.spacecraft,
+        craft["spacecraft"], args.n_segments, progress=None if args.quiet else progress,
+        force=args.force, hardware=craft["hardware"], seeds=args.seeds,
+        spacecraft_file=args.spacecraft,
     )  # fmt: skip
     if args.json:
         print_json(report.to_dict())

@@ -26,6 +26,7 @@ import pandas as pd
 from spaceslew.control.base import Target
 from spaceslew.control.batch import build_batch_controller
 from spaceslew.control.rigid import arc_times
+from spaceslew.control.user_law import law_directory, law_of_directory
 from spaceslew.errors import ParameterError
 from spaceslew.io.atomic import staged_file
 from spaceslew.io.run_dir import output_lock
@@ -114,7 +115,7 @@ def _chunks(spec: CampaignSpec) -> Iterator[tuple[str, int, int]]:
 
 
 def _chunk_file(out: Path, law: str, start: int, stop: int) -> Path:
-    return out / "chunks" / law / f"{start:09d}-{stop:09d}.parquet"
+    return out / "chunks" / law_directory(law) / f"{start:09d}-{stop:09d}.parquet"
 
 
 def _chunk_files(out: Path) -> list[Path]:
@@ -127,7 +128,7 @@ def _done(out: Path) -> set[tuple[str, int]]:
     done: set[tuple[str, int]] = set()
     for path in _chunk_files(out):
         start, stop = (int(x) for x in path.stem.split("-"))
-        done.update((path.parent.name, i) for i in range(start, stop))
+        done.update((law_of_directory(path.parent.name), i) for i in range(start, stop))
     return done
 
 
@@ -176,7 +177,7 @@ def _save_kept(out: Path, spec: CampaignSpec, law: str, kept: list, duration: fl
         }  # fmt: skip
         name = "eta" if spec.plant == "modal" else "qpos"
         result = SlewResult(series, name, coordinates, metadata)
-        save_result(result, out / "series" / law / f"run_{index:09d}")
+        save_result(result, out / "series" / law_directory(law) / f"run_{index:09d}")
 
 
 def run_campaign(
@@ -208,8 +209,9 @@ def _run_campaign(
     done = _done(out)
     todo = [c for c in _chunks(spec) if any((c[0], i) not in done for i in range(c[1], c[2]))]
     started = time.perf_counter()
-    bar = tqdm(total=spec.samples * len(spec.laws), unit="run", disable=not progress)
-    bar.update(spec.samples * len(spec.laws) - sum(stop - start for _, start, stop in todo))
+    total = spec.samples * len(spec.laws)
+    finished = total - sum(stop - start for _, start, stop in todo)  # kept from before
+    bar = tqdm(total=total, initial=finished, unit="run", disable=not progress, desc="campaign")
 
     def finish(chunk: tuple[str, int, int], rows: pd.DataFrame, kept: list) -> None:
         with staged_file(_chunk_file(out, *chunk)) as staged:
@@ -221,6 +223,7 @@ def _run_campaign(
     try:
         if pool is None:
             for chunk in todo:
+                bar.set_description(f"campaign {chunk[0]}")
                 finish(chunk, *run_chunk(spec, *chunk, duration, threads, keep))
         else:
             from dask.distributed import as_completed
@@ -231,6 +234,7 @@ def _run_campaign(
                 for c in todo
             }
             for future in as_completed(futures):
+                bar.set_description(f"campaign {futures[future][0]}")
                 finish(futures[future], *future.result())
     finally:
         bar.close()
@@ -256,9 +260,10 @@ def _run_campaign(
     }  # fmt: skip
     with staged_file(out / CAMPAIGN_FILE) as staged:
         staged.write_text(json.dumps(document, indent=2, allow_nan=False), encoding="utf-8")
+    from spaceslew.studies.campaign_table import figure_context
     from spaceslew.viz.campaign_figures import write_campaign_figures
 
-    write_campaign_figures(runs, spec.parameters, out / "figures")
+    write_campaign_figures(runs, spec.parameters, out / "figures", **figure_context(spec))
     return document
 
 
