@@ -171,8 +171,13 @@ def user_law_parts(spec: str) -> dict[str, Any]:
 
 def _builder(spec: str, cls: type) -> Callable[..., CheckedLaw]:
     def build(
-        design: SpacecraftParams, settings: Mapping[str, Any], control_dt: float
+        design: SpacecraftParams,
+        settings: Mapping[str, Any],
+        control_dt: float,
+        sensors: Any = None,
     ) -> CheckedLaw:
+        # A user's law reads the sensors it is handed, as its protocol says: the flown
+        # sensor spec is not part of its constructor.
         make = _constructor(spec, cls, design, settings)
         check_contract(spec, make, design)
         return CheckedLaw(spec, make(), design.max_torque)
