@@ -30,6 +30,11 @@ class NotAtRestError(ParameterError):
     noise on a spacecraft at rest explains)."""
 
 
+class ClusterError(ParameterError):
+    """A Dask cluster cannot be used: unreachable, not a scheduler, without workers, or
+    gone mid-campaign (one line, exit 2, naming its address)."""
+
+
 class SimulationError(SpaceslewError, RuntimeError):
     """A simulation diverged (MuJoCo warning, non-finite state) or could not proceed."""
 

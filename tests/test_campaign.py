@@ -49,7 +49,7 @@ relative = 0.2
 kind = "truncnormal"
 relative = 0.05
 [dispersions.initial_error]
-kind = "normal"
+kind = "truncnormal"
 absolute = 0.02
 """
 

@@ -5,21 +5,26 @@ dispersed spacecraft (the TOML format: :mod:`spaceslew.studies.campaign_spec`), 
 chunks of batched runs, and writes DIR/runs.parquet (one row per run), DIR/campaign.json
 and DIR/figures/. Run again with the same DIR to finish a campaign that was stopped.
 ``spaceslew campaign rerun DIR --index I --out RUNDIR`` re-runs run I alone on the
-single-run path and writes its result.npz, summary.json and replay.rrd.
+single-run path and writes its result.npz, summary.json, replay.rrd and manifest.json,
+replaced whole as a slew's --out is. Options a subcommand would ignore are refused.
+Before any run, every corner of the dispersed ranges is checked against the single-run
+rules and the campaign's wall time is estimated: above 10 min it is refused unless
+--force.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
 
 from spaceslew.cli.common import (
     add_command,
+    add_run_limit_options,
     non_negative_int,
     output_dir,
+    positive_float,
     positive_int,
     print_json,
 )
@@ -84,9 +89,22 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--keep-series",
         type=non_negative_int,
-        default=0,
+        default=None,
         metavar="K",
-        help="keep the full series of the first K runs (default: %(default)s)",
+        help="keep the full series of the first K runs (default: 0)",
+    )
+    parser.add_argument(
+        "--scheduler-timeout",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="s a Dask cluster may take to answer, to get a worker, or to get one back "
+        "after losing them all, at most 60, --scheduler only (default: 30)",
+    )
+    parser.add_argument(
+        "--verbose",
+        action="store_true",
+        help="show Dask's own log lines, --scheduler only (default: quiet)",
     )
     parser.add_argument(
         "--index",
@@ -96,60 +114,84 @@ def register(subparsers: Any) -> None:
         help="rerun only: the index of the run to re-run alone (required there; default: none)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_run_limit_options(parser, unstable=False)
     parser.set_defaults(func=run_command)
+
+
+#: Options of the campaign itself, refused by ``campaign rerun`` (it would ignore them).
+CAMPAIGN_ONLY = ("plant", "samples", "chunk", "threads", "scheduler", "keep_series",
+                 "scheduler_timeout", "verbose")  # fmt: skip
 
 
 def run_command(args: argparse.Namespace) -> int:
     from spaceslew.errors import ParameterError
 
     if args.spec == "rerun":
+        _refuse(args, CAMPAIGN_ONLY, "campaign rerun re-runs one run as the campaign flew it")
         if args.directory is None or args.index is None:
             raise ParameterError("campaign rerun needs DIR and --index I")
-        return _rerun(Path(args.directory), args.index, args.out, args.law)
+        if args.law is not None and len(args.law) != 1:
+            raise ParameterError(f"campaign rerun flies one law, got --law {' '.join(args.law)}")
+        return _rerun(Path(args.directory), args.index, args.out, args.law, args.force)
     if args.directory is not None:
         raise ParameterError(f"unexpected argument {args.directory!r} (rerun only)")
+    _refuse(args, ("index",), "--index is for campaign rerun DIR --index I")
+    if args.scheduler is None:
+        _refuse(args, ("scheduler_timeout", "verbose"), "they set the Dask cluster's")
+    from spaceslew.io.toml_file import read_toml
     from spaceslew.studies.campaign import run_campaign
-    from spaceslew.studies.campaign_spec import load_spec
+    from spaceslew.studies.campaign_spec import spec_from_document
 
-    spec = load_spec(args.spec).with_overrides(
+    spec = spec_from_document(read_toml(args.spec, "campaign")).with_overrides(
         plant=args.plant,
         laws=tuple(args.law) if args.law else None,
         samples=args.samples,
         chunk=args.chunk,
+        force=args.force or None,
     )
     document = run_campaign(
-        spec, args.out, args.scheduler, args.threads, args.keep_series, not args.no_progress
-    )
+        spec, args.out, args.scheduler, args.threads, args.keep_series or 0,
+        not args.no_progress, force=args.force, timeout=args.scheduler_timeout or 30.0,
+        verbose=args.verbose,
+    )  # fmt: skip
     summary = {k: document[k] for k in ("samples", "laws", "plant", "wall_time_s", "ok_runs")}
     print_json(summary)
     return 0
 
 
-def _rerun(directory: Path, index: int, out: Path, laws: list[str] | None) -> int:
+def _refuse(args: argparse.Namespace, names: tuple[str, ...], why: str) -> None:
+    """Refuse options among ``names`` that were given (the command would ignore them)."""
     from spaceslew.errors import ParameterError
-    from spaceslew.sim.results import save_result
-    from spaceslew.sim.simulate import run
-    from spaceslew.studies.campaign import CAMPAIGN_FILE
-    from spaceslew.studies.campaign_spec import spec_from_document
-    from spaceslew.viz.replay import REPLAY_FILE, write_replay
 
-    path = directory / CAMPAIGN_FILE
-    if not path.is_file():
-        raise ParameterError(f"{str(directory)!r} is not a finished campaign (no {CAMPAIGN_FILE})")
-    document = json.loads(path.read_text(encoding="utf-8"))
-    spec = spec_from_document(document["spec"]).with_overrides(
-        plant=document["plant"], laws=tuple(document["laws"]), samples=document["samples"]
-    )
+    given = [n for n in names if getattr(args, n, None) not in (None, False)]
+    if given:
+        flags = ", ".join("--" + n.replace("_", "-") for n in given)
+        raise ParameterError(f"{flags} would be ignored here: {why}; drop it")
+
+
+def _rerun(directory: Path, index: int, out: Path, laws: list[str] | None, force: bool) -> int:
+    from spaceslew.cli.slew import RUN_FILES, save_run
+    from spaceslew.errors import ParameterError
+    from spaceslew.io.run_dir import run_directory
+    from spaceslew.sim.simulate import run
+    from spaceslew.studies.campaign_rerun import finished_campaign
+
+    spec, duration, seeds = finished_campaign(directory)
     law = laws[0] if laws else spec.laws[0]
     if law not in spec.laws or not index < spec.samples:
         raise ParameterError(
             f"the campaign has laws {list(spec.laws)} and indices 0..{spec.samples - 1}, "
             f"got law {law!r}, index {index}"
         )
-    result = run(spec.scenario(index, law, document["duration"]))
-    result.metadata["campaign_index"] = index
-    save_result(result, out)
-    write_replay(result, out / REPLAY_FILE)
+    if seeds(law, index) != spec.run_seed(index):
+        raise ParameterError(
+            f"run {index}'s seed column in {str(directory)!r} is {seeds(law, index)}, but "
+            f"campaign.json's seed gives {spec.run_seed(index)}: the files disagree"
+        )
+    with run_directory(out, RUN_FILES) as staging:
+        result = run(spec.scenario(index, law, duration).with_(force=force))
+        result.metadata["campaign_index"] = index
+        save_run(result, staging, with_replay=True)
     print_json({"index": index, "law": law, **result.metrics()})
     sys.stdout.flush()
     return 0

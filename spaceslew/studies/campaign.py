@@ -14,9 +14,12 @@ Chunks run in this process (``scheduler=None``), on a Dask ``LocalCluster``
 
 from __future__ import annotations
 
+import itertools
 import json
+import math
+import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -27,33 +30,56 @@ from spaceslew.control.base import Target
 from spaceslew.control.batch import build_batch_controller
 from spaceslew.control.rigid import arc_times
 from spaceslew.errors import ParameterError
-from spaceslew.io.atomic import staged_file
-from spaceslew.io.run_dir import output_lock
+from spaceslew.io.run_dir import output_lock, resolve_out
 from spaceslew.reference.modal import build_modal_model
 from spaceslew.sim.batch_loop import METRIC_KEYS, run_batch
 from spaceslew.sim.loop import control_steps, package_versions
-from spaceslew.sim.results import SlewResult, save_result
+from spaceslew.sim.results import SlewResult
 from spaceslew.sim.scenario import DURATION_FACTOR, DURATION_MARGIN_S
 from spaceslew.sim.simulate import check_before_build, check_sampled_law
 from spaceslew.studies.batched import batch_plant
+from spaceslew.studies.campaign_cost import check_campaign_cost
 from spaceslew.studies.campaign_spec import CampaignSpec
+from spaceslew.studies.campaign_store import CampaignStore
+from spaceslew.studies.dask_pool import (
+    DEFAULT_TIMEOUT_S,
+    check_address,
+    check_timeout,
+    run_on_cluster,
+)
 
-__all__ = ["CAMPAIGN_FILE", "RUNS_FILE", "campaign_duration", "run_campaign", "run_chunk"]
+__all__ = [
+    "CAMPAIGN_FILE",
+    "RUNS_FILE",
+    "campaign_duration",
+    "check_campaign",
+    "run_campaign",
+    "run_chunk",
+]
 
 RUNS_FILE = "runs.parquet"
 CAMPAIGN_FILE = "campaign.json"
-SPEC_FILE = "spec.json"
 
 
 def campaign_duration(spec: CampaignSpec) -> float:
     """s, the common run length: ``spec.duration``, else the longest run's default
-    (DURATION_FACTOR * t_rigid + DURATION_MARGIN_S on the design's I and u0)."""
+    (DURATION_FACTOR * t_rigid + DURATION_MARGIN_S on the design's I and u0), over every
+    corner of the dispersed initial error and rate (t_rigid grows with both moduli)."""
     if spec.duration is not None:
         return spec.duration
     state = ("initial_error", "initial_error_rate")
-    runs = range(spec.samples) if set(spec.parameters) & set(state) else range(1)
-    draws = [spec.draw(i) for i in runs]
-    errors, rates = (np.array([d.get(k, spec.initial[k]) for d in draws]) for k in state)
+    ranges = []
+    for name in state:
+        nominal = spec.initial[name]
+        found = [d for d in spec.dispersions if d.parameter == name]
+        bounds = found[0].bounds(nominal) if found else (nominal, nominal)
+        if not all(math.isfinite(b) for b in bounds):
+            raise ParameterError(
+                f"[dispersions.{name}] ({found[0].kind}) is unbounded, so no run is the "
+                "longest: give [campaign] duration, or use kind = 'truncnormal'"
+            )
+        ranges.append(bounds)
+    errors, rates = (np.array(v) for v in zip(*itertools.product(*ranges), strict=True))
     design = spec.design
     t_rigid = arc_times(errors, rates, design.total_inertia, design.max_torque, 0.0)[2]
     return float(DURATION_FACTOR * np.max(t_rigid) + DURATION_MARGIN_S)
@@ -106,28 +132,14 @@ def run_chunk(
     return pd.DataFrame(table), kept
 
 
-def _chunks(spec: CampaignSpec) -> Iterator[tuple[str, int, int]]:
+def _chunks(spec: CampaignSpec, done: dict[str, set[int]]) -> Iterator[tuple[str, int, int]]:
+    """The chunks with a run not yet done, drawn lazily (a huge campaign starts at once)."""
     for law in spec.laws:
+        finished = done.get(law, set())
         for start in range(0, spec.samples, spec.chunk):
-            yield law, start, min(start + spec.chunk, spec.samples)
-
-
-def _chunk_file(out: Path, law: str, start: int, stop: int) -> Path:
-    return out / "chunks" / law / f"{start:09d}-{stop:09d}.parquet"
-
-
-def _chunk_files(out: Path) -> list[Path]:
-    """The finished chunk files (a killed write leaves only a hidden temporary file)."""
-    return [p for p in sorted((out / "chunks").glob("*/*.parquet")) if not p.name.startswith(".")]
-
-
-def _done(out: Path) -> set[tuple[str, int]]:
-    """(law, index) of every run already written in ``out``'s chunk files."""
-    done: set[tuple[str, int]] = set()
-    for path in _chunk_files(out):
-        start, stop = (int(x) for x in path.stem.split("-"))
-        done.update((path.parent.name, i) for i in range(start, stop))
-    return done
+            stop = min(start + spec.chunk, spec.samples)
+            if not finished or any(i not in finished for i in range(start, stop)):
+                yield law, start, stop
 
 
 def _identity(spec: CampaignSpec, duration: float) -> dict[str, Any]:
@@ -140,130 +152,144 @@ def _identity(spec: CampaignSpec, duration: float) -> dict[str, Any]:
     }  # fmt: skip
 
 
-def _claim(out: Path, identity: dict[str, Any]) -> None:
-    path = out / SPEC_FILE
-    if path.exists():
-        if json.loads(path.read_text(encoding="utf-8")) != identity:
-            raise ParameterError(
-                f"{str(out)!r} holds a different campaign ({SPEC_FILE} differs): use "
-                "another --out, or the same spec and overrides to finish it"
-            )
-        return
-    with staged_file(path) as staged:
-        staged.write_text(json.dumps(identity, indent=2), encoding="utf-8")
-
-
-def _executor(scheduler: str | None) -> Any:
-    """A context manager giving ``submit(fn, *args) -> future`` and ``as_completed``."""
-    if scheduler is None:
-        return None
-    from dask.distributed import Client, LocalCluster
-
-    if scheduler == "local":
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True)
-        return Client(cluster), cluster
-    return Client(scheduler), None
-
-
-def _save_kept(out: Path, spec: CampaignSpec, law: str, kept: list, duration: float) -> None:
+def _kept_results(spec: CampaignSpec, law: str, kept: list, duration: float) -> list:
+    """(index, SlewResult) of each kept series, with the metadata a replay reads."""
+    results = []
     for index, series, coordinates in kept:
+        scenario = spec.scenario(index, law, duration)
         metadata = {
             "plant": spec.plant, "law": law, "duration": duration, "campaign_index": index,
             "control_dt": spec.control_dt, "n_segments": spec.n_segments,
             "max_torque": spec.design.max_torque,
-            "total_inertia": spec.scenario(index, law, duration).spacecraft.total_inertia,
+            "total_inertia": scenario.spacecraft.total_inertia,
+            "spacecraft": scenario.spacecraft.to_dict(),
+            "design_spacecraft": spec.design.to_dict(),
+            "hardware": scenario.hardware.to_dict(),
+            "controller_settings": spec.law_settings(law),
+            "target": {"angle": 0.0, "rate": 0.0,
+                       "acceleration": scenario.target_acceleration},
         }  # fmt: skip
         name = "eta" if spec.plant == "modal" else "qpos"
-        result = SlewResult(series, name, coordinates, metadata)
-        save_result(result, out / "series" / law / f"run_{index:09d}")
+        results.append((index, SlewResult(series, name, coordinates, metadata)))
+    return results
+
+
+def _stderr(line: str) -> None:
+    sys.stderr.write(f"spaceslew campaign: {line}\n")
+
+
+def check_campaign(spec: CampaignSpec, force: bool = False) -> tuple[float, float]:
+    """(duration s, estimated wall time s) of ``spec``, after the single-run path's
+    refusals on the nominal run of every law and the cost check (above
+    :data:`~spaceslew.sim.cost.MAX_ESTIMATED_WALL_S` refused unless ``force``)."""
+    duration = campaign_duration(spec)
+    for law in spec.laws:
+        nominal = spec.nominal_scenario(law, duration)
+        check_before_build(nominal.with_(force=force))
+        check_sampled_law(nominal)
+    return duration, check_campaign_cost(spec, duration, force)
 
 
 def run_campaign(
     spec: CampaignSpec, out: str | Path, scheduler: str | None = None,
-    threads: int | None = None, keep: int = 0, progress: bool = True,
+    threads: int | None = None, keep: int = 0, progress: bool = True, *,
+    force: bool = False, timeout: float = DEFAULT_TIMEOUT_S, verbose: bool = False,
+    notice: Callable[[str], None] = _stderr,
 ) -> dict[str, Any]:  # fmt: skip
     """Run (or finish) ``spec`` into ``out``; return the campaign.json document.
 
-    ``out`` is locked for the whole campaign (:func:`spaceslew.io.run_dir.output_lock`):
-    a second campaign into the same directory is refused, naming this one's PID.
+    Everything is checked before the directory is touched: the scheduler's address, the
+    single-run refusals, the estimated cost (:func:`check_campaign`). ``out`` (resolved)
+    is then locked for the whole campaign (:func:`spaceslew.io.run_dir.output_lock`):
+    a second campaign into the same directory is refused, naming this one's PID. Its
+    files are kept by :class:`~spaceslew.studies.campaign_store.CampaignStore`.
     """
+    if scheduler is not None:
+        scheduler = check_address(scheduler)
+        timeout = check_timeout(timeout)
+    duration, _ = check_campaign(spec, force)
     with output_lock(out):
-        return _run_campaign(spec, Path(out), scheduler, threads, keep, progress)
+        store = CampaignStore(resolve_out(out), notice)
+        run = _Run(spec, store, duration, keep, progress)
+        return run.finish(scheduler, threads, timeout, verbose)
 
 
-def _run_campaign(
-    spec: CampaignSpec, out: Path, scheduler: str | None, threads: int | None, keep: int,
-    progress: bool,
-) -> dict[str, Any]:  # fmt: skip
-    from tqdm import tqdm
+class _Run:
+    """One session of a campaign: the chunks still to run, then the final outputs."""
 
-    duration = campaign_duration(spec)
-    for law in spec.laws:  # the single-run path's refusals, on the nominal run
-        nominal = spec.nominal_scenario(law, duration)
-        check_before_build(nominal)
-        check_sampled_law(nominal)
-    n_steps = control_steps(duration, spec.control_dt)
-    _claim(out, _identity(spec, duration))
-    done = _done(out)
-    todo = [c for c in _chunks(spec) if any((c[0], i) not in done for i in range(c[1], c[2]))]
-    started = time.perf_counter()
-    bar = tqdm(total=spec.samples * len(spec.laws), unit="run", disable=not progress)
-    bar.update(spec.samples * len(spec.laws) - sum(stop - start for _, start, stop in todo))
+    def __init__(
+        self, spec: CampaignSpec, store: CampaignStore, duration: float, keep: int,
+        progress: bool,
+    ) -> None:  # fmt: skip
+        self.spec, self.store, self.duration, self.keep = spec, store, duration, keep
+        store.claim(_identity(spec, duration))
+        self.done = store.done_runs(keep)
+        self.progress, self.simulated = progress, 0
 
-    def finish(chunk: tuple[str, int, int], rows: pd.DataFrame, kept: list) -> None:
-        with staged_file(_chunk_file(out, *chunk)) as staged:
-            rows.to_parquet(staged, index=False)
-        _save_kept(out, spec, chunk[0], kept, duration)
-        bar.update(chunk[2] - chunk[1])
+    def finish(
+        self, scheduler: str | None, threads: int | None, timeout: float, verbose: bool
+    ) -> dict[str, Any]:
+        from tqdm import tqdm
 
-    pool = _executor(scheduler)
-    try:
-        if pool is None:
+        spec = self.spec
+        total = spec.samples * len(spec.laws)
+        already = sum(len({i for i in s if i < spec.samples}) for law, s in self.done.items()
+                      if law in spec.laws)  # fmt: skip
+        started = time.perf_counter()
+        with tqdm(total=total, initial=already, unit="run", disable=not self.progress) as bar:
+            for chunk, (rows, kept) in self._results(scheduler, threads, timeout, verbose):
+                law, start, stop = chunk
+                self.store.write_chunk(
+                    law, start, stop, rows, _kept_results(spec, law, kept, self.duration)
+                )
+                self.simulated += stop - start
+                bar.update(stop - start)
+        return self._final(scheduler, threads, time.perf_counter() - started)
+
+    def _results(
+        self, scheduler: str | None, threads: int | None, timeout: float, verbose: bool
+    ) -> Iterator[tuple[tuple[str, int, int], Any]]:
+        spec, duration, keep = self.spec, self.duration, self.keep
+        todo = _chunks(spec, self.done)
+        if scheduler is None:
             for chunk in todo:
-                finish(chunk, *run_chunk(spec, *chunk, duration, threads, keep))
-        else:
-            from dask.distributed import as_completed
+                yield chunk, run_chunk(spec, *chunk, duration, threads, keep)
+            return
+        jobs = ((c, (spec, *c, duration, threads, keep)) for c in todo)
+        yield from run_on_cluster(scheduler, jobs, run_chunk, timeout, verbose)
 
-            client = pool[0]
-            futures = {
-                client.submit(run_chunk, spec, *c, duration, threads, keep, pure=False): c
-                for c in todo
-            }
-            for future in as_completed(futures):
-                finish(futures[future], *future.result())
-    finally:
-        bar.close()
-        if pool is not None:
-            pool[0].close()
-            if pool[1] is not None:
-                pool[1].close()
-    wall = time.perf_counter() - started
-    runs = _collect(out, spec)
-    with staged_file(out / RUNS_FILE) as staged:
-        runs.to_parquet(staged, index=False)
-    simulated = sum(stop - start for _, start, stop in todo)
-    document = {
-        "spec": json.loads(json.dumps(spec.source, default=str)),
-        "samples": spec.samples, "laws": list(spec.laws), "plant": spec.plant,
-        "duration": duration, "control_dt": spec.control_dt, "control_steps": n_steps,
-        "chunk": spec.chunk, "scheduler": scheduler or "in-process", "threads": threads,
-        "versions": package_versions(), "wall_time_s": wall,
-        "runs_this_session": simulated,
-        "sim_steps_per_s": simulated * n_steps / wall if simulated and wall > 0 else None,
-        "ok_runs": int((runs["status"] == "ok").sum()),
-        "metric_keys": list(METRIC_KEYS), "dispersed": list(spec.parameters),
-    }  # fmt: skip
-    with staged_file(out / CAMPAIGN_FILE) as staged:
-        staged.write_text(json.dumps(document, indent=2, allow_nan=False), encoding="utf-8")
-    from spaceslew.viz.campaign_figures import write_campaign_figures
+    def _final(self, scheduler: str | None, threads: int | None, wall: float) -> dict[str, Any]:
+        spec, store = self.spec, self.store
+        runs = _collect(store, spec)
+        n_steps = control_steps(self.duration, spec.control_dt)
+        store.place_file(RUNS_FILE, lambda p: runs.to_parquet(p, index=False))
+        document = {
+            "spec": json.loads(json.dumps(spec.source, default=str)),
+            "samples": spec.samples, "laws": list(spec.laws), "plant": spec.plant,
+            "duration": self.duration, "control_dt": spec.control_dt,
+            "control_steps": n_steps, "seed": spec.seed,
+            "chunk": spec.chunk, "scheduler": scheduler or "in-process", "threads": threads,
+            "versions": package_versions(), "wall_time_s": wall,
+            "runs_this_session": self.simulated,
+            "sim_steps_per_s": self.simulated * n_steps / wall
+            if self.simulated and wall > 0 else None,
+            "ok_runs": int((runs["status"] == "ok").sum()),
+            "metric_keys": list(METRIC_KEYS), "dispersed": list(spec.parameters),
+        }  # fmt: skip
+        text = json.dumps(document, indent=2, allow_nan=False)
+        store.place_file(CAMPAIGN_FILE, lambda p: p.write_text(text, encoding="utf-8"))
+        from spaceslew.viz.campaign_figures import write_campaign_figures
 
-    write_campaign_figures(runs, spec.parameters, out / "figures")
-    return document
+        store.place_directory(
+            "figures/", lambda d: write_campaign_figures(runs, spec.parameters, d)
+        )
+        return document
 
 
-def _collect(out: Path, spec: CampaignSpec) -> pd.DataFrame:
-    """Every chunk's rows, each (law, index) once, sorted; checked complete."""
-    parts = [pd.read_parquet(p) for p in _chunk_files(out)]
+def _collect(store: CampaignStore, spec: CampaignSpec) -> pd.DataFrame:
+    """Every listed chunk's rows, each (law, index) once, sorted; checked complete."""
+    out = store.out
+    parts = [_read_chunk(p) for p in store.chunk_paths()]
     runs = pd.concat(parts, ignore_index=True).drop_duplicates(["law", "index"])
     runs = runs[runs["law"].isin(spec.laws) & (runs["index"] < spec.samples)]
     order = {law: k for k, law in enumerate(spec.laws)}
@@ -272,3 +298,13 @@ def _collect(out: Path, spec: CampaignSpec) -> pd.DataFrame:
     if len(runs) != expected:
         raise ParameterError(f"campaign in {str(out)!r} has {len(runs)} of {expected} runs")
     return runs.reset_index(drop=True)
+
+
+def _read_chunk(path: Path) -> pd.DataFrame:
+    try:
+        return pd.read_parquet(path)
+    except (OSError, ValueError) as exc:  # pyarrow's ArrowInvalid is a ValueError
+        raise ParameterError(
+            f"{str(path)!r} is corrupt although it matches manifest.json ({type(exc).__name__}):"
+            " remove it and run the campaign again to re-run its chunk"
+        ) from None

@@ -47,7 +47,6 @@ the actuator cannot follow), a non-positive sample count.
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -66,6 +65,7 @@ from spaceslew.params import (
 )
 from spaceslew.params.hardware import MAX_DAMPING_RATIO
 from spaceslew.sim.scenario import Scenario
+from spaceslew.studies.campaign_checks import check_runs, part_changes
 
 __all__ = ["CAMPAIGN_PLANTS", "INITIAL_STATE", "CampaignSpec", "Dispersion", "load_spec"]
 
@@ -174,7 +174,7 @@ def _check_physical(dispersion: Dispersion, nominal: float, design: SpacecraftPa
                 f"which needs |I a| = {worst!r} N*m >= u0 = {design.max_torque!r} N*m"
             )
     elif name in _HARDWARE_FLOATS:
-        _check_hardware_bounds(dispersion, low, high)
+        _check_hardware_bounds(dispersion, nominal, low, high)
     elif name in _SPACECRAFT_FLOATS:
         positive = name not in SpacecraftParams.NON_NEGATIVE
         if low < 0.0 or (positive and low == 0.0):
@@ -185,56 +185,27 @@ def _check_physical(dispersion: Dispersion, nominal: float, design: SpacecraftPa
             )
 
 
-def _check_hardware_bounds(dispersion: Dispersion, low: float, high: float) -> None:
+def _check_hardware_bounds(
+    dispersion: Dispersion, nominal: float, low: float, high: float
+) -> None:
     table, key = dispersion.parameter.split(".")
     signed = key in getattr(IDEAL_HARDWARE, table).SIGNED
     if not signed and low < 0.0:
+        fix = (
+            f"a spread about a nominal 0 always reaches below it: set [{table}] {key} to "
+            "at least the spread"
+            if nominal == 0.0
+            else "narrow it, or use kind = 'truncnormal' with a clip"
+        )
         raise ParameterError(
             f"[dispersions.{dispersion.parameter!r}] ({dispersion.kind}) can give {low!r}, but "
-            f"{key} must be >= 0: narrow it, or use kind = 'truncnormal' with a clip"
+            f"{key} must be >= 0: {fix}"
         )
     if key == "damping_ratio" and not high < MAX_DAMPING_RATIO:
         raise ParameterError(
             f"[dispersions.{dispersion.parameter!r}] ({dispersion.kind}) can give {high!r}, but "
             f"damping_ratio must be < {MAX_DAMPING_RATIO:g}: narrow it"
         )
-
-
-def _check_hardware_corners(spec: CampaignSpec) -> None:
-    """Every corner of each hardware table's dispersed ranges (finite bounds) is a valid
-    table, and the sensors' a valid sampling at the control period: a run's hardware is
-    built only when its chunk runs, so an impossible value would stop the campaign there."""
-    from spaceslew.sim.sensors import sample_period
-
-    for table in Hardware.TABLES:
-        spread = [d for d in spec.dispersions if d.parameter.startswith(f"{table}.")]
-        ranges = []
-        for d in spread:
-            nominal = spec.nominal(d.parameter)
-            ranges.append([v for v in d.bounds(nominal) if math.isfinite(v)] or [nominal])
-        for corner in itertools.product(*ranges) if spread else ():
-            drawn = {d.parameter: value for d, value in zip(spread, corner, strict=True)}
-            changes = _part_changes(table, drawn)
-            try:
-                part = replace(getattr(spec.hardware, table), **changes)
-                if table == "sensors":
-                    sample_period(part, spec.control_dt)
-            except ParameterError as exc:
-                raise ParameterError(
-                    f"[dispersions] of [{table}] can reach {changes}: {exc}"
-                ) from None
-
-
-def _part_changes(table: str, values: dict[str, float]) -> dict[str, Any]:
-    """The keys of hardware ``table`` among dispersed ``values`` (``"table.key"``
-    -> value), as that table's field values (a damping ratio is a one-mode list)."""
-    prefix = f"{table}."
-    changes: dict[str, Any] = {
-        k[len(prefix) :]: v for k, v in values.items() if k.startswith(prefix)
-    }
-    if "damping_ratio" in changes:
-        changes["damping_ratio"] = (changes["damping_ratio"],)
-    return changes
 
 
 def _hardware_nominal(hardware: Hardware, parameter: str) -> float:
@@ -269,6 +240,7 @@ class CampaignSpec:
     chunk: int = DEFAULT_CHUNK
     source: dict[str, Any] = field(default_factory=dict)  # the TOML document, as read
     hardware: Hardware = IDEAL_HARDWARE  # the nominal hardware as flown
+    force: bool = False  # past the wall-time limit (the command's --force)
 
     def nominal(self, parameter: str) -> float:
         """The nominal value (SI) of a dispersible parameter."""
@@ -312,7 +284,7 @@ class CampaignSpec:
         parts = {}
         for table in Hardware.TABLES:
             nominal = getattr(self.hardware, table)
-            changes = _part_changes(table, values)
+            changes = part_changes(table, values)
             if table == "sensors" and not nominal.is_ideal:
                 changes["seed"] = self.run_seed(index)
             parts[table] = replace(nominal, **changes) if changes else nominal
@@ -331,6 +303,7 @@ class CampaignSpec:
             control_dt=self.control_dt,
             design=self.design,
             modal_method=self.modal_method,
+            force=self.force,
             **self.initial,
         )
 
@@ -345,7 +318,8 @@ class CampaignSpec:
         )
 
     def with_overrides(self, **changes: Any) -> CampaignSpec:
-        """A copy with command-line overrides (``plant``, ``laws``, ``samples``, ``chunk``)."""
+        """A copy with command-line overrides (``plant``, ``laws``, ``samples``, ``chunk``,
+        ``force``)."""
         spec = replace(self, **{k: v for k, v in changes.items() if v is not None})
         _check_spec(spec)
         return spec
@@ -387,7 +361,14 @@ def _check_spec(spec: CampaignSpec) -> None:
         raise ParameterError(f"[settings]: no law of {list(spec.laws)} takes {unknown}")
     if spec.modal_method not in ("zoh", "rk4"):
         raise ParameterError(f"modal_method must be 'zoh' or 'rk4', got {spec.modal_method!r}")
-    _check_hardware_corners(spec)
+    if len(set(spec.laws)) != len(spec.laws):
+        twice = sorted({law for law in spec.laws if spec.laws.count(law) > 1})
+        raise ParameterError(f"[campaign] law lists {twice} more than once; list each law once")
+    if spec.plant != "mujoco" and spec.n_segments is not None:
+        raise ParameterError(
+            f"[campaign] n_segments = {spec.n_segments} sets MuJoCo's segments per appendage, "
+            f"but the campaign runs on the {spec.plant} plant (drop it, or plant = 'mujoco')"
+        )
     moving = spec.initial["initial_error_rate"] != 0.0 or "initial_error_rate" in spec.parameters
     resting = [law for law in spec.laws if law_entry(law).rest_to_rest]
     if moving and resting:
@@ -398,6 +379,7 @@ def _check_spec(spec: CampaignSpec) -> None:
     accel = spec.initial["target_acceleration"]
     if not abs(accel) * spec.design.total_inertia < spec.design.max_torque:
         raise ParameterError(f"target_accel_deg_s2 = {math.degrees(accel)!r}: |I a| >= u0")
+    check_runs(spec, spec.duration)
 
 
 def spec_from_document(document: dict[str, Any]) -> CampaignSpec:
