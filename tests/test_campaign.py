@@ -206,7 +206,11 @@ def test_a_different_campaign_in_the_same_directory_is_refused(tmp_path: Path) -
         ("relative = 0.2", "relative = 1.0", "can give 0.0"),
         ("samples = 8", "samples = 0", "samples must be >= 1"),
         ('law = "smooth"', 'law = "smoooth"', "unknown law"),
-        ("[dispersions.initial_error]", "[dispersions.target_acceleration]", "|I a| = "),
+        (
+            '[dispersions.initial_error]\nkind = "truncnormal"',
+            '[dispersions.target_acceleration]\nkind = "normal"',
+            "|I a| = ",
+        ),
         ('kind = "truncnormal"', 'kind = "uniform"\nclip = 2.0', "clip is for"),
     ],
 )

@@ -138,6 +138,12 @@ def run_command(args: argparse.Namespace) -> int:
     _refuse(args, ("index",), "--index is for campaign rerun DIR --index I")
     if args.scheduler is None:
         _refuse(args, ("scheduler_timeout", "verbose"), "they set the Dask cluster's")
+    else:
+        from spaceslew.studies.dask_pool import check_address, check_timeout
+
+        check_address(args.scheduler)
+        if args.scheduler_timeout is not None:
+            check_timeout(args.scheduler_timeout)
     from spaceslew.io.toml_file import read_toml
     from spaceslew.studies.campaign import run_campaign
     from spaceslew.studies.campaign_spec import spec_from_document

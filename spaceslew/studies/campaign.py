@@ -45,6 +45,7 @@ from spaceslew.studies.dask_pool import (
     DEFAULT_TIMEOUT_S,
     check_address,
     check_timeout,
+    probe,
     run_on_cluster,
 )
 
@@ -208,6 +209,8 @@ def run_campaign(
         scheduler = check_address(scheduler)
         timeout = check_timeout(timeout)
     duration, _ = check_campaign(spec, force)
+    if scheduler not in (None, "local"):
+        probe(scheduler, timeout)  # before the directory is made: nothing to clean up
     with output_lock(out):
         store = CampaignStore(resolve_out(out), notice)
         run = _Run(spec, store, duration, keep, progress)

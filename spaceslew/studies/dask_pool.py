@@ -27,7 +27,14 @@ from typing import Any
 
 from spaceslew.errors import ClusterError, ParameterError
 
-__all__ = ["DEFAULT_TIMEOUT_S", "MAX_TIMEOUT_S", "check_address", "run_on_cluster"]
+__all__ = [
+    "DEFAULT_TIMEOUT_S",
+    "MAX_TIMEOUT_S",
+    "check_address",
+    "check_timeout",
+    "probe",
+    "run_on_cluster",
+]
 
 #: s, how long a cluster may be unreachable, workerless or silent before the campaign fails.
 DEFAULT_TIMEOUT_S = 30.0
@@ -65,15 +72,24 @@ def check_timeout(seconds: float) -> float:
 
 @contextmanager
 def _quiet(verbose: bool) -> Iterator[None]:
-    levels = {name: logging.getLogger(name).level for name in _LOGGERS}
-    if not verbose:
-        for name in _LOGGERS:
-            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
-    try:
-        yield
-    finally:
-        for name, level in levels.items():
-            logging.getLogger(name).setLevel(level)
+    """Dask's loggers (configured when distributed is imported) and warnings silenced."""
+    import warnings
+
+    import distributed  # noqa: F401 - its import sets its loggers' levels: set them after
+
+    names = [n for n in logging.root.manager.loggerDict if n.split(".")[0] in _LOGGERS]
+    loggers = [logging.getLogger(n) for n in (*_LOGGERS, *names)]
+    levels = [(logger, logger.level) for logger in loggers]
+    with warnings.catch_warnings():
+        if not verbose:
+            warnings.simplefilter("ignore")
+            for logger in loggers:
+                logger.setLevel(logging.CRITICAL + 1)
+        try:
+            yield
+        finally:
+            for logger, level in levels:
+                logger.setLevel(level)
 
 
 def _connect(address: str, timeout: float, verbose: bool) -> tuple[Any, Any]:
@@ -82,18 +98,49 @@ def _connect(address: str, timeout: float, verbose: bool) -> tuple[Any, Any]:
     if address == "local":
         silence = logging.INFO if verbose else logging.CRITICAL + 1
         cluster = LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
             silence_logs=silence,
         )  # fmt: skip
         return Client(cluster, set_as_default=False), cluster
+    probe(address, timeout)
     try:
         client = Client(address, timeout=timeout, set_as_default=False)
-    except (OSError, TimeoutError, MemoryError, ValueError, TypeError) as exc:
+    except Exception as exc:  # noqa: BLE001 - it answered the probe, then failed
+        raise _gone(address, exc) from None
+    return client, None
+
+
+def probe(address: str, timeout: float) -> None:
+    """Ask ``address`` who it is, within ``timeout`` s: a Dask scheduler says so. A
+    server that never answers, or answers something else (its bytes read as a frame
+    length can ask for exabytes), is refused here rather than hanging the Client."""
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def identity() -> Any:
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    try:
+        answer = asyncio.run(asyncio.wait_for(identity(), timeout))
+    except TimeoutError:
         raise ClusterError(
             f"--scheduler {address}: no Dask scheduler answered within {timeout:g} s "
-            f"(unreachable, or not a Dask scheduler: {type(exc).__name__})"
+            "(nothing listening, or a server that is not a Dask scheduler)"
         ) from None
-    return client, None
+    except (Exception, MemoryError) as exc:  # noqa: BLE001 - whatever it sent
+        detail = f": {str(exc)[:120]}" if isinstance(exc, OSError) else ""
+        raise ClusterError(
+            f"--scheduler {address}: not a Dask scheduler, or unreachable "
+            f"({type(exc).__name__}{detail})"
+        ) from None
+    if not isinstance(answer, dict) or answer.get("type") != "Scheduler":
+        raise ClusterError(f"--scheduler {address}: the server there is not a Dask scheduler")
 
 
 def _workers(client: Any, address: str) -> int:
@@ -137,8 +184,6 @@ def _run(
     client: Any, address: str, jobs: Iterator[tuple[Any, tuple]], job: Callable[..., Any],
     timeout: float,
 ) -> Iterator[tuple[Any, Any]]:  # fmt: skip
-    from dask.distributed import wait
-
     _wait_for_workers(client, address, timeout)
     running: dict[Any, Any] = {}
     exhausted, idle_since = False, None
@@ -153,12 +198,9 @@ def _run(
             running[client.submit(job, *args, pure=False)] = key
         if not running:
             return
-        try:
-            done, _ = wait(list(running), timeout=POLL_S, return_when="FIRST_COMPLETED")
-        except TimeoutError:
-            done = set()
-        except Exception as exc:  # noqa: BLE001
-            raise _gone(address, exc) from None
+        done = [future for future in running if future.done()]
+        if not done:
+            time.sleep(POLL_S)
         for future in done:
             yield running.pop(future), _result(future, address)
         idle_since = _watch(client, address, timeout, idle_since, bool(done))
