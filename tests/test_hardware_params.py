@@ -62,7 +62,7 @@ def test_damping_ratio_of_later_modes_is_the_last_given() -> None:
         ("[sensors]\nattitude_noise = nan\n", "attitude_noise must be finite"),
         ("[sensors]\nsample_rate = 10.0\n", "unknown key"),
         ("[sensor]\nseed = 1\n", "unknown table"),
-        ("", "unknown table"),
+        ("", "it is empty"),
     ],
 )
 def test_bad_hardware_is_one_line(tmp_path: Path, text: str, message: str) -> None:

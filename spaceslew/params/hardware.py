@@ -364,9 +364,10 @@ def load_spacecraft_file(path: str | Path | None) -> tuple[SpacecraftParams, Har
     document = read_toml(Path(path), "parameter")
     extra = sorted(set(document) - set(SPACECRAFT_FILE_TABLES))
     if extra or not document:
+        more = f" and {len(extra) - 5} more" if len(extra) > 5 else ""
+        found = f"unknown table(s) {extra[:5]}{more}" if extra else "it is empty"
         raise ParameterError(
-            f"{str(path)!r}: unknown table(s) {extra}; a spacecraft file holds "
-            f"{list(SPACECRAFT_FILE_TABLES)}"
+            f"{str(path)!r}: {found}; a spacecraft file holds {list(SPACECRAFT_FILE_TABLES)}"
         )
     table = document.get(SpacecraftParams.TOML_TABLE, {})
     spacecraft = SpacecraftParams.from_dict(_table(table, SpacecraftParams.TOML_TABLE))

@@ -58,9 +58,11 @@ def finished_campaign(directory: Path) -> tuple[Any, float, Callable[[str, int],
 
 
 def _document(path: Path) -> dict[str, Any]:
+    from spaceslew.io.toml_file import read_input_text
+
     try:
-        document = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        document = json.loads(read_input_text(path, "campaign"))
+    except ValueError as exc:
         raise ParameterError(f"{str(path)!r} is corrupt (not JSON: {exc})") from None
     if not isinstance(document, dict):
         raise ParameterError(f"{str(path)!r} is corrupt (not a JSON object)")

@@ -386,15 +386,19 @@ def spec_from_document(document: dict[str, Any]) -> CampaignSpec:
     """The campaign of a parsed TOML document (module docstring)."""
     extra = sorted(set(document) - _TABLES)
     if extra or "campaign" not in document:
+        shown = f"unknown table(s): {_few(extra)}" if extra else "it has no [campaign]"
         raise ParameterError(
             f"a campaign needs a [campaign] table and may have {sorted(_TABLES - {'campaign'})}; "
-            f"unknown table(s): {extra}"
+            f"{shown}"
         )
+    for name in ("campaign", "settings", "spacecraft", "dispersions"):
+        if name in document and not isinstance(document[name], dict):
+            raise ParameterError(f"[{name}] must be a table, got {document[name]!r:.60}")
     table = document["campaign"]
     unknown = sorted(set(table) - _CAMPAIGN_KEYS)
     if unknown:
         raise ParameterError(
-            f"[campaign]: unknown key(s) {unknown}; valid: {sorted(_CAMPAIGN_KEYS)}"
+            f"[campaign]: unknown key(s) {_few(unknown)}; valid: {sorted(_CAMPAIGN_KEYS)}"
         )
     design = (
         SpacecraftParams.from_dict(document.get("spacecraft", {}))
@@ -446,6 +450,12 @@ def spec_from_document(document: dict[str, Any]) -> CampaignSpec:
     )
     _check_spec(spec)
     return spec
+
+
+def _few(names: list[str], most: int = 5) -> str:
+    """``names`` for an error line: the first ``most`` and how many more."""
+    shown = ", ".join(repr(n[:40]) for n in names[:most])
+    return shown + (f" and {len(names) - most} more" if len(names) > most else "")
 
 
 def load_spec(path: str | Path) -> CampaignSpec:
