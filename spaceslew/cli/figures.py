@@ -18,6 +18,7 @@ from spaceslew.cli.common import (
     add_n_segments_option,
     add_plant_option,
     add_quiet_option,
+    add_run_limit_options,
     add_spacecraft_option,
     output_dir,
     refuse_segments_without_mujoco,
@@ -50,6 +51,7 @@ def register(subparsers: Any) -> None:
         "--no-replay", action="store_true", help="do not write replay.rrd beside each run"
     )
     add_quiet_option(parser)
+    add_run_limit_options(parser, unstable=False)
     parser.set_defaults(func=run_command)
 
 
@@ -67,6 +69,7 @@ def run_command(args: argparse.Namespace) -> int:
         spacecraft=spacecraft_from_args(args),
         n_segments=args.n_segments,
         replays=not args.no_replay,
+        force=args.force,
     )
     report = make_figures(args.out, options, names, not args.quiet, CATALOGUE)
     for path in [*report.pngs, report.report]:

@@ -209,6 +209,7 @@ def limits(
     if 0.0 not in errors or "modal" not in plants:
         raise ParameterError("the sweep must include 0 % and the plants the modal one")
     nominal = base.design_params
+    _check_cost(base, entries, plants, len(errors), workers)
     cases = [(plant, 0.0) for plant in plants] + [("modal", x) for x in errors if x != 0.0]
     jobs = [
         (case, entry, base.with_(plant=case[0], spacecraft=detuned(nominal, case[1] / 100.0)))
@@ -235,6 +236,25 @@ def limits(
 
 
 # --- the table -------------------------------------------------------------------------------
+
+
+def _check_cost(
+    base: Scenario, entries: Sequence[Entry], plants: Sequence[str], n_errors: int,
+    workers: int | None,
+) -> None:  # fmt: skip
+    """The study's estimated wall time, from one run per plant and entry, before the
+    sweep's scenarios are built (:func:`spaceslew.sim.study_cost.check_study_cost`)."""
+    from spaceslew.sim.study_cost import check_study_cost
+    from spaceslew.studies.parallel import default_workers
+
+    sample = [
+        base.with_(plant=plant, design=base.design_params, law=e.law, settings=dict(e.settings))
+        for plant in plants
+        for e in entries
+    ]
+    weights = [n_errors if s.plant == "modal" else 1 for s in sample]
+    total = sum(weights)
+    check_study_cost(sample, workers or default_workers(total), "limits", weights=weights)
 
 
 def table_rows(document: Mapping[str, Any]) -> tuple[list[str], list[list[str]]]:

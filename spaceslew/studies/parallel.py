@@ -122,6 +122,9 @@ def run_parallel(
     """``[job(x) for x in items]``, in order, over ``workers`` processes.
 
     ``job`` must be a module-level function and the items picklable (a Scenario is).
+    Items that are all Scenarios are costed first
+    (:func:`spaceslew.sim.study_cost.check_study_cost`: refused above the wall-time limit
+    unless every one has ``force``).
     ``workers=1`` runs in this process (no pool). A progress bar on stderr moves by the
     job's :func:`tick` calls, ``steps_per_item`` per job (default: :data:`RUN_TICKS` for
     :func:`simulate` and :func:`simulate_metrics`, which tick as their run goes, else 1),
@@ -133,6 +136,10 @@ def run_parallel(
     workers = default_workers(len(items)) if workers is None else workers
     if workers < 1:
         raise ParameterError(f"workers must be >= 1, got {workers}")
+    if all(isinstance(item, Scenario) for item in items):
+        from spaceslew.sim.study_cost import check_study_cost
+
+        check_study_cost(items, workers, label)  # type: ignore[arg-type]
     if steps_per_item is None:
         steps_per_item = RUN_TICKS if job in (simulate, simulate_metrics) else 1
     describe = note or (lambda item: str(getattr(item, "law", "")))

@@ -75,6 +75,7 @@ class FigureOptions:
         spacecraft: the spacecraft of every run.
         n_segments: MuJoCo segments per appendage (None: the model default).
         replays: also write ``replay.rrd`` beside every run.
+        force: run even if the figures' estimated wall time is above the limit.
     """
 
     plant: str = "mujoco"
@@ -82,6 +83,7 @@ class FigureOptions:
     spacecraft: SpacecraftParams = DEFAULT_SPACECRAFT
     n_segments: int | None = None
     replays: bool = True
+    force: bool = False
 
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:
@@ -90,7 +92,10 @@ class FigureOptions:
     def scenario(self, base: Scenario) -> Scenario:
         """``base`` on these options' plant and spacecraft (shortened if ``quick``)."""
         scenario = base.with_(
-            plant=self.plant, spacecraft=self.spacecraft, n_segments=self.n_segments
+            plant=self.plant,
+            spacecraft=self.spacecraft,
+            n_segments=self.n_segments,
+            force=self.force or base.force,
         )
         if not self.quick:
             return scenario

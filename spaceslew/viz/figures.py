@@ -161,6 +161,10 @@ def make_figures(
     catalogue = catalogue or CATALOGUE
     specs = [catalogue.spec(name) for name in (names or catalogue.names())]
     plans = [(spec, catalogue.planned_runs(spec, options)) for spec in specs]
+    from spaceslew.sim.study_cost import check_study_cost
+
+    every = [s for _, runs in plans for s in runs.values() if isinstance(s, Scenario)]
+    check_study_cost(every, 1, "figures", force=options.force)
     report = FiguresReport(out)
     total = sum(len(runs) + 1 for _, runs in plans)
     with progress_bar(total, "figures", progress, unit="step", leave=True) as bar:

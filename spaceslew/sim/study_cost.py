@@ -1,0 +1,71 @@
+"""What a study of many runs will cost, known before its first run.
+
+:func:`check_study_cost` adds up the runs' estimated wall times
+(:func:`scenario_wall_s`: :mod:`spaceslew.sim.cost`'s model, from the parameters alone,
+before anything is built), shares them among the study's worker processes, and refuses
+a study above :data:`~spaceslew.sim.cost.MAX_ESTIMATED_WALL_S` unless ``force``. The
+estimate of a modal run counts its control steps only, so it is a lower bound; a MuJoCo
+run's is :func:`~spaceslew.sim.cost.chain_cost`'s (also a lower bound).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from spaceslew.errors import ParameterError
+from spaceslew.models.segments import DEFAULT_N_SEGMENTS
+from spaceslew.sim.cost import CONTROL_STEP_COST_S, chain_cost, wall_limit_s
+from spaceslew.sim.loop import control_steps
+from spaceslew.sim.scenario import Scenario
+
+__all__ = ["check_study_cost", "format_duration", "scenario_wall_s"]
+
+
+def scenario_wall_s(scenario: Scenario) -> float:
+    """s, the estimated wall time of one run of ``scenario`` (module docstring)."""
+    from spaceslew.models.mjcf import spacecraft_beam
+    from spaceslew.sim.simulate import default_duration
+
+    duration = scenario.duration or default_duration(scenario)
+    steps = control_steps(duration, scenario.control_dt)
+    if scenario.plant != "mujoco":
+        return steps * CONTROL_STEP_COST_S
+    craft = scenario.spacecraft
+    n_segments = scenario.n_segments or DEFAULT_N_SEGMENTS
+    beam = spacecraft_beam(craft)
+    return chain_cost(steps, scenario.control_dt, craft.n_appendages, n_segments, beam).wall_s
+
+
+def check_study_cost(
+    scenarios: Sequence[Scenario], workers: int, what: str, force: bool | None = None,
+    weights: Sequence[int] | None = None,
+) -> float:  # fmt: skip
+    """The estimated wall time (s) of ``what``'s runs on ``workers`` processes; refused
+    above the limit unless ``force`` (default: every scenario's own ``force``).
+
+    ``weights``: how many of the study's runs each scenario stands for (default one
+    each), so a huge study is refused from a sample, before its scenarios are built.
+    """
+    if not scenarios:
+        return 0.0
+    force = all(s.force for s in scenarios) if force is None else force
+    weights = [1] * len(scenarios) if weights is None else list(weights)
+    total = sum(w * scenario_wall_s(s) for s, w in zip(scenarios, weights, strict=True))
+    count = sum(weights)
+    wall = total / max(1, workers)
+    if wall > wall_limit_s(force):
+        raise ParameterError(
+            f"{what}: {count} runs need an estimated {format_duration(wall)} of wall time on "
+            f"{max(1, workers)} worker(s), above the {format_duration(wall_limit_s(False))} "
+            "limit: fewer runs (a coarser step, fewer samples), or pass --force to run it anyway"
+        )
+    return wall
+
+
+def format_duration(seconds: float) -> str:
+    """``seconds`` as a person reads it (s, min, h)."""
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.3g} h"
