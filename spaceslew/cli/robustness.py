@@ -84,6 +84,7 @@ def register(subparsers: Any) -> None:
 def run_command(args: argparse.Namespace) -> int:
     from spaceslew.studies.compare import write_json
     from spaceslew.studies.robustness import (
+        check_cost,
         format_summary,
         grid_plants,
         monte_carlo_plants,
@@ -96,10 +97,6 @@ def run_command(args: argparse.Namespace) -> int:
     nominal = craft["spacecraft"]
     tuned = load_settings(args.tuned, "smooth") if args.tuned else None
     entries = robustness_entries(args.laws, tuned)
-    if args.grid:
-        plants = grid_plants(nominal)
-    else:
-        plants = monte_carlo_plants(nominal, args.samples, args.seed)
     base = rest_to_rest(
         args.angle,
         **craft,
@@ -108,6 +105,11 @@ def run_command(args: argparse.Namespace) -> int:
         control_dt=args.control_dt,
         force=args.force,
     )
+    check_cost(base, entries, 27 if args.grid else args.samples, args.workers)
+    if args.grid:
+        plants = grid_plants(nominal)
+    else:
+        plants = monte_carlo_plants(nominal, args.samples, args.seed)
     with staged_output(args.out, [RESULT_FILE]) as staging:
         result = study(base, plants, entries, args.workers, progress=not args.quiet)
         document = result.as_dict()

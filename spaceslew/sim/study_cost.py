@@ -18,18 +18,24 @@ from spaceslew.sim.cost import CONTROL_STEP_COST_S, chain_cost, wall_limit_s
 from spaceslew.sim.loop import control_steps
 from spaceslew.sim.scenario import Scenario
 
-__all__ = ["check_study_cost", "format_duration", "scenario_wall_s"]
+__all__ = ["BATCH_RUN_STEP_COST_S", "check_study_cost", "format_duration", "scenario_wall_s"]
+
+#: s, one run's control step in a batch of the modal plant: a lower bound (measured 10 us
+#: per run and step in 64-run batches of the smooth law; costlier laws take up to 100x).
+BATCH_RUN_STEP_COST_S = 10e-6
 
 
-def scenario_wall_s(scenario: Scenario) -> float:
-    """s, the estimated wall time of one run of ``scenario`` (module docstring)."""
+def scenario_wall_s(scenario: Scenario, batched: bool = False) -> float:
+    """s, the estimated wall time of one run of ``scenario`` (module docstring), or of
+    its share of a batch of the modal plant (``batched``: :data:`BATCH_RUN_STEP_COST_S`
+    per control step)."""
     from spaceslew.models.mjcf import spacecraft_beam
     from spaceslew.sim.simulate import default_duration
 
     duration = scenario.duration or default_duration(scenario)
     steps = control_steps(duration, scenario.control_dt)
     if scenario.plant != "mujoco":
-        return steps * CONTROL_STEP_COST_S
+        return steps * (BATCH_RUN_STEP_COST_S if batched else CONTROL_STEP_COST_S)
     craft = scenario.spacecraft
     n_segments = scenario.n_segments or DEFAULT_N_SEGMENTS
     beam = spacecraft_beam(craft)
@@ -38,19 +44,20 @@ def scenario_wall_s(scenario: Scenario) -> float:
 
 def check_study_cost(
     scenarios: Sequence[Scenario], workers: int, what: str, force: bool | None = None,
-    weights: Sequence[int] | None = None,
+    weights: Sequence[int] | None = None, batched: bool = False,
 ) -> float:  # fmt: skip
     """The estimated wall time (s) of ``what``'s runs on ``workers`` processes; refused
     above the limit unless ``force`` (default: every scenario's own ``force``).
 
     ``weights``: how many of the study's runs each scenario stands for (default one
     each), so a huge study is refused from a sample, before its scenarios are built.
+    ``batched``: the modal runs are costed as in a batch (:func:`scenario_wall_s`).
     """
     if not scenarios:
         return 0.0
     force = all(s.force for s in scenarios) if force is None else force
     weights = [1] * len(scenarios) if weights is None else list(weights)
-    total = sum(w * scenario_wall_s(s) for s, w in zip(scenarios, weights, strict=True))
+    total = sum(w * scenario_wall_s(s, batched) for s, w in zip(scenarios, weights, strict=True))
     count = sum(weights)
     wall = total / max(1, workers)
     if wall > wall_limit_s(force):

@@ -15,9 +15,10 @@ the sensors' sample period against the manoeuvre (t_rigid / 20), the target
 acceleration within I a < u0, the rest-to-rest start, and, on MuJoCo, the cost bound.
 Every rule is monotone in each parameter over a range, so its worst case is a corner.
 
-A normal distribution is unbounded: its corners are taken at :data:`NORMAL_REACH_SIGMAS`
-sigmas, and a rule broken there is reported as reachable. A zero initial error with no
-initial rate (no manoeuvre) is refused wherever the initial error's range holds zero.
+The nominal run is checked first, then the corners. A normal distribution is
+unbounded: its corners are taken at :data:`NORMAL_REACH_SIGMAS` sigmas, and a rule
+broken there is reported as reachable. A zero initial error with no initial rate (no
+manoeuvre) is refused wherever the initial error's range holds zero.
 """
 
 from __future__ import annotations
@@ -83,6 +84,10 @@ def check_runs(spec: Any, duration: float | None = None) -> None:
     of the single-run path (module docstring), naming the dispersed keys, their values
     there and the rule."""
     _check_zero_angle(spec)
+    try:
+        check_run(spec, {}, duration)
+    except ParameterError as exc:
+        raise ParameterError(f"the nominal run: {exc}") from None
     by_name = {d.parameter: d for d in spec.dispersions}
     for label, names in _groups(spec.parameters):
         if 2 ** len(names) > MAX_GROUP_CORNERS:
@@ -122,11 +127,11 @@ def check_run(spec: Any, values: dict[str, float], duration: float | None) -> No
     _check_target(scenario, craft)
     for law in spec.laws:
         check_before_build(scenario.with_(law=law, settings=spec.law_settings(law)))
-    if period and period > spec.control_dt:
+    if period > spec.control_dt:
         try:
             check_control_period(period, rigid_time(scenario))
         except ParameterError as exc:
-            raise ParameterError(f"the sensors' sample_period: {exc}") from None
+            raise ParameterError(f"[sensors] sample_period, the law's own period: {exc}") from None
 
 
 def _check_target(scenario: Any, craft: Any) -> None:

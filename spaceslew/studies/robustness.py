@@ -206,6 +206,25 @@ def _finite_or_none(value: Any) -> Any:
     return value
 
 
+def check_cost(
+    base: Scenario, entries: Sequence[Entry], n_plants: int, workers: int | None
+) -> float:
+    """The study's estimated wall time (s), from one run per entry, refused above the
+    limit unless ``base.force`` (:func:`spaceslew.sim.study_cost.check_study_cost`):
+    callable before the plants are drawn."""
+    from spaceslew.sim.study_cost import check_study_cost
+    from spaceslew.studies.parallel import default_workers
+
+    sample = [
+        base.with_(design=base.design_params, law=e.law, settings=dict(e.settings))
+        for e in entries
+    ]
+    batched = base.plant in BATCH_PLANTS
+    processes = 1 if batched else workers or default_workers(n_plants * len(entries))
+    weights = [n_plants] * len(entries)
+    return check_study_cost(sample, processes, "robustness", weights=weights, batched=batched)
+
+
 def study(
     base: Scenario,
     plants: Sequence[SpacecraftParams],
@@ -213,8 +232,10 @@ def study(
     workers: int | None = None,
     progress: bool = True,
 ) -> RobustnessStudy:
-    """Run every entry, designed on ``base.design_params``, on every plant."""
+    """Run every entry, designed on ``base.design_params``, on every plant (its
+    estimated wall time checked first: :func:`check_cost`)."""
     nominal = base.design_params
+    check_cost(base, entries, len(plants), workers)
     jobs = [
         (
             entry,
