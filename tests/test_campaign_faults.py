@@ -241,3 +241,12 @@ def test_a_malformed_address_is_refused_at_once(address, tmp_path, capsys):
 
 def test_cluster_errors_are_one_line_parameter_errors():
     assert issubclass(ClusterError, ValueError)
+
+
+def test_campaigns_and_reruns_killed_anywhere_leave_no_mixed_or_lost_directory(tmp_path):
+    """A few random SIGKILLs (scripts/fault_campaign.py --campaign runs 100+)."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from campaign_kills import kill_trial
+
+    counts = kill_trial(tmp_path, int(os.environ.get("SPACESLEW_CAMPAIGN_KILLS", "3")))
+    assert counts["campaigns finished by a restart, rows equal"] >= 1

@@ -208,6 +208,22 @@ def _points(
     return points
 
 
+def _check_cost(
+    base: Scenario, entries: Sequence[Entry], per_entry: int, duration: float,
+    workers: int | None,
+) -> None:  # fmt: skip
+    """The study's estimated wall time from one run per entry, before its points are
+    made (:func:`spaceslew.sim.study_cost.check_study_cost`)."""
+    from spaceslew.sim.study_cost import check_study_cost
+    from spaceslew.studies.parallel import default_workers
+
+    sample = [
+        base.with_(law=e.law, settings=dict(e.settings), duration=duration) for e in entries
+    ]
+    processes = workers or default_workers(per_entry * len(entries))
+    check_study_cost(sample, processes, "tolerance", weights=[per_entry] * len(entries))
+
+
 def check_sweeps(scales: Sequence[float], delays: Sequence[int], seeds: int) -> None:
     """Refuse an empty, negative or non-finite sweep, or fewer than one seed."""
     if not scales or any(not (math.isfinite(k) and k >= 0.0) for k in scales):
@@ -235,6 +251,7 @@ def tolerance(
     t_rigid = rigid_time(base)
     duration = DURATION_FACTOR * t_rigid + TAIL_S
     by_label = {entry.label: entry for entry in entries}
+    _check_cost(base, entries, len(noise_scales) * seeds + len(delays), duration, workers)
     points = _points(entries, noise_scales, delays, seeds)
     scenarios = [
         base.with_(
