@@ -104,7 +104,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--verbose",
         action="store_true",
-        help="show Dask's own log lines, --scheduler only (default: quiet)",
+        help="show Dask's own log lines (--scheduler only)",
     )
     parser.add_argument(
         "--index",

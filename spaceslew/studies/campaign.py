@@ -1,15 +1,24 @@
 """Run a campaign in chunks: ``runs.parquet``, ``campaign.json``, figures; restartable.
 
-The runs of each law are cut into chunks of ``spec.chunk`` consecutive indices; a chunk
-is one batch (:func:`run_chunk`: one batch plant, one batch controller, the batch closed
-loop of :mod:`spaceslew.sim.batch_loop`) and its rows are written at once to
-``DIR/chunks/<law>/<start>-<stop>.parquet`` (atomically). Restarting with the same
-``DIR`` runs only the chunks whose rows are missing; the final ``runs.parquet`` holds
-each (law, index) once. Every run's numbers are element-wise in its batch, so the rows
-do not depend on the chunk size, the thread count or where a chunk ran.
+The runs of each law are cut into chunks of ``spec.chunk`` consecutive indices, drawn
+lazily (a campaign of 10^8 runs starts at once); a chunk is one batch (:func:`run_chunk`:
+one batch plant, one batch controller, the batch closed loop of
+:mod:`spaceslew.sim.batch_loop`) and its rows are written at once to
+``DIR/chunks/<law>/<start>-<stop>.parquet``, through
+:class:`~spaceslew.studies.campaign_store.CampaignStore` (every file listed with its
+SHA-256 in ``DIR/manifest.json``). Restarting with the same ``DIR`` runs only the chunks
+missing, corrupt or changed (each named); the final ``runs.parquet`` holds each
+(law, index) once. Every run's numbers are element-wise in its batch, so the rows do not
+depend on the chunk size, the thread count or where a chunk ran.
+
+Before anything is written: the single-run rules over every corner of the dispersed
+ranges (:mod:`~spaceslew.studies.campaign_checks`, on reading the spec), the nominal run
+of every law, and the estimated wall time (:mod:`~spaceslew.studies.campaign_cost`;
+above 10 min refused unless ``force``).
 
 Chunks run in this process (``scheduler=None``), on a Dask ``LocalCluster``
-(``"local"``), or on an existing Dask distributed cluster (its scheduler address).
+(``"local"``), or on an existing Dask distributed cluster (its scheduler address), every
+cluster fault one line (:mod:`~spaceslew.studies.dask_pool`).
 """
 
 from __future__ import annotations

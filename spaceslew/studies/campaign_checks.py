@@ -4,11 +4,11 @@ any run: :func:`check_runs`.
 A run's spacecraft, hardware and scenario are built only when its chunk runs, so a
 value a run cannot fly would stop the campaign there (and on every restart). Instead
 each rule is checked at every corner of the dispersed ranges: the parameters are cut
-into groups that no rule links (:data:`GROUPS`: the spacecraft, the initial state and
-the actuator's torque path, which the rules on max_torque, the inertia, t_rigid and the
-target tie together; the wheel's speeds; the sensors; each other hardware key alone),
-and every corner of each group's ranges, the other parameters nominal, is built as a
-run and put through the single-run refusals: the tables' own rules, the actuator's
+into groups such that every rule's parameters lie within one group (:data:`GROUPS`:
+the spacecraft and the initial state, which t_rigid, the target and the MuJoCo cost tie
+together; the torque path with max_torque; the wheel's speeds; the sensors; each other
+hardware key alone; at most 10 parameters, 1024 corners, in a group), and every corner
+of each group's ranges, the other parameters nominal, is built as a run and put through the single-run refusals: the tables' own rules, the actuator's
 rules against the spacecraft (deadband, torque quantum), the wheel's initial speed
 within its limit, the sensors' sampling at the control period, the control period and
 the sensors' sample period against the manoeuvre (t_rigid / 20), the target
@@ -36,14 +36,15 @@ __all__ = ["GROUPS", "MAX_GROUP_CORNERS", "check_runs", "part_changes"]
 
 #: sigmas at which a normal's corner is taken (a draw beyond is possible, not plausible).
 NORMAL_REACH_SIGMAS = 8.0
-#: Most corners of one group (12 parameters), about 0.1 ms each.
-MAX_GROUP_CORNERS = 4096
+#: Most corners of one group (10 parameters: 7 spacecraft, 3 initial-state), ~1 ms each.
+MAX_GROUP_CORNERS = 1024
 _TORQUE_PATH = ("actuator.deadband", "actuator.torque_quantum")
 _WHEEL = ("actuator.initial_wheel_speed", "actuator.max_wheel_speed")
-#: What a group is made of: a predicate on the parameter name.
+#: The groups, each a predicate on the parameter name; a parameter may be in several
+#: (max_torque is in the first two): every rule's parameters lie within one group.
 GROUPS = (
-    ("the spacecraft, the initial state and the torque path",
-     lambda p: "." not in p or p in _TORQUE_PATH),
+    ("the spacecraft and the initial state", lambda p: "." not in p),
+    ("the torque path and max_torque", lambda p: p in _TORQUE_PATH or p == "max_torque"),
     ("the wheel's speeds", lambda p: p in _WHEEL),
     ("the sensors", lambda p: p.startswith("sensors.")),
 )  # fmt: skip
@@ -62,13 +63,9 @@ def part_changes(table: str, values: dict[str, float]) -> dict[str, Any]:
 
 
 def _groups(parameters: tuple[str, ...]) -> list[tuple[str, list[str]]]:
-    groups, left = [], list(parameters)
-    for label, member in GROUPS:
-        found = [p for p in left if member(p)]
-        left = [p for p in left if p not in found]
-        if found:
-            groups.append((label, found))
-    return groups + [(p, [p]) for p in left]
+    groups = [(label, [p for p in parameters if member(p)]) for label, member in GROUPS]
+    grouped = {p for _, found in groups for p in found}
+    return [g for g in groups if g[1]] + [(p, [p]) for p in parameters if p not in grouped]
 
 
 def _reach(dispersion: Any, nominal: float) -> list[float]:

@@ -217,9 +217,7 @@ def _check_cost(
     from spaceslew.sim.study_cost import check_study_cost
     from spaceslew.studies.parallel import default_workers
 
-    sample = [
-        base.with_(law=e.law, settings=dict(e.settings), duration=duration) for e in entries
-    ]
+    sample = [base.with_(law=e.law, settings=dict(e.settings), duration=duration) for e in entries]
     processes = workers or default_workers(per_entry * len(entries))
     check_study_cost(sample, processes, "tolerance", weights=[per_entry] * len(entries))
 
