@@ -8,11 +8,12 @@ into groups such that every rule's parameters lie within one group (:data:`GROUP
 the spacecraft and the initial state, which t_rigid, the target and the MuJoCo cost tie
 together; the torque path with max_torque; the wheel's speeds; the sensors; each other
 hardware key alone; at most 10 parameters, 1024 corners, in a group), and every corner
-of each group's ranges, the other parameters nominal, is built as a run and put through the single-run refusals: the tables' own rules, the actuator's
-rules against the spacecraft (deadband, torque quantum), the wheel's initial speed
-within its limit, the sensors' sampling at the control period, the control period and
-the sensors' sample period against the manoeuvre (t_rigid / 20), the target
-acceleration within I a < u0, the rest-to-rest start, and, on MuJoCo, the cost bound.
+of each group's ranges, the other parameters nominal, is built as a run and put through
+the single-run refusals: the tables' own rules, the actuator's rules against the
+spacecraft (deadband, torque quantum), the wheel's initial speed within its limit, the
+sensors' sampling at the control period, the control period and the sensors' sample
+period against the manoeuvre (t_rigid / 20), the target acceleration within I a < u0,
+the rest-to-rest start, and, on MuJoCo, the cost bound.
 Every rule is monotone in each parameter over a range, so its worst case is a corner.
 
 The nominal run is checked first, then the corners. A normal distribution is
