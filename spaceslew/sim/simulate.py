@@ -184,10 +184,10 @@ def run(scenario: Scenario, progress: bool | Callable[[float], None] = False) ->
 
 def check_before_build(scenario: Scenario) -> tuple[float, int]:
     """(duration s, control steps) of ``scenario``, checked before anything is built:
-    a rest-to-rest law's start (:func:`check_rest_start`), the control period against
-    the manoeuvre, the control-step cap, and for MuJoCo the
-    cost bound of :func:`spaceslew.sim.cost.chain_cost` (a fine model takes minutes to
-    build).
+    a rest-to-rest law's start (:func:`check_rest_start`), the control period and the
+    sensors' sample period against the manoeuvre (:func:`check_sample_period`), the
+    control-step cap, and for MuJoCo the cost bound of
+    :func:`spaceslew.sim.cost.chain_cost` (a fine model takes minutes to build).
 
     Raises:
         ParameterError: naming the rule the scenario breaks.
@@ -195,6 +195,7 @@ def check_before_build(scenario: Scenario) -> tuple[float, int]:
     duration = scenario.duration or default_duration(scenario)
     check_rest_start(scenario)
     check_control_period(scenario.control_dt, rigid_time(scenario))
+    check_sample_period(scenario)
     n_steps = control_steps(duration, scenario.control_dt)
     if scenario.plant == "mujoco":
         craft, n_segments = scenario.spacecraft, scenario.n_segments or DEFAULT_N_SEGMENTS
@@ -202,6 +203,17 @@ def check_before_build(scenario: Scenario) -> tuple[float, int]:
         cost = chain_cost(n_steps, scenario.control_dt, craft.n_appendages, n_segments, beam)
         check_cost(cost, wall_limit_s(scenario.force))
     return duration, n_steps
+
+
+def check_sample_period(scenario: Scenario) -> None:
+    """Refuse sensors sampled too slowly for the manoeuvre: the law acts on each sample
+    for a whole sample period, so that period is held to the control period's rule."""
+    period = scenario.hardware.sensors.sample_period
+    if period > scenario.control_dt:
+        try:
+            check_control_period(period, rigid_time(scenario))
+        except ParameterError as exc:
+            raise ParameterError(f"[sensors] sample_period, the law's own period: {exc}") from None
 
 
 def check_rest_start(scenario: Scenario) -> None:

@@ -105,9 +105,8 @@ def check_runs(spec: Any, duration: float | None = None) -> None:
 
 def check_run(spec: Any, values: dict[str, float], duration: float | None) -> None:
     """The single-run refusals of the run whose dispersed values are ``values``."""
-    from spaceslew.sim.loop import check_control_period
     from spaceslew.sim.sensors import sample_period
-    from spaceslew.sim.simulate import check_before_build, rigid_time
+    from spaceslew.sim.simulate import check_before_build
 
     craft = spec.spacecraft_of(values)
     parts = {}
@@ -116,7 +115,7 @@ def check_run(spec: Any, values: dict[str, float], duration: float | None) -> No
         nominal = getattr(spec.hardware, table)
         parts[table] = replace(nominal, **changes) if changes else nominal
     hardware = check_hardware(craft, Hardware(**parts))
-    period = sample_period(hardware.sensors, spec.control_dt)
+    sample_period(hardware.sensors, spec.control_dt)
     state = {k: values[k] for k in spec.initial if k in values}
     law = spec.laws[0]
     scenario = spec.nominal_scenario(law, duration).with_(
@@ -125,11 +124,6 @@ def check_run(spec: Any, values: dict[str, float], duration: float | None) -> No
     _check_target(scenario, craft)
     for law in spec.laws:
         check_before_build(scenario.with_(law=law, settings=spec.law_settings(law)))
-    if period > spec.control_dt:
-        try:
-            check_control_period(period, rigid_time(scenario))
-        except ParameterError as exc:
-            raise ParameterError(f"[sensors] sample_period, the law's own period: {exc}") from None
 
 
 def _check_target(scenario: Any, craft: Any) -> None:
