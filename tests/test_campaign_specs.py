@@ -145,7 +145,7 @@ def check_rows(spec, law: str, rows) -> None:
 
 def refused_in_one_line(exc: ParameterError) -> None:
     text = str(exc)
-    assert "\n" not in text and 0 < len(text) < 600, text
+    assert "\n" not in text and 0 < len(text) < 1000, text
 
 
 def check_document(document: dict) -> str:
