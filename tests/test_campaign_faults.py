@@ -143,8 +143,7 @@ def test_two_workers_then_one_killed_give_the_in_process_bits(
     cluster = cluster_of(2)
     run_campaign(spec, tmp_path / "two", cluster.address, progress=False, timeout=60.0)
     pd.testing.assert_frame_equal(_rows(tmp_path / "two"), in_process, check_exact=True)
-    cluster.workers.append(cluster._start_worker())  # a third: two remain after the kill
-    out = tmp_path / "killed"
+    out = tmp_path / "killed"  # one of the two killed mid-campaign: the other finishes
     killer = _after_first_chunk(out, lambda: cluster.kill(cluster.workers[0]))
     run_campaign(spec, out, cluster.address, progress=False, timeout=60.0)
     killer.join()
