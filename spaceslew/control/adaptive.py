@@ -68,6 +68,14 @@ ADAPTIVE_SETTINGS = frozenset(DEFAULTS)
 #: model's phase and amplitude error over the window), added to the estimator's modal
 #: covariance there so that it learns the residual vibration from the sensors.
 PREDICTION_ERROR = 0.02
+#: 1, the relative model error the estimator states on the identified model
+#: (:mod:`spaceslew.control.estimator_model`: process noise from each mode's gain and
+#: frequency error). The design estimator states none; on the identified model the
+#: filter must keep listening to the sensors, or a small bias in its hub angle is never
+#: removed and holds the regulator off the target. Measured on the nominal 15 deg slew
+#: with the reference sensors and zeta = 0.005 (``docs/adaptive.md``): 0 settles at 1.17
+#: t_rigid, 0.01 at 1.09, 0.03 and 0.1 at 1.047.
+IDENTIFIED_MODEL_ERROR = 0.03
 #: A short window's identification comes this share of the first switch time early.
 SWITCH_LEAD = 0.95
 #: s, the attitude samples the fit gets with ideal sensors (every control step's is exact).
@@ -240,7 +248,9 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         index = np.arange(n)
         covariance[rows[:, None], 2 + 2 * index, 2 + 2 * index] += spread
         covariance[rows[:, None], 3 + 2 * index, 3 + 2 * index] += spread * omega[:, 1:] ** 2
-        self.estimator.reinitialise(self._omega, self._gain, self._zeta, mean, covariance)
+        self.estimator.reinitialise(
+            self._omega, self._gain, self._zeta, mean, covariance, IDENTIFIED_MODEL_ERROR
+        )
 
     def _collect(self, k: int, t: float, measurement: Measurement) -> None:
         """Keep the attitude samples at their taken instants (error coordinates)."""

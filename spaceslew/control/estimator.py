@@ -141,9 +141,7 @@ class HubEstimator:
         self.channels = channels
         self.control_dt = channels.control_dt
         self.max_torque = np.asarray(max_torque, dtype=float)
-        self.model_error = float(model_error)
-        if not (math.isfinite(self.model_error) and self.model_error >= 0.0):
-            raise ParameterError(f"model_error must be >= 0 (relative), got {model_error!r}")
+        self.model_error = _checked_model_error(model_error)
         if not np.all(np.isfinite(self.max_torque) & (self.max_torque > 0.0)):
             raise ParameterError(f"max_torque must be > 0 N*m, got {max_torque!r}")
         self._truncated = truncated
@@ -437,15 +435,26 @@ class HubEstimator:
         p = h @ self._covariance_now() @ np.swapaxes(h, 1, 2)
         return p[0] if self._scalar else p
 
-    def reinitialise(self, omega: Any, gain: Any, zeta: Any, mean: Any, covariance: Any) -> None:
+    def reinitialise(
+        self,
+        omega: Any,
+        gain: Any,
+        zeta: Any,
+        mean: Any,
+        covariance: Any,
+        model_error: float | None = None,
+    ) -> None:
         """Go on with another model (the shared arrays, any ``n``) from the state ``mean``
         ``(m,)``/``(nsim, m)`` and ``covariance`` now (that model's order and units).
 
         The lagged state is the given one taken back over the delay on the new model and
         the logged torques (its covariance without that span's process noise, so the
         covariance now comes back slightly larger); the gyro's next sample only re-seeds
-        its clone (its interval straddles the switch). The truncated modes stay."""
+        its clone (its interval straddles the switch). The truncated modes stay.
+        ``model_error``: the new model's stated relative error (None: as before)."""
         self._require_reset()
+        if model_error is not None:
+            self.model_error = _checked_model_error(model_error)
         self._build(omega, gain, zeta)
         m, rows = self._m, np.arange(self.nsim)
         x = np.broadcast_to(np.asarray(mean, dtype=float), (self.nsim, m - 1))
@@ -469,6 +478,13 @@ class HubEstimator:
         self._p[:, m - 1, m - 1] = 1.0  # the clone is re-seeded before it is used
         self._last, self._now = lag.copy(), now
         self._clone_ok[:] = False
+
+
+def _checked_model_error(model_error: float) -> float:
+    value = float(model_error)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ParameterError(f"model_error must be >= 0 (relative), got {model_error!r}")
+    return value
 
 
 @functools.lru_cache(maxsize=8)

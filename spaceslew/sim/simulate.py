@@ -215,19 +215,18 @@ def check_before_build(scenario: Scenario) -> tuple[float, int]:
 def check_sample_period(scenario: Scenario) -> None:
     """Refuse sensors sampled too slowly for the manoeuvre: the law acts on each sample
     for a whole sample period, so each sensor's period is held to the control period's
-    rule."""
+    rule (the message names the key that set it)."""
     sensors = scenario.hardware.sensors
-    for name, period in (
-        ("attitude", sensors.attitude_period_s),
-        ("gyro", sensors.gyro_period_s),
+    for own, period in (
+        ("attitude_sample_period", sensors.attitude_period_s),
+        ("gyro_sample_period", sensors.gyro_period_s),
     ):
+        key = own if getattr(sensors, own) else "sample_period"
         if period > scenario.control_dt:
             try:
                 check_control_period(period, rigid_time(scenario))
             except ParameterError as exc:
-                raise ParameterError(
-                    f"[sensors] the {name}'s sample period, the law's own period: {exc}"
-                ) from None
+                raise ParameterError(f"[sensors] {key}, the law's own period: {exc}") from None
 
 
 def check_rest_start(scenario: Scenario) -> None:
