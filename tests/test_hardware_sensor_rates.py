@@ -176,7 +176,8 @@ def test_a_campaign_flies_the_two_rates_and_disperses_the_scale_factor() -> None
     with pytest.raises(ParameterError, match="gyro_sample_period = 0.0105 s must be a whole"):
         spec_from_document(off_grid)
     for plant in ("modal", "mujoco"):
-        campaign = {**document["campaign"], "plant": plant, "n_segments": 3, "duration": 0.5}
+        segments = {"n_segments": 3} if plant == "mujoco" else {}
+        campaign = {**document["campaign"], "plant": plant, **segments, "duration": 0.5}
         spec = spec_from_document({**document, "campaign": campaign})
         rows, kept = run_chunk(spec, "smooth", 0, 2, 0.5, threads=1, keep=2)
         assert list(rows["status"]) == ["ok", "ok"], rows
