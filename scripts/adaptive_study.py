@@ -91,7 +91,8 @@ def run_corners(
     e0 = -math.radians(angle_deg)
     identifier = oracle_for(crafts, e0, zeta) if variant == "oracle" else None
     law = AdaptiveTimeOptimal(nominal, control_dt, identifier, **settings)
-    flown = IDEAL_HARDWARE.sensors if sensors == "ideal" else replace(REFERENCE_SENSORS, seed=seed)
+    reference = replace(REFERENCE_SENSORS, delay_samples=1, seed=seed)  # one sample late
+    flown = IDEAL_HARDWARE.sensors if sensors == "ideal" else reference
     structure = replace(IDEAL_HARDWARE.structure, damping_ratio=zeta)
     if sensors != "ideal":
         law.attach_estimator(design_estimator(nominal, flown, control_dt))

@@ -119,3 +119,13 @@ def test_an_actuator_that_can_give_no_torque_is_refused(
         Scenario(hardware=Hardware.from_dict({"actuator": actuator}))
     with pytest.raises(ParameterError, match="hardware must be a Hardware"):
         Scenario(hardware={"actuator": actuator})  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("name", sorted(SensorParams.PLAUSIBLE))
+def test_an_implausible_sensor_noise_is_refused_naming_its_key(name) -> None:
+    """A noise or bias beyond ten times the coarsest sensor flown is a unit slip: refused
+    in one line naming the key (just inside the bound it is accepted)."""
+    largest = SensorParams.PLAUSIBLE[name]
+    SensorParams(sample_period=0.01, **{name: largest})
+    with pytest.raises(ParameterError, match=rf"\[sensors\] {name} = .* is beyond"):
+        SensorParams(sample_period=0.01, **{name: 1.01 * largest})

@@ -284,6 +284,29 @@ class SensorParams(TomlParams):
     gyro_scale_factor_error: float = 0.0
     seed: int = 0
 
+    #: The largest plausible value of each noise and bias (SI): ten times the coarsest
+    #: sensors flown for attitude control (a coarse sun sensor's 1 deg, about 0.017 rad;
+    #: a consumer MEMS gyro's 0.3 deg/sqrt(s) angle random walk and 1 deg/s bias). A value
+    #: beyond is a unit slip, not a sensor.
+    PLAUSIBLE: ClassVar[Mapping[str, float]] = {
+        "attitude_noise": 0.17,
+        "attitude_quantum": 0.17,
+        "gyro_angle_random_walk": 0.05,
+        "gyro_bias": 0.17,
+        "gyro_bias_instability": 0.17,
+        "gyro_scale_factor_error": 0.5,
+    }
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name, largest in self.PLAUSIBLE.items():
+            value = getattr(self, name)
+            if abs(value) > largest:
+                raise ParameterError(
+                    f"[sensors] {name} = {value!r} {self.UNITS[name]} is beyond {largest:g} "
+                    f"{self.UNITS[name]}, ten times the coarsest sensor flown (a unit slip?)"
+                )
+
     @property
     def attitude_period_s(self) -> float:
         """s, the attitude sensor's sample period as given (0: every control step)."""
