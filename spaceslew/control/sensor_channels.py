@@ -36,14 +36,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from spaceslew.errors import ParameterError
-from spaceslew.params.hardware import SensorParams
+from spaceslew.params.hardware import SensorParams, period_steps
 
 __all__ = ["Channel", "Channels", "channels_of", "uniform_schedule"]
 
 #: Sample periods within which the fastest part of the bias instability decorrelates
 #: (module docstring): that part is white gyro noise.
 _FAST_BIAS_SPAN = 10.0
-_MULTIPLE_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -92,24 +91,16 @@ class Channels:
         return np.sqrt(self.gyro.sigma**2 + self.bias_sigma**2)
 
 
-def _period_steps(period: float, control_dt: float) -> int:
-    if period == 0.0:
-        return 1
-    steps = round(period / control_dt)
-    if steps < 1 or abs(steps * control_dt - period) > _MULTIPLE_RTOL * period:
-        raise ParameterError(
-            f"sample_period = {period!r} s must be a whole multiple of the control period "
-            f"{control_dt!r} s"
-        )
-    return steps
-
-
 def _run_channels(sensors: SensorParams, control_dt: float) -> tuple[float, ...]:
     """One run's (attitude steps, attitude delay steps, gyro steps, gyro delay steps,
     sigma_a, sigma_g, integrating, T_s, sigma_b, sigma_bi, T_c) (module docstring; each
     sensor's delay is a whole number of its own samples)."""
-    attitude_steps = _period_steps(sensors.attitude_period_s, control_dt)
-    steps = _period_steps(sensors.gyro_period_s, control_dt)
+    attitude_steps = period_steps(
+        sensors.period_key("attitude_sample_period"), sensors.attitude_period_s, control_dt
+    )
+    steps = period_steps(
+        sensors.period_key("gyro_sample_period"), sensors.gyro_period_s, control_dt
+    )
     period = steps * control_dt
     b, t_c = sensors.gyro_bias_instability, sensors.gyro_bias_correlation_time
     fast = slow = 0.0

@@ -307,6 +307,12 @@ class SensorParams(TomlParams):
                     f"{self.UNITS[name]}, ten times the coarsest sensor flown (a unit slip?)"
                 )
 
+    def period_key(self, own: str) -> str:
+        """The key that set a sensor's sample period: its ``own`` key
+        (``attitude_sample_period``, ``gyro_sample_period``) when given, else the shared
+        ``sample_period``."""
+        return own if getattr(self, own) else "sample_period"
+
     @property
     def attitude_period_s(self) -> float:
         """s, the attitude sensor's sample period as given (0: every control step)."""
@@ -337,6 +343,24 @@ class SensorParams(TomlParams):
         bias = ("gyro_bias", "gyro_bias_instability", "gyro_scale_factor_error")
         timing = (self.attitude_period_s, self.gyro_period_s, self.attitude_delay, self.gyro_delay)
         return not any(getattr(self, name) for name in (*noise, *bias)) and not any(timing)
+
+
+#: Relative tolerance of "a whole multiple of the control period".
+MULTIPLE_RTOL = 1e-9
+
+
+def period_steps(name: str, period: float, control_dt: float) -> int:
+    """Control periods per sample of a sensor sampled every ``period`` s (1 for 0), the
+    key ``name`` named when ``period`` is no whole multiple of ``control_dt`` s."""
+    if period == 0.0:
+        return 1
+    steps = round(period / control_dt)
+    if steps < 1 or abs(steps * control_dt - period) > MULTIPLE_RTOL * period:
+        raise ParameterError(
+            f"{name} = {period!r} s must be a whole multiple of the control period "
+            f"{control_dt!r} s"
+        )
+    return steps
 
 
 @dataclass(frozen=True)

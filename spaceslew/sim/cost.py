@@ -35,6 +35,7 @@ __all__ = [
     "batch_run_cost",
     "chain_cost",
     "check_cost",
+    "format_duration",
     "plant_cost",
     "wall_limit_s",
 ]
@@ -153,17 +154,18 @@ def check_cost(cost: RunCost, max_wall_s: float = MAX_ESTIMATED_WALL_S) -> RunCo
     if cost.wall_s > max_wall_s:
         raise ParameterError(
             f"the run needs {cost.physics_steps:.3g} physics steps: {why}; estimated "
-            f"{_duration(cost.wall_s)} of wall time, above the {_duration(max_wall_s)} limit; "
-            "pass --force to run it anyway"
+            f"{format_duration(cost.wall_s)} of wall time, above the "
+            f"{format_duration(max_wall_s)} limit; pass --force to run it anyway"
         )
     return cost
 
 
-def _duration(seconds: float) -> str:
+def format_duration(seconds: float) -> str:
+    """``seconds`` as a person reads it (s, min, h)."""
     if not math.isfinite(seconds):
         return "unbounded"
     if seconds < 120:
         return f"{seconds:.0f} s"
     if seconds < 7200:
         return f"{seconds / 60:.0f} min"
-    return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 3600:.3g} h"

@@ -43,8 +43,8 @@ from typing import Any
 
 import numpy as np
 
-from spaceslew.errors import ParameterError, SimulationError
-from spaceslew.params.hardware import SensorParams, per_run
+from spaceslew.errors import SimulationError
+from spaceslew.params.hardware import SensorParams, per_run, period_steps
 from spaceslew.sim.sensor_noise import NoiseStream, bias_instability
 
 __all__ = [
@@ -66,25 +66,6 @@ __all__ = [
 IDEAL_SENSORS = SensorParams()
 #: Noise samples drawn at a time per run (a block of (attitude, rate) is 64 KiB).
 NOISE_BLOCK = 4096
-#: Relative tolerance of "a whole multiple of the control period".
-_MULTIPLE_RTOL = 1e-9
-
-
-def _steps(name: str, period: float, control_dt: float) -> int:
-    """Control periods per sample of a sensor sampled every ``period`` s (1 for 0)."""
-    if period == 0.0:
-        return 1
-    steps = round(period / control_dt)
-    if steps < 1 or abs(steps * control_dt - period) > _MULTIPLE_RTOL * period:
-        raise ParameterError(
-            f"{name} = {period!r} s must be a whole multiple of the control period "
-            f"{control_dt!r} s"
-        )
-    return steps
-
-
-def _period_name(params: SensorParams, own: str) -> str:
-    return own if getattr(params, own) else "sample_period"
 
 
 def sample_steps(params: SensorParams, control_dt: float) -> int:
@@ -93,7 +74,7 @@ def sample_steps(params: SensorParams, control_dt: float) -> int:
     Raises:
         ParameterError: a sample period that is not a whole multiple of ``control_dt``.
     """
-    return _steps("sample_period", params.sample_period, control_dt)
+    return period_steps("sample_period", params.sample_period, control_dt)
 
 
 def channel_steps(params: SensorParams, control_dt: float) -> tuple[int, int]:
@@ -102,11 +83,11 @@ def channel_steps(params: SensorParams, control_dt: float) -> tuple[int, int]:
     Raises:
         ParameterError: a sample period that is not a whole multiple of ``control_dt``.
     """
-    attitude = _period_name(params, "attitude_sample_period")
-    gyro = _period_name(params, "gyro_sample_period")
+    attitude = params.period_key("attitude_sample_period")
+    gyro = params.period_key("gyro_sample_period")
     return (
-        _steps(attitude, params.attitude_period_s, control_dt),
-        _steps(gyro, params.gyro_period_s, control_dt),
+        period_steps(attitude, params.attitude_period_s, control_dt),
+        period_steps(gyro, params.gyro_period_s, control_dt),
     )
 
 

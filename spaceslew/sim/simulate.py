@@ -221,7 +221,7 @@ def check_sample_period(scenario: Scenario) -> None:
         ("attitude_sample_period", sensors.attitude_period_s),
         ("gyro_sample_period", sensors.gyro_period_s),
     ):
-        key = own if getattr(sensors, own) else "sample_period"
+        key = sensors.period_key(own)
         if period > scenario.control_dt:
             try:
                 check_control_period(period, rigid_time(scenario))

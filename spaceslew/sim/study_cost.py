@@ -14,11 +14,11 @@ from collections.abc import Sequence
 
 from spaceslew.errors import ParameterError
 from spaceslew.models.segments import DEFAULT_N_SEGMENTS
-from spaceslew.sim.cost import CONTROL_STEP_COST_S, chain_cost, wall_limit_s
+from spaceslew.sim.cost import CONTROL_STEP_COST_S, chain_cost, format_duration, wall_limit_s
 from spaceslew.sim.loop import control_steps
 from spaceslew.sim.scenario import Scenario
 
-__all__ = ["BATCH_RUN_STEP_COST_S", "check_study_cost", "format_duration", "scenario_wall_s"]
+__all__ = ["BATCH_RUN_STEP_COST_S", "check_study_cost", "scenario_wall_s"]
 
 #: s, one run's control step in a batch of the modal plant: a lower bound (measured 10 us
 #: per run and step in 64-run batches of the smooth law; costlier laws take up to 100x).
@@ -67,12 +67,3 @@ def check_study_cost(
             "limit: fewer runs (a coarser step, fewer samples), or pass --force to run it anyway"
         )
     return wall
-
-
-def format_duration(seconds: float) -> str:
-    """``seconds`` as a person reads it (s, min, h)."""
-    if seconds < 120:
-        return f"{seconds:.0f} s"
-    if seconds < 7200:
-        return f"{seconds / 60:.0f} min"
-    return f"{seconds / 3600:.3g} h"

@@ -13,14 +13,13 @@ a Dask cluster of many workers shares it, and ``force`` lifts the limit.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from spaceslew.errors import ParameterError
-from spaceslew.sim.cost import MAX_ESTIMATED_WALL_S, chain_cost, wall_limit_s
+from spaceslew.sim.cost import MAX_ESTIMATED_WALL_S, chain_cost, format_duration, wall_limit_s
 from spaceslew.sim.loop import control_steps
 
-__all__ = ["LAW_RUN_STEP_COST_S", "campaign_wall_s", "check_campaign_cost", "format_duration"]
+__all__ = ["LAW_RUN_STEP_COST_S", "campaign_wall_s", "check_campaign_cost"]
 
 #: s, one run's control step in a batch of the modal plant, per law (envelopes).
 LAW_RUN_STEP_COST_S = {
@@ -72,14 +71,3 @@ def check_campaign_cost(spec: Any, duration: float, force: bool) -> float:
             "pass --force to run it anyway"
         )
     return wall
-
-
-def format_duration(seconds: float) -> str:
-    """``seconds`` as a person reads it (s, min, h)."""
-    if not math.isfinite(seconds):
-        return "unbounded"
-    if seconds < 120:
-        return f"{seconds:.0f} s"
-    if seconds < 7200:
-        return f"{seconds / 60:.0f} min"
-    return f"{seconds / 3600:.3g} h"
