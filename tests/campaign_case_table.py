@@ -417,7 +417,11 @@ SPEC_CASES = [  # (name, spec text, words; () = runs)
         ).replace("T1 = 0.35", ""),
         (),
     ),
-    ("noise of 1e12 rad, a unit slip", _with("[sensors]\nattitude_noise = 1e12\n"), ("attitude_noise",)),
+    (
+        "noise of 1e12 rad, a unit slip",
+        _with("[sensors]\nattitude_noise = 1e12\n"),
+        ("attitude_noise",),
+    ),
     ("damping 1e-15 runs", _with("[structure]\ndamping_ratio = 1e-15\n"), ()),
     ("damping 1e-12 runs", _with("[structure]\ndamping_ratio = 1e-12\n"), ()),
     ("a plain campaign", BASE, ()),
