@@ -24,7 +24,7 @@ import numpy as np
 
 from spaceslew.control.adaptive import AdaptiveTimeOptimal
 from spaceslew.control.base import Target
-from spaceslew.control.estimator import design_estimator
+from spaceslew.control.design_estimator import design_estimator
 from spaceslew.control.held_response import unit_response
 from spaceslew.params import IDEAL_HARDWARE, SpacecraftParams
 from spaceslew.reference.modal import build_modal_model

@@ -14,7 +14,8 @@ from spaceslew.control.base import (
     Measurement,
     rest_rate,
 )
-from spaceslew.control.estimator import HubEstimator, channels_of, design_estimator
+from spaceslew.control.design_estimator import design_estimator
+from spaceslew.control.estimator import HubEstimator, channels_of
 from spaceslew.control.registry import build_controller
 from spaceslew.errors import NotAtRestError, ParameterError, SimulationError
 from spaceslew.params import DEFAULT_SPACECRAFT, SensorParams

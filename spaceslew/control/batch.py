@@ -27,7 +27,7 @@ from spaceslew.control.base import (
     ModalMeasurement,
     Target,
 )
-from spaceslew.control.estimator import design_estimator
+from spaceslew.control.design_estimator import design_estimator
 from spaceslew.control.registry import IDEAL_SENSORS, build_controller, law_entry, shaper_keys
 from spaceslew.errors import NotAtRestError, ParameterError
 from spaceslew.params import SensorParams, SpacecraftParams

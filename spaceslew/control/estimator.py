@@ -65,9 +65,7 @@ and ``hub_covariance`` its 2 x 2 covariance (``ErrorFeedback.attach_estimator``)
 
 from __future__ import annotations
 
-import functools
 import math
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -76,9 +74,6 @@ from spaceslew.control.base import REST_RATE_TOL, Measurement
 from spaceslew.control.estimator_model import congruence, filter_model, start_prior
 from spaceslew.control.sensor_channels import Channel, Channels, channels_of, uniform_schedule
 from spaceslew.errors import ParameterError, SimulationError
-from spaceslew.params import SpacecraftParams
-from spaceslew.params.hardware import SensorParams
-from spaceslew.reference.modal import DEFAULT_N_MODES, build_modal_model
 
 __all__ = [
     "ATTITUDE_FLOOR",
@@ -90,7 +85,6 @@ __all__ = [
     "Channels",
     "HubEstimator",
     "channels_of",
-    "design_estimator",
 ]
 
 #: Flexible modes the estimator carries by default.
@@ -485,29 +479,3 @@ def _checked_model_error(model_error: float) -> float:
     if not (math.isfinite(value) and value >= 0.0):
         raise ParameterError(f"model_error must be >= 0 (relative), got {model_error!r}")
     return value
-
-
-@functools.lru_cache(maxsize=8)
-def _design_model(design: SpacecraftParams, n_modes: int) -> Any:
-    """The design spacecraft's modal model (cached: every run of a batch builds its law)."""
-    return build_modal_model(design, n_modes=n_modes)
-
-
-def design_estimator(
-    design: SpacecraftParams,
-    sensors: SensorParams | Sequence[SensorParams],
-    control_dt: float,
-    n_flexible: int = DEFAULT_N_FLEXIBLE,
-    model_error: float = DEFAULT_MODEL_ERROR,
-) -> HubEstimator:
-    """The estimator of the ``design`` spacecraft's first ``n_flexible`` modes (undamped:
-    the design knows no damping), its further modes of the default modal model as the
-    truncated ones, on ``sensors`` at ``control_dt`` s."""
-    model = _design_model(design, max(DEFAULT_N_MODES, n_flexible + 2))
-    keep = slice(0, n_flexible + 1)
-    rest = slice(n_flexible + 1, None)
-    return HubEstimator(
-        model.omega[keep], model.modal_input[keep], 0.0, channels_of(sensors, control_dt),
-        design.max_torque, truncated=(model.omega[rest], model.modal_input[rest]),
-        model_error=model_error,
-    )  # fmt: skip

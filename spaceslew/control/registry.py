@@ -53,7 +53,7 @@ from typing import Any
 
 from spaceslew.control.adaptive import ADAPTIVE_SETTINGS, AdaptiveTimeOptimal
 from spaceslew.control.base import DEFAULT_CONTROL_DT, Controller
-from spaceslew.control.estimator import design_estimator
+from spaceslew.control.design_estimator import design_estimator
 from spaceslew.control.lqr import LQR_SETTINGS, TerminalLQRModal
 from spaceslew.control.rigid import BangBang
 from spaceslew.control.shaping import (
@@ -230,7 +230,7 @@ def _adaptive(
 
 def with_estimator(law: Any, design: Any, sensors: Any, control_dt: float) -> Any:
     """``law`` planning from the design estimator of ``sensors``
-    (:func:`~spaceslew.control.estimator.design_estimator`) when they are not ideal; with
+    (:func:`~spaceslew.control.design_estimator.design_estimator`) when they are not ideal; with
     ideal sensors it reads them raw, as it always has."""
     runs = [sensors] if isinstance(sensors, SensorParams) else list(sensors)
     if not all(s.is_ideal for s in runs):

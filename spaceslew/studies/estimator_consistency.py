@@ -6,7 +6,7 @@ the estimator's, which it does not know) under the open-loop 3-mode time-optimal
 rest-to-rest profile (every mode excited, the same torque in every run), each run with
 its own seed of the same sensors, and runs one batched
 :class:`~spaceslew.control.estimator.HubEstimator` (the laws' own,
-:func:`~spaceslew.control.estimator.design_estimator`) on what the sensors show. At every
+:func:`~spaceslew.control.design_estimator.design_estimator`) on what the sensors show. At every
 gyro sample instant it takes the normalised estimation error squared of the hub's (angle,
 rate) estimate against the true hub motion of the modes the filter carries (the rigid mode
 and modes 1-3: the truncated modes' own ringing, about 2e-4 rad/s here, is outside its
@@ -27,7 +27,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from spaceslew.control.base import Measurement, Target
-from spaceslew.control.estimator import DEFAULT_MODEL_ERROR, design_estimator
+from spaceslew.control.design_estimator import design_estimator
+from spaceslew.control.estimator import DEFAULT_MODEL_ERROR
 from spaceslew.control.registry import build_controller
 from spaceslew.params import DEFAULT_SPACECRAFT, SensorParams, SpacecraftParams
 from spaceslew.reference.modal import build_modal_model
