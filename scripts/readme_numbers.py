@@ -221,6 +221,10 @@ def _table(label: str, column: int) -> str:
 
 COMPARE = "spaceslew compare --json (MuJoCo, 15 deg, default spacecraft)"
 COMPARE_MODAL = "spaceslew compare --plant modal --json"
+#: Sign changes of the bang-bang law's chatter: after the arrival it switches on a
+#: function that is zero to rounding, so the count follows the BLAS kernel and threads
+#: (3,799 on Haswell with 2 threads, 3,855 on Sandybridge with 1, 3,847 on another stack).
+CHATTER_SPREAD = 60.0
 FIG6 = "spaceslew slew --plant modal-rotating (Fig 6: -57.3 deg, 2 deg/s, 5 deg/s^2, 40 s)"
 README = "README.md"
 #: The README's compare table: (row label, compare label).
@@ -253,10 +257,11 @@ QUOTES: list[Quote] = [
     Quote("bang-bang sign changes, modal", README,
           r"(?P<value>[0-9,]+)\s+sign changes of bang-bang's torque on the modal plant",
           COMPARE_MODAL,
-          row("modal", "bang-bang", "torque_sign_changes"), fast=True),
+          row("modal", "bang-bang", "torque_sign_changes"), fast=True,
+          spread=CHATTER_SPREAD),
     Quote("bang-bang sign changes (laws table)", README,
           r"chatters between ±u0 \((?P<value>[0-9,]+) sign changes", COMPARE,
-          row("mujoco", "bang-bang", "torque_sign_changes")),
+          row("mujoco", "bang-bang", "torque_sign_changes"), spread=CHATTER_SPREAD),
     Quote("ZV energy on modal below MuJoCo's (%)", README,
           r"except ZV's, (?P<value>[0-9]+) % lower", f"{COMPARE} and {COMPARE_MODAL}",
           energy_gap_pct("zv"), spread=1.0),
