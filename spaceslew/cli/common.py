@@ -380,3 +380,17 @@ def print_json(document: Any) -> None:
     except ValueError as exc:
         raise ParameterError(f"result is not JSON-serialisable: {exc}") from None
     sys.stdout.write(text + "\n")
+
+
+def add_rows_option(parser: Any, always: str) -> None:
+    """``--laws LABEL ...``: a table's rows by its law column, or user laws; ``always``
+    says which reference row runs regardless."""
+    parser.add_argument(
+        "--laws",
+        nargs="+",
+        metavar="LABEL",
+        default=None,
+        help="only these rows, by the table's law column, or a user law module:Class or "
+        f"path/to/file.py:Class (docs/evaluate.md); {always} always runs; an unknown "
+        "label lists the rows (default: every row)",
+    )

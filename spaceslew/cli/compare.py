@@ -25,6 +25,7 @@ from spaceslew.cli.common import (
     add_json_option,
     add_parallel_options,
     add_plant_option,
+    add_rows_option,
     add_run_limit_options,
     add_spacecraft_option,
     add_tuned_option,
@@ -49,15 +50,7 @@ def register(subparsers: Any) -> None:
     add_plant_option(parser, PLANTS, "mujoco")
     add_spacecraft_option(parser)
     add_tuned_option(parser)
-    parser.add_argument(
-        "--laws",
-        nargs="+",
-        metavar="LABEL",
-        default=None,
-        help="only these rows, by the table's law column, or a user law module:Class or "
-        "path/to/file.py:Class (docs/evaluate.md); bang-bang, the energy reference, always "
-        "runs; an unknown label lists the rows (default: every row)",
-    )
+    add_rows_option(parser, "bang-bang, the energy reference,")
     add_discretisation_options(parser)
     add_duration_option(parser)
     add_run_limit_options(parser)

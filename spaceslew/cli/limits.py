@@ -23,6 +23,7 @@ from spaceslew.cli.common import (
     add_discretisation_options,
     add_json_option,
     add_parallel_options,
+    add_rows_option,
     add_run_limit_options,
     add_spacecraft_option,
     add_study_out_option,
@@ -47,15 +48,7 @@ def register(subparsers: Any) -> None:
     add_angle_option(parser)
     add_spacecraft_option(parser)
     add_tuned_option(parser)
-    parser.add_argument(
-        "--laws",
-        nargs="+",
-        metavar="LABEL",
-        default=None,
-        help="only these rows, by the table's law column, or a user law module:Class or "
-        "path/to/file.py:Class (docs/evaluate.md); the rigid reference always runs; an "
-        "unknown label lists the rows (default: every row)",
-    )
+    add_rows_option(parser, "the rigid reference")
     parser.add_argument(
         "--max-error",
         type=finite_float,
