@@ -1,59 +1,56 @@
-"""docs/evaluate.md runs as written: every ``spaceslew ...`` line of its ``sh`` blocks, in
-a scratch directory that sees the checkout's ``examples/``, exits with the status the
-guide says (0, or the ``# exit N`` written after it), and prints what the guide shows."""
+"""docs/evaluate.md runs as written (scripts/check_guide.py): every ``spaceslew ...`` line
+of its ``sh`` blocks, in a scratch directory that sees the checkout's ``examples/``, exits
+with the status the guide says (0, or the ``# exit N`` written after it), and prints what
+the guide shows. The suite runs the cheap steps; the whole studies (``SLOW_STEPS``) run in
+the script, which CI runs after the suite (.ci/run)."""
 
 from __future__ import annotations
 
+import importlib.util
 import re
-import shlex
+import sys
 from pathlib import Path
 
 import pytest
 
-from spaceslew.cli import main
-
 ROOT = Path(__file__).resolve().parents[1]
-GUIDE = ROOT / "docs" / "evaluate.md"
-_BLOCK = re.compile(r"^```sh\n(.*?)^```", re.DOTALL | re.MULTILINE)
-_EXIT = re.compile(r"#\s*exit (\d+)")
+SCRIPT = ROOT / "scripts" / "check_guide.py"
 
 
-def guide_commands(text: str) -> list[tuple[list[str], int]]:
-    """(argv after ``spaceslew``, expected exit status) of every command in the guide."""
-    commands = []
-    for block in _BLOCK.findall(text):
-        for line in block.splitlines():
-            if not line.startswith("spaceslew "):
-                continue
-            command, _, comment = line.partition("#")
-            expected = _EXIT.search("#" + comment) if comment else None
-            commands.append((shlex.split(command)[1:], int(expected.group(1)) if expected else 0))
-    return commands
+def _load_script():
+    spec = importlib.util.spec_from_file_location("check_guide", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["check_guide"] = module
+    spec.loader.exec_module(module)
+    return module
 
 
-COMMANDS = guide_commands(GUIDE.read_text(encoding="utf-8"))
+guide = _load_script()
+COMMANDS = guide.guide_commands(guide.GUIDE.read_text(encoding="utf-8"))
+CHEAP = [(argv, status) for argv, status in COMMANDS if argv[0] not in guide.SLOW_STEPS]
 
 
 def test_the_guide_walks_every_step():
     names = [argv[0] for argv, _ in COMMANDS]
     for step in ("modes", "validate", "compare", "limits", "campaign", "tolerance"):
         assert step in names, step
+    assert guide.SLOW_STEPS <= set(names), "a slow step the guide no longer has"
+
+
+def test_the_script_fails_a_step_that_does_not_do_what_the_guide_says(tmp_path):
+    workdir = guide.scratch_directory(tmp_path)
+    assert guide.run_step(["modes", "--n-segments", "0"], 0, workdir).startswith("exit 2")
+    assert guide.run_step(["modes"], 1, workdir).startswith("exit 0")
 
 
 @pytest.fixture(scope="module")
 def workdir(tmp_path_factory):
-    """A scratch directory whose examples/ is the checkout's (outputs land in scratch)."""
-    directory = tmp_path_factory.mktemp("guide")
-    (directory / "examples").symlink_to(ROOT / "examples")
-    return directory
+    return guide.scratch_directory(tmp_path_factory.mktemp("guide"))
 
 
-@pytest.mark.parametrize(("argv", "status"), COMMANDS, ids=[" ".join(a[:1]) for a, _ in COMMANDS])
-def test_each_command_runs_as_written(argv, status, workdir, monkeypatch, capsys):
-    monkeypatch.chdir(workdir)
-    assert main(argv) == status, capsys.readouterr().err
-    out = capsys.readouterr().out
-    assert out.strip(), argv  # every step prints its verdict
+@pytest.mark.parametrize(("argv", "status"), CHEAP, ids=[a[0] for a, _ in CHEAP])
+def test_each_cheap_command_runs_as_written(argv, status, workdir):
+    assert guide.run_step(argv, status, workdir) is None
 
 
 def test_the_campaign_flies_the_guides_spacecraft():
