@@ -52,9 +52,14 @@ def require_positive(name: str, value: object, *, allow_zero: bool = False) -> f
     return number
 
 
+def is_number(value: object) -> bool:
+    """Whether ``value`` is a real number (an int or float; a bool is not)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
 def require_finite(name: str, value: object) -> float:
     """Return ``value`` as a float if it is a finite real number (bools are refused)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not is_number(value):
         raise ParameterError(
             f"{name} must be a real number, got {value!r} ({type(value).__name__})"
         )

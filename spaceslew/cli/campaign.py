@@ -29,8 +29,9 @@ from spaceslew.cli.common import (
     positive_int,
     print_json,
 )
+from spaceslew.sim.plant_registry import BATCH_PLANTS
 
-PLANTS = ("modal", "mujoco")
+PLANTS = BATCH_PLANTS
 
 
 def register(subparsers: Any) -> None:

@@ -313,12 +313,10 @@ def add_tuned_option(parser: Any) -> None:
 def refuse_segments_without_mujoco(args: argparse.Namespace, *plants: str) -> None:
     """``--n-segments`` sets the MuJoCo model: refused when no plant of the command is
     MuJoCo (it would be ignored)."""
-    if getattr(args, "n_segments", None) is not None and "mujoco" not in plants:
-        raise ParameterError(
-            f"--n-segments {args.n_segments} sets MuJoCo's segments per appendage, but this "
-            f"run uses only the {' and '.join(sorted(set(plants)))} plant (drop the flag, or "
-            "choose the mujoco plant)"
-        )
+    from spaceslew.sim.plant_registry import refuse_unused_options
+
+    segments = {"n_segments": getattr(args, "n_segments", None)}
+    refuse_unused_options(plants, segments, "--n-segments")
 
 
 def spacecraft_from_args(args: argparse.Namespace, uses: tuple[str, ...] = ()) -> SpacecraftParams:

@@ -92,7 +92,8 @@ __all__ = [
     "wheel_tracker",
 ]
 
-#: The paper's ideal torque source (no drive; the default wheel at rest).
+#: The paper's ideal torque source, ``IDEAL_HARDWARE.actuator`` (no drive; the default
+#: wheel at rest).
 IDEAL_ACTUATOR = IDEAL_HARDWARE.actuator
 #: Largest ``c_v dt / J_w`` of the explicit viscous friction (its per-period speed factor
 #: stays within (-1, 1) with the Coulomb zone's deadbeat term beside it).

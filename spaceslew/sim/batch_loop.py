@@ -29,12 +29,14 @@ from spaceslew.control.base import Measurement, ModalMeasurement, Target
 from spaceslew.control.batch import estimated_hub
 from spaceslew.control.rigid import arc_times
 from spaceslew.reference.modal import ModalModel
+from spaceslew.sim.batch_plant import BatchPlant
 from spaceslew.sim.loop import control_steps
 from spaceslew.sim.results import (
     SERIES,
     SETTLE_ANGLE_TOL_DEG,
     SETTLE_RATE_TOL_DEG_S,
     SIGN_CHANGE_FRACTION,
+    series_sample,
 )
 
 __all__ = ["METRIC_KEYS", "BatchOutcome", "StreamingMetrics", "run_batch"]
@@ -127,22 +129,22 @@ class BatchOutcome:
     coordinates: np.ndarray
 
 
-def _observe(plant: Any, controller: Any, angle: Any, rate: Any, basis: Any) -> Measurement:
+def _observe(plant: BatchPlant, controller: Any, angle: Any, rate: Any, basis: Any) -> Measurement:
     if not controller.needs_modal_state:
         return Measurement(angle, rate)
     return ModalMeasurement(angle, rate, *plant.modal_state(basis))
 
 
-def _truth(plant: Any, angle: Any, rate: Any, failed: np.ndarray) -> tuple[Any, Any]:
+def _truth(plant: BatchPlant, angle: Any, rate: Any, failed: np.ndarray) -> tuple[Any, Any]:
     """The true hub (angle, rate): the measurement itself with ideal sensors."""
-    if getattr(plant, "sensors", None) is None:
+    if plant.sensors is None:
         return angle, rate
     true_angle, true_rate = plant.hub_state()
     return np.where(failed, 0.0, true_angle), np.where(failed, 0.0, true_rate)
 
 
 def run_batch(
-    plant: Any,
+    plant: BatchPlant,
     controller: Any,
     target: Target,
     duration: float,
@@ -154,8 +156,7 @@ def run_batch(
     """Run the batch closed loop for ``duration`` s (module docstring).
 
     Args:
-        plant: a batch plant (:class:`~spaceslew.sim.batch_modal.BatchModalPlant` or
-            :class:`~spaceslew.sim.batch_mujoco.BatchMujocoPlant`).
+        plant: a batch plant (:class:`~spaceslew.sim.batch_plant.BatchPlant`).
         controller: a batch controller (:func:`spaceslew.control.batch.build_batch_controller`).
         target: the runs' targets (fields float or (nsim,)).
         max_torque, total_inertia: each run's design u0 and plant inertia (metrics).
@@ -189,15 +190,11 @@ def run_batch(
         energy = plant.elastic_energy()
         metrics.add(k, t, error, error_rate, applied, energy)
         if keep:
-            values = {
-                "t": t, "hub_angle": true_angle, "hub_rate": true_rate, "error": error,
-                "error_rate": error_rate, "target_angle": target_angle, "torque": applied,
-                "elastic_energy": energy, "tip_deflection": plant.tip_deflection(),
-                "torque_command": torque, "wheel_speed": plant.wheel_speed(),
-                "measured_angle": angle, "measured_rate": rate,
-                **dict(zip(("estimated_angle", "estimated_rate"), estimated_hub(
-                    controller, Measurement(angle, rate)), strict=True)),
-            }  # fmt: skip
+            values = series_sample(
+                t, (true_angle, true_rate), (target_angle, target_rate), torque, applied,
+                energy, plant.tip_deflection(), plant.wheel_speed(), (angle, rate),
+                estimated_hub(controller, Measurement(angle, rate)),
+            )  # fmt: skip
             for name in SERIES:
                 series[name][k] = np.broadcast_to(values[name], (nsim,))[:keep]
             coordinates.append(plant.coordinates()[:keep])

@@ -16,15 +16,14 @@ RK4 substeps of a period composed into one map. Every step is a few element-wise
 operations on ``(nsim, n_modes)`` arrays and row-wise sums over the modes, so a run's
 numbers do not depend on which batch, or batch size, it is in (tested).
 
-Each run's torque command goes through its own reaction-wheel drive (the batch form of
-:mod:`spaceslew.sim.actuator`; none when every run's actuator is ideal) and its wheel is
-followed from the applied torque (:class:`~spaceslew.sim.actuator.WheelTracker`).
+Each run's torque command goes through its own hardware (the batch
+:class:`~spaceslew.sim.hardware.HardwareWrapper`: its reaction-wheel drive, none when
+every run's actuator is ideal; its wheel, followed from the applied torque; its sensors).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 
@@ -36,16 +35,15 @@ from spaceslew.params import (
     SpacecraftParams,
     StructureParams,
     per_run,
-    wheel_spin_inertia,
 )
 from spaceslew.reference.modal import DEFAULT_N_MODES, ModalModel, build_modal_model
 from spaceslew.reference.modal_plant import discrete_matrices, system_matrices
 from spaceslew.reference.projection import modal_to_basis
-from spaceslew.reference.rk4 import rk4_substeps
-from spaceslew.sim.actuator import IDEAL_ACTUATOR, WheelTracker, build_batch_drive
-from spaceslew.sim.sensors import IDEAL_SENSORS, batch_sensor_model
+from spaceslew.sim.batch_plant import BatchPlantBase
+from spaceslew.sim.hardware import batch_hardware
+from spaceslew.sim.plant_registry import modal_substeps
 
-__all__ = ["BatchModalPlant", "batch_wheel", "period_map"]
+__all__ = ["BatchModalPlant", "period_map"]
 
 
 def period_map(
@@ -57,12 +55,7 @@ def period_map(
     """``(coefficients (6, n_modes), substeps)``: one control period of ``model`` (with
     ``structure``'s modal damping, which keeps ``A`` block diagonal) as the per-mode
     ``M11 M12 M21 M22 b1 b2`` (module docstring) and the substeps composed."""
-    if method == "zoh":
-        substeps = 1
-    elif method == "rk4":
-        substeps = rk4_substeps(float(model.omega[-1]), control_dt)
-    else:
-        raise ParameterError(f"modal method must be 'zoh' or 'rk4', got {method!r}")
+    substeps = modal_substeps(float(model.omega[-1]), control_dt, method)
     A_d, B_d = discrete_matrices(*system_matrices(model, structure), control_dt / substeps, method)
     A_n, B_n = A_d, B_d
     for _ in range(substeps - 1):
@@ -93,27 +86,13 @@ def _run_rows(
     return (*rows, modal_to_basis(model, basis, identity, identity)[0])
 
 
-def batch_wheel(
-    spacecraft: Sequence[SpacecraftParams], actuators: Sequence[ActuatorParams], control_dt: float
-) -> tuple[WheelTracker, Any]:
-    """``(wheel, drive)`` of a batch: every run's wheel (followed from its applied
-    torque) and the batch drive (None when every actuator is ideal)."""
-    pairs = list(zip(spacecraft, actuators, strict=True))
-    inertia = np.array([wheel_spin_inertia(c, a) for c, a in pairs])
-    speed = np.array([a.initial_wheel_speed for a in actuators])
-    drive = build_batch_drive(
-        actuators, [c.max_torque for c in spacecraft], control_dt, list(inertia)
-    )
-    return WheelTracker(inertia, speed, control_dt), drive
-
-
 def _rowdot(weights: np.ndarray, values: np.ndarray) -> np.ndarray:
     """``sum_j weights[:, j] * values[:, j]``: each row reduced on its own (a reduction
     along the contiguous last axis), so a run's sum does not depend on the batch."""
     return np.add.reduce(weights * values, axis=1)
 
 
-class BatchModalPlant:
+class BatchModalPlant(BatchPlantBase):
     """``nsim`` modal plants stepped together (module docstring).
 
     Args:
@@ -125,6 +104,8 @@ class BatchModalPlant:
         n_modes: modes kept, the rigid mode included.
         basis: the design model whose modes :meth:`modal_state` reports (for a law that
             needs the privileged modal state), or None.
+        threads: unused (every step is a few element-wise numpy operations in this
+            thread); taken as every batch plant takes it.
         actuator: every run's actuator, or one for all.
         structure: the modal damping, one for every run or one per run (default ideal).
         sensors: the sensors of every run, or of each (:mod:`spaceslew.sim.sensors`);
@@ -148,16 +129,18 @@ class BatchModalPlant:
         method: str = "zoh",
         n_modes: int = DEFAULT_N_MODES,
         basis: ModalModel | None = None,
-        actuator: ActuatorParams | Sequence[ActuatorParams] = IDEAL_ACTUATOR,
+        threads: int | None = None,
+        actuator: ActuatorParams | Sequence[ActuatorParams] = IDEAL_HARDWARE.actuator,
         structure: StructureParams | Sequence[StructureParams] = IDEAL_HARDWARE.structure,
-        sensors: SensorParams | Sequence[SensorParams] = IDEAL_SENSORS,
+        sensors: SensorParams | Sequence[SensorParams] = IDEAL_HARDWARE.sensors,
     ) -> None:
         self.spacecraft = list(spacecraft)
         self.nsim = len(self.spacecraft)
         self.control_dt = control_dt
-        self.sensors = batch_sensor_model(sensors, self.nsim, control_dt)
         self.actuators = per_run(actuator, self.nsim)
-        self._wheel, self._drive = batch_wheel(self.spacecraft, self.actuators, control_dt)
+        self.hardware = batch_hardware(
+            self.spacecraft, self.actuators, sensors, control_dt, track_wheel=True
+        )
         keys = list(zip(self.spacecraft, per_run(structure, self.nsim), strict=True))
         cache: dict[tuple[SpacecraftParams, StructureParams], tuple[np.ndarray, ...]] = {}
         for params, damping in keys:
@@ -182,53 +165,32 @@ class BatchModalPlant:
         self.eta[:, 0] = self._root * self._initial[0]
         self.eta_dot[:, 0] = self._root * self._initial[1]
         self._steps = 0
-        self._wheel.reset(self._initial[1])
-        if self._drive is not None:
-            self._drive.reset()
-        return self._sensed(None if self.sensors is None else self.sensors.reset)
+        self.hardware.reset(self._initial[1])
+        return self.hardware.sense(*self.measure(), first=True)
 
     def step(self, torque: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """One control period with each run's torque command (N*m, (nsim,)) held; the
         measured (angle rad, rate rad/s)."""
         m11, m12, m21, m22, b1, b2 = self._coefficients
+        hardware = self.hardware
         torque = np.asarray(torque, dtype=float)
-        if self._drive is not None:
-            torque = self._drive.on_hub(self._drive.step(torque, self.wheel_speed()))
+        torque = hardware.on_hub(hardware.motor(torque, self.wheel_speed()))
         u = torque[:, None]
         eta, eta_dot = self.eta, self.eta_dot
         self.eta = m11 * eta + m12 * eta_dot + b1 * u
         self.eta_dot = m21 * eta + m22 * eta_dot + b2 * u
-        self._wheel.advance(torque)
+        hardware.advance_wheel(torque)
         self._steps += 1
-        return self._sensed(None if self.sensors is None else self.sensors.step)
-
-    def _sensed(self, read: Any) -> tuple[np.ndarray, np.ndarray]:
-        """What the laws see: the true state, or ``read`` (the sensors' reset or step) of it."""
-        truth = self.measure()
-        return truth if read is None else read(*truth)
-
-    def applied_torque(self, command: np.ndarray) -> np.ndarray:
-        """N*m, (nsim,): what :meth:`step` would apply for ``command`` (changes nothing)."""
-        if self._drive is None:
-            return command
-        return self._drive.preview(np.asarray(command, dtype=float), self.wheel_speed())
+        return hardware.sense(*self.measure())
 
     def wheel_speed(self) -> np.ndarray:
         """rad/s, (nsim,): each run's wheel relative to its hub."""
-        return self._wheel.speed(self._measured[1])
+        return self.hardware.wheel_speed(self._measured[1])
 
     def measure(self) -> tuple[np.ndarray, np.ndarray]:
         """The true (hub angle rad, hub rate rad/s), (nsim,) each."""
         self._measured = _rowdot(self._hub, self.eta), _rowdot(self._hub, self.eta_dot)
         return self._measured
-
-    def hub_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """The true (hub angle rad, hub rate rad/s) of the last reset or step."""
-        return self._measured
-
-    def time(self) -> float:
-        """s, the shared clock: control steps since reset times the control period."""
-        return self._steps * self.control_dt
 
     def elastic_energy(self) -> np.ndarray:
         """J, (nsim,): ``1/2 sum_{j>=2} (eta_dot_j^2 + omega_j^2 eta_j^2)``."""

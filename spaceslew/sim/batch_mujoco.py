@@ -16,9 +16,10 @@ together (``Batch.step(ids, nstep, stage=mjSTAGE_VEL)``, the ``mj_step`` +
 sensors. A run that MuJoCo reports invalid is reported for that run
 (:meth:`BatchMujocoPlant.failures`) and stepped no more; the others go on.
 
-Each run's torque command goes through its own reaction-wheel drive (the batch form of
-:mod:`spaceslew.sim.actuator`, fed the ``wheel_spin`` joint's speed; none when every
-run's actuator is ideal), on a wheel of the run's spin inertia
+Each run's torque command goes through its own hardware (the batch
+:class:`~spaceslew.sim.hardware.HardwareWrapper`: its reaction-wheel drive, fed the
+``wheel_spin`` joint's speed, none when every run's actuator is ideal; its sensors), on a
+wheel of the run's spin inertia
 (:func:`~spaceslew.params.wheel_spin_inertia`) started at its ``initial_wheel_speed``.
 
 The elastic energy is :meth:`~spaceslew.models.physics.SpacecraftPhysics.elastic_energy`
@@ -29,12 +30,12 @@ generalised momenta read from the bound mass matrix ``M`` (CSR, lower triangle).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 
 import mujoco
 import mujoco.batch
 import numpy as np
 
+from spaceslew.errors import ParameterError
 from spaceslew.models.physics import SpacecraftPhysics
 from spaceslew.params import (
     IDEAL_HARDWARE,
@@ -45,8 +46,9 @@ from spaceslew.params import (
     per_run,
     wheel_spin_inertia,
 )
-from spaceslew.sim.actuator import IDEAL_ACTUATOR, build_batch_drive
-from spaceslew.sim.sensors import IDEAL_SENSORS, batch_sensor_model
+from spaceslew.reference.modal import ModalModel
+from spaceslew.sim.batch_plant import BatchPlantBase
+from spaceslew.sim.hardware import batch_hardware
 
 __all__ = ["BatchMujocoPlant"]
 
@@ -60,7 +62,7 @@ def _row_entry(model: mujoco.MjModel, row: int, column: int) -> int:
     return start + int(np.flatnonzero(columns == column)[0])
 
 
-class BatchMujocoPlant:
+class BatchMujocoPlant(BatchPlantBase):
     """``nsim`` MuJoCo spacecraft stepped together (module docstring).
 
     Args:
@@ -69,6 +71,10 @@ class BatchMujocoPlant:
         control_dt: s, the zero-order-hold period.
         n_segments: segments per appendage (None: the model default).
         threads: MuJoCo threads (None: all cores).
+        calibration: the springs' calibration (:data:`spaceslew.models.mjcf.CALIBRATIONS`;
+            None: the model default), as :class:`~spaceslew.sim.plants.MujocoPlant`'s.
+        basis: the design model a law that needs the modal state reads; the MuJoCo batch
+            has no modal projection, so it must be None.
         actuator: every run's actuator, or one for all.
         structure: the modal damping tendons (:mod:`spaceslew.models.damping`), one for
             every run or one per run (default ideal: none).
@@ -88,15 +94,24 @@ class BatchMujocoPlant:
         control_dt: float,
         n_segments: int | None = None,
         threads: int | None = None,
-        actuator: ActuatorParams | Sequence[ActuatorParams] = IDEAL_ACTUATOR,
+        calibration: str | None = None,
+        basis: ModalModel | None = None,
+        actuator: ActuatorParams | Sequence[ActuatorParams] = IDEAL_HARDWARE.actuator,
         structure: StructureParams | Sequence[StructureParams] = IDEAL_HARDWARE.structure,
-        sensors: SensorParams | Sequence[SensorParams] = IDEAL_SENSORS,
+        sensors: SensorParams | Sequence[SensorParams] = IDEAL_HARDWARE.sensors,
     ) -> None:
+        if basis is not None:
+            raise ParameterError(
+                "the MuJoCo batch has no modal projection: a law that needs the modal state "
+                "runs on the modal batch, or one run at a time"
+            )
         self.spacecraft = list(spacecraft)
         self.nsim = len(self.spacecraft)
         self.control_dt = control_dt
-        self.sensors = batch_sensor_model(sensors, self.nsim, control_dt)
         self.actuators = per_run(actuator, self.nsim)
+        self.hardware = batch_hardware(
+            self.spacecraft, self.actuators, sensors, control_dt, track_wheel=False
+        )
         structures = per_run(structure, self.nsim)
         cache: dict[tuple[SpacecraftParams, float, StructureParams], SpacecraftPhysics] = {}
         keys = [
@@ -107,13 +122,10 @@ class BatchMujocoPlant:
             if key not in cache:
                 craft, wheel_inertia, damping = key
                 cache[key] = SpacecraftPhysics.for_control_period(
-                    craft, control_dt, n_segments, wheel_inertia=wheel_inertia, structure=damping
-                )
+                    craft, control_dt, n_segments, calibration=calibration,
+                    wheel_inertia=wheel_inertia, structure=damping,
+                )  # fmt: skip
         physics = [cache[key] for key in keys]
-        crafts = self.spacecraft
-        inertias = [wheel_spin_inertia(c, a) for c, a in zip(crafts, self.actuators, strict=True)]
-        limits = [c.max_torque for c in crafts]
-        self._drive = build_batch_drive(self.actuators, limits, control_dt, inertias)
         self._wheel_speed0 = np.array([a.initial_wheel_speed for a in self.actuators])
         models = [p.model.ptr for p in physics]
         base = models[0]
@@ -124,6 +136,7 @@ class BatchMujocoPlant:
         self.batch = mujoco.batch.Batch(base, self.nsim, nthread=threads or 0, persistent=True)
         self.batch.set_models(models)
         self._physics = physics
+        self.calibration = physics[0].calibration
         self._fields = {
             name: self.batch.bind(name)
             for name in (
@@ -179,8 +192,7 @@ class BatchMujocoPlant:
         qvel[:, self._hub_v] = self._initial[1]
         if self._wheel_speed0.any():
             qvel[:, self._wheel_v] = self._wheel_speed0
-        if self._drive is not None:
-            self._drive.reset()
+        self.hardware.reset(self._initial[1])
         self.batch.forward()
         self._steps = 0
         self._failed = {}
@@ -188,17 +200,12 @@ class BatchMujocoPlant:
             qvel[:, self._hub_v] == self._initial[1]
         )
         self._fail(np.flatnonzero(~kept), "MuJoCo refused the initial state (reset it)")
-        return self._sensed(None if self.sensors is None else self.sensors.reset)
+        return self.hardware.sense(*self.measure(), first=True)
 
     def _fail(self, runs: np.ndarray, reason: str) -> None:
         for i in runs:
             if int(i) not in self._failed:
                 self._failed[int(i)] = f"{reason} at t = {self.time():.6g} s"
-
-    def _sensed(self, read: Any) -> tuple[np.ndarray, np.ndarray]:
-        """What the laws see: the true state, or ``read`` (the sensors' reset or step) of it."""
-        self._truth = self.measure()
-        return self._truth if read is None else read(*self._truth)
 
     def measure(self) -> tuple[np.ndarray, np.ndarray]:
         """The true (hub angle rad, hub rate rad/s): the ``hub_angle`` and ``hub_gyro`` z
@@ -210,22 +217,13 @@ class BatchMujocoPlant:
         """rad/s, (nsim,): each run's wheel relative to its hub (``wheel_spin`` speed)."""
         return self._fields["qvel"][:, self._wheel_v].copy()
 
-    def applied_torque(self, command: np.ndarray) -> np.ndarray:
-        """N*m, (nsim,): what :meth:`step` would apply for ``command`` (changes nothing)."""
-        if self._drive is None:
-            return command
-        return self._drive.preview(np.asarray(command, dtype=float), self.wheel_speed())
-
-    def hub_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """The true (hub angle rad, hub rate rad/s) of the last reset or step."""
-        return self._truth
-
     def step(self, torque: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """One control period with each run's torque command (N*m) on the wheel motor."""
-        if self._drive is not None:
-            torque = self._drive.step(np.asarray(torque, dtype=float), self.wheel_speed())
-            if self._drive.has_friction:  # between the wheel and the hub, outside the clamp
-                self._fields["qfrc_applied"][:, self._wheel_v] = -self._drive.friction
+        hardware = self.hardware
+        if hardware.drive is not None:
+            torque = hardware.motor(np.asarray(torque, dtype=float), self.wheel_speed())
+            if hardware.has_friction:  # between the wheel and the hub, outside the clamp
+                self._fields["qfrc_applied"][:, self._wheel_v] = -hardware.friction
         self._fields["ctrl"][:, 0] = torque
         live = np.array([i not in self._failed for i in range(self.nsim)])
         expected = self._fields["time"] + self.substeps * self.timestep
@@ -242,11 +240,7 @@ class BatchMujocoPlant:
         # period at least one physics step behind.
         behind = self._fields["time"] < expected - 0.5 * self.timestep
         self._fail(np.flatnonzero(live & behind), "MuJoCo found an invalid state (and reset it)")
-        return self._sensed(None if self.sensors is None else self.sensors.step)
-
-    def time(self) -> float:
-        """s, the shared clock: control steps since reset times the control period."""
-        return self._steps * self.control_dt
+        return hardware.sense(*self.measure())
 
     def elastic_energy(self) -> np.ndarray:
         """J, (nsim,): springs + structure kinetic energy - ``H_s^2 / (2 I_total)``."""
@@ -272,6 +266,10 @@ class BatchMujocoPlant:
     def coordinates(self) -> np.ndarray:
         """(nsim, nq) qpos, a copy."""
         return self._fields["qpos"].copy()
+
+    def modal_state(self, basis: ModalModel) -> tuple[np.ndarray, np.ndarray]:
+        """Not provided: the MuJoCo batch has no modal projection (refused when built)."""
+        raise ParameterError("the MuJoCo batch has no modal projection")
 
     def failures(self) -> dict[int, str]:
         """Runs MuJoCo reported invalid, with its message."""

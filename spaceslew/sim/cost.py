@@ -32,11 +32,13 @@ __all__ = [
     "MAX_ESTIMATED_WALL_S",
     "MAX_PHYSICS_STEPS",
     "RunCost",
-    "batch_run_cost",
     "chain_cost",
     "check_cost",
     "format_duration",
+    "batch_run_cost",
+    "mujoco_step_cost_s",
     "plant_cost",
+    "run_cost",
     "wall_limit_s",
 ]
 
@@ -83,7 +85,9 @@ def mujoco_step_cost_s(nv: int) -> float:
     return COST_PER_DOF_S * nv + COST_PER_DOF2_S * nv * nv
 
 
-def _cost(control_steps: int, control_dt: float, substeps: int, step_s: float) -> RunCost:
+def run_cost(control_steps: int, control_dt: float, substeps: int, step_s: float) -> RunCost:
+    """The cost of ``control_steps`` periods of ``control_dt`` s, each ``substeps`` physics
+    steps of ``step_s`` s besides the control step's own :data:`CONTROL_STEP_COST_S`."""
     physics_steps = control_steps * substeps
     wall_s = control_steps * CONTROL_STEP_COST_S + physics_steps * step_s
     return RunCost(control_steps, control_dt, control_dt / substeps, physics_steps, wall_s)
@@ -91,13 +95,13 @@ def _cost(control_steps: int, control_dt: float, substeps: int, step_s: float) -
 
 def plant_cost(plant: Any, control_steps: int) -> RunCost:
     """The cost of ``control_steps`` control periods of a built ``plant`` (its
-    ``control_dt``, ``timestep`` and ``name``; MuJoCo plants also ``n_dof``, their nv)."""
+    ``control_dt`` and ``timestep``; a MuJoCo model also its ``n_dof``, nv)."""
     substeps = max(1, round(plant.control_dt / plant.timestep))
-    if plant.name == "mujoco":
+    if getattr(plant, "n_dof", 0):
         step_s = mujoco_step_cost_s(plant.n_dof)
     else:  # one exact ZOH update is counted in the control step; RK4 substeps are not
         step_s = MODAL_SUBSTEP_COST_S if substeps > 1 else 0.0
-    return _cost(control_steps, plant.control_dt, substeps, step_s)
+    return run_cost(control_steps, plant.control_dt, substeps, step_s)
 
 
 def batch_run_cost(plant: Any, control_steps: int) -> RunCost:
@@ -106,9 +110,8 @@ def batch_run_cost(plant: Any, control_steps: int) -> RunCost:
     apply the single-run limits to every run."""
     shortest = float(np.min(plant.timestep))
     costliest = SimpleNamespace(
-        name=plant.name, control_dt=plant.control_dt, timestep=shortest,
-        n_dof=getattr(plant, "n_dof", 0),
-    )  # fmt: skip
+        control_dt=plant.control_dt, timestep=shortest, n_dof=getattr(plant, "n_dof", 0)
+    )
     return plant_cost(costliest, control_steps)
 
 
@@ -130,7 +133,7 @@ def chain_cost(
     )
     substeps = substeps_for_period(omega, DEFAULT_INTEGRATOR, control_dt)
     nv = n_chains * n_segments + 2  # the hub's and the wheel's hinges besides the chains
-    return _cost(control_steps, control_dt, substeps, mujoco_step_cost_s(nv))
+    return run_cost(control_steps, control_dt, substeps, mujoco_step_cost_s(nv))
 
 
 def check_cost(cost: RunCost, max_wall_s: float = MAX_ESTIMATED_WALL_S) -> RunCost:

@@ -11,13 +11,14 @@ control period at a time with a torque held constant over the period (zero-order
   (:class:`~spaceslew.reference.modal_plant.ModalPlant`, exact ZOH or RK4).
 
 Both also expose what a result records but a controller must not see (elastic energy,
-tip deflection, wheel speed, generalised coordinates), and put the reaction wheel's drive
-(:mod:`spaceslew.sim.actuator`) between the law's command and the plant: MuJoCo in the
-task's ``before_step``, the modal plants in their ``step``, with the wheel's speed
-tracked from the applied torque (:class:`~spaceslew.sim.actuator.WheelTracker`). With
-non-ideal ``sensors`` (``SensorParams``) the measurement goes through
-:mod:`spaceslew.sim.sensors` (in MuJoCo, inside the task's observation) and
-:meth:`sample` carries the true hub state beside it; ideal sensors build no model at all.
+tip deflection, wheel speed, generalised coordinates). The hardware between the law and
+the dynamics, the reaction wheel's drive (:mod:`spaceslew.sim.actuator`) and the sensors
+(:mod:`spaceslew.sim.sensors`), is one :class:`~spaceslew.sim.hardware.HardwareWrapper`
+composed around the dynamics, which take only the structure they contain: the modal
+plants step through it (it also follows the wheel they do not have), MuJoCo through the
+task's hooks (``before_step``, the observation). With non-ideal sensors :meth:`sample`
+carries the true hub state beside the measurement; ideal parts build nothing. The
+plants are built by name (:mod:`spaceslew.sim.plant_registry`).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import numpy as np
 from dm_control.rl.control import PhysicsError
 
 from spaceslew.control.base import Measurement, Target
-from spaceslew.errors import ParameterError, SimulationError
+from spaceslew.errors import SimulationError
 from spaceslew.models.projection import MujocoModalProjection
 from spaceslew.params import (
     IDEAL_HARDWARE,
@@ -38,21 +39,15 @@ from spaceslew.params import (
     SensorParams,
     SpacecraftParams,
     StructureParams,
-    wheel_spin_inertia,
 )
 from spaceslew.reference.modal import DEFAULT_N_MODES, ModalModel, build_modal_model
 from spaceslew.reference.modal_plant import ModalPlant
 from spaceslew.reference.projection import modal_to_basis
 from spaceslew.reference.rk4 import rk4_substeps
 from spaceslew.reference.rotating import RotatingModalPlant, build_rotating_model
-from spaceslew.sim.actuator import (
-    IDEAL_ACTUATOR,
-    Drive,
-    WheelTracker,
-    build_drive,
-    wheel_tracker,
-)
-from spaceslew.sim.sensors import IDEAL_SENSORS, SensorModel, sensor_model
+from spaceslew.sim.hardware import HardwareWrapper, run_hardware
+from spaceslew.sim.plant_registry import modal_substeps
+from spaceslew.sim.sensors import sensor_model
 from spaceslew.sim.task import SlewTask, make_environment
 
 
@@ -141,9 +136,9 @@ class MujocoPlant:
         control_dt: float,
         n_segments: int | None = None,
         calibration: str | None = None,
-        actuator: ActuatorParams = IDEAL_ACTUATOR,
+        actuator: ActuatorParams = IDEAL_HARDWARE.actuator,
         structure: StructureParams = IDEAL_HARDWARE.structure,
-        sensors: SensorParams = IDEAL_SENSORS,
+        sensors: SensorParams = IDEAL_HARDWARE.sensors,
     ) -> None:
         self.sensors = sensor_model(sensors, control_dt)
         task = SlewTask(
@@ -157,7 +152,7 @@ class MujocoPlant:
             params,
             n_segments,
             time_limit=math.inf,
-            control_timestep=control_dt,
+            control_dt=control_dt,
             calibration=calibration,
             structure=structure,
         )
@@ -219,9 +214,9 @@ class ModalAdapter:
     ``integrator`` offers reset(angle, rate), step(torque), and the properties time,
     hub_angle, hub_rate, elastic_energy, tip_deflection, eta, eta_dot; ``modes`` is the
     modal model its eta refer to. Each control period runs ``substeps`` integrator steps
-    of the torque ``drive`` makes of the command (None: the command itself); ``wheel``
-    follows the reaction wheel the modal model does not have. ``sensors``: what the
-    measurement goes through (None: the true state).
+    of the torque ``hardware`` puts on the hub for the command
+    (:class:`~spaceslew.sim.hardware.HardwareWrapper`: the drive, the wheel the modal
+    model does not have, the sensors the measurement goes through).
     """
 
     coordinate_name = "eta"
@@ -235,14 +230,10 @@ class ModalAdapter:
         control_dt: float,
         substeps: int,
         initial: tuple[float, float],
-        wheel: WheelTracker,
-        drive: Drive | None = None,
-        sensors: SensorModel | None = None,
+        hardware: HardwareWrapper,
     ) -> None:
         self._plant = integrator
-        self._wheel = wheel
-        self._drive = drive
-        self.sensors = sensors
+        self._hardware = hardware
         self._modes = modes
         self.control_dt = control_dt
         self._substeps = substeps
@@ -254,48 +245,49 @@ class ModalAdapter:
         """The underlying integrator (for studies that read more than the protocol)."""
         return self._plant
 
-    def _measure(self, read: Any = None) -> Measurement:
-        """The hub measurement; ``read`` (the sensors' reset or step) turns the checked
-        true state into what the law sees."""
+    @property
+    def sensors(self) -> Any:
+        """The sensor model the measurement goes through (None: the true state)."""
+        return self._hardware.sensors
+
+    def _measure(self, first: bool = False) -> Measurement:
+        """The hub measurement: the checked true state through the sensors (their reset
+        when ``first``)."""
         m = checked_measurement(
             Measurement(self._plant.hub_angle, self._plant.hub_rate), self.time()
         )
         self._hub_rate = m.rate  # rad/s, the true rate, for the wheel's relative speed
-        if read is None:
+        sensed = self._hardware.sense(m.angle, m.rate, first)
+        if self.sensors is None:
             return m
-        self._truth = (m.angle, m.rate)
-        return checked_measurement(Measurement(*read(m.angle, m.rate)), self.time())
+        return checked_measurement(Measurement(*sensed), self.time())
 
     def reset(self) -> Measurement:
         self._plant.reset(*self._initial)
-        self._wheel.reset(self._initial[1])
-        if self._drive is not None:
-            self._drive.reset()
-        return self._measure(None if self.sensors is None else self.sensors.reset)
+        self._hardware.reset(self._initial[1])
+        return self._measure(first=True)
 
     def step(self, torque: float) -> Measurement:
-        if self._drive is not None:
-            torque = self._drive.on_hub(self._drive.step(torque, self.wheel_speed()))
+        hardware = self._hardware
+        torque = hardware.on_hub(hardware.motor(torque, self.wheel_speed()))
         for _ in range(self._substeps):
             self._plant.step(torque)
-        self._wheel.advance(torque)
-        return self._measure(None if self.sensors is None else self.sensors.step)
+        hardware.advance_wheel(torque)
+        return self._measure()
 
     def applied_torque(self, command: float) -> float:
-        if self._drive is None:
-            return command
-        return self._drive.preview(command, self.wheel_speed())
+        return self._hardware.preview(command, self.wheel_speed())
 
     def wheel_speed(self) -> float:
         """rad/s, the reaction wheel's speed relative to the hub."""
-        return self._wheel.speed(self._hub_rate)
+        return self._hardware.wheel_speed(self._hub_rate)
 
     def time(self) -> float:
         return float(self._plant.time)
 
     def sample(self) -> PlantSample:
         p = self._plant
-        hub = None if self.sensors is None else self._truth
+        hub = None if self.sensors is None else self._hardware.truth
         return PlantSample(
             float(p.elastic_energy), float(p.tip_deflection), p.eta, self.wheel_speed(), hub
         )
@@ -320,28 +312,16 @@ class ModalReferencePlant(ModalAdapter):
         control_dt: float,
         method: str = "zoh",
         n_modes: int = DEFAULT_N_MODES,
-        actuator: ActuatorParams = IDEAL_ACTUATOR,
+        actuator: ActuatorParams = IDEAL_HARDWARE.actuator,
         structure: StructureParams = IDEAL_HARDWARE.structure,
-        sensors: SensorParams = IDEAL_SENSORS,
+        sensors: SensorParams = IDEAL_HARDWARE.sensors,
     ) -> None:
         self.model = build_modal_model(params, n_modes=n_modes)
-        if method == "zoh":
-            substeps = 1  # exact under a zero-order hold over the whole control period
-        elif method == "rk4":
-            substeps = rk4_substeps(float(self.model.omega[-1]), control_dt)
-        else:
-            raise ParameterError(f"modal method must be 'zoh' or 'rk4', got {method!r}")
+        substeps = modal_substeps(float(self.model.omega[-1]), control_dt, method)
         integrator = ModalPlant(self.model, control_dt / substeps, method, structure)
         initial = _initial_hub_state(target, initial_error, initial_error_rate)
-        super().__init__(
-            integrator,
-            self.model,
-            control_dt,
-            substeps,
-            initial,
-            *_wheel(params, actuator, control_dt),
-            sensor_model(sensors, control_dt),
-        )
+        hardware = run_hardware(params, actuator, sensors, control_dt, track_wheel=True)
+        super().__init__(integrator, self.model, control_dt, substeps, initial, hardware)
 
 
 class RotatingReferencePlant(ModalAdapter):
@@ -362,23 +342,13 @@ class RotatingReferencePlant(ModalAdapter):
         initial_error_rate: float,
         control_dt: float,
         n_modes: int = DEFAULT_N_MODES,
-        actuator: ActuatorParams = IDEAL_ACTUATOR,
+        actuator: ActuatorParams = IDEAL_HARDWARE.actuator,
         structure: StructureParams = IDEAL_HARDWARE.structure,
-        sensors: SensorParams = IDEAL_SENSORS,
+        sensors: SensorParams = IDEAL_HARDWARE.sensors,
     ) -> None:
         self.model = build_rotating_model(params, n_modes=n_modes)
         substeps = rk4_substeps(float(self.model.base.omega[-1]), control_dt)
         integrator = RotatingModalPlant(self.model, control_dt / substeps, structure)
         initial = _initial_hub_state(target, initial_error, initial_error_rate)
-        wheel = _wheel(params, actuator, control_dt)
-        model = sensor_model(sensors, control_dt)
-        super().__init__(integrator, self.model.base, control_dt, substeps, initial, *wheel, model)
-
-
-def _wheel(
-    params: SpacecraftParams, actuator: ActuatorParams, control_dt: float
-) -> tuple[WheelTracker, Drive | None]:
-    """The wheel and the drive of a modal plant of ``params`` and ``actuator``."""
-    inertia = wheel_spin_inertia(params, actuator)
-    drive = build_drive(actuator, params.max_torque, control_dt, inertia)
-    return wheel_tracker(params, actuator, control_dt), drive
+        hardware = run_hardware(params, actuator, sensors, control_dt, track_wheel=True)
+        super().__init__(integrator, self.model.base, control_dt, substeps, initial, hardware)

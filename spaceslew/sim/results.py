@@ -45,13 +45,37 @@ SERIES = (
     # (:mod:`spaceslew.control.estimator`); of a law without one, what it read (measured_angle)
     "estimated_rate",  # rad/s, the hub rate of the law's estimator (or measured_rate)
 )
-#: The series a result saved before the actuator model lacks (:func:`load_result`
+
+
+def series_sample(
+    t: float, hub: tuple[Any, Any], target: tuple[Any, Any], command: Any, applied: Any,
+    energy: Any, tip: Any, wheel_speed: Any, measured: tuple[Any, Any],
+    estimate: tuple[Any, Any],
+) -> dict[str, Any]:  # fmt: skip
+    """Every :data:`SERIES` at one sample ``t`` (s), floats for one run or ``(nsim,)``
+    arrays for a batch: the true ``hub`` and the ``target`` (angle rad, rate rad/s), the
+    law's ``command`` and the ``applied`` torque (N*m), the elastic ``energy`` (J), the
+    ``tip`` deflection (m), the ``wheel_speed`` (rad/s), what the law ``measured`` and its
+    ``estimate`` of the hub (rad, rad/s). The one place a sample is assembled, for the
+    single-run and the batch loops alike."""
+    (angle, rate), (target_angle, target_rate) = hub, target
+    return {
+        "t": t, "hub_angle": angle, "hub_rate": rate, "error": angle - target_angle,
+        "error_rate": rate - target_rate, "target_angle": target_angle, "torque": applied,
+        "elastic_energy": energy, "tip_deflection": tip, "torque_command": command,
+        "wheel_speed": wheel_speed, "measured_angle": measured[0],
+        "measured_rate": measured[1], "estimated_angle": estimate[0],
+        "estimated_rate": estimate[1],
+    }  # fmt: skip
+
+
+#: The series a result file without an actuator model lacks (:func:`load_result`
 #: rebuilds them: its actuator was ideal and its wheel started at rest on the hub).
 ACTUATOR_SERIES = ("torque_command", "wheel_speed")
-#: Series a result saved before the sensors existed lacks, and what stands for each:
-#: its sensors were ideal, so the law saw the true hub state.
+#: Series a result file without a sensor model lacks, and what stands for each: its
+#: sensors were ideal, so the law saw the true hub state.
 _MEASURED_BEFORE_SENSORS = {"measured_angle": "hub_angle", "measured_rate": "hub_rate"}
-#: Series a result saved before the estimator existed lacks: its law read the sensors.
+#: Series a result file without an estimator lacks: its law read the sensors.
 _ESTIMATED_BEFORE_ESTIMATOR = {
     "estimated_angle": "measured_angle",
     "estimated_rate": "measured_rate",
@@ -313,7 +337,7 @@ def load_result(path: str | Path) -> SlewResult:
 def _ideal_actuator_series(
     npz: Path, arrays: dict[str, np.ndarray], metadata: dict[str, Any]
 ) -> dict[str, np.ndarray]:
-    """:data:`ACTUATOR_SERIES` of a spacecraft result saved before they existed: the
+    """:data:`ACTUATOR_SERIES` of a spacecraft result file that lacks them: the
     actuator was ideal (command = torque) and the wheel, of spin inertia
     ``WHEEL_INERTIA_RATIO * hub_inertia``, started at rest relative to the hub, so its
     absolute rate fell by ``torque * dt / J_w`` each period (exact for both plants)."""

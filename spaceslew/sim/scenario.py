@@ -15,14 +15,16 @@ from typing import Any
 
 from spaceslew.control import smooth as _smooth
 from spaceslew.control.base import DEFAULT_CONTROL_DT, Measurement, Target
-from spaceslew.errors import ParameterError, require_finite, require_positive
+from spaceslew.errors import require_finite, require_positive
 from spaceslew.params import DEFAULT_SPACECRAFT, IDEAL_HARDWARE, Hardware, SpacecraftParams
 from spaceslew.params.hardware import check_hardware
+from spaceslew.sim.plant_registry import PLANT_NAMES, plant_entry
 
-#: "modal" is the paper's linear modal model; "modal-rotating" adds the first-order effect
-#: of the hub rate on the appendages (centrifugal stiffening, in-plane softening), the
-#: reference at slew rates where (rate / omega_1)^2 is no longer negligible.
-PLANTS = ("mujoco", "modal", "modal-rotating")
+#: The plants' names (:data:`spaceslew.sim.plant_registry.PLANT_TABLE`): "modal" is the
+#: paper's linear modal model; "modal-rotating" adds the first-order effect of the hub
+#: rate on the appendages (centrifugal stiffening, in-plane softening), the reference at
+#: slew rates where (rate / omega_1)^2 is no longer negligible.
+PLANTS = PLANT_NAMES
 #: Default run length as a multiple of the rigid-body minimum time, plus a margin in s,
 #: so a run is long enough to show settling: duration = factor * t_rigid + margin.
 DURATION_FACTOR = 2.5
@@ -51,6 +53,9 @@ class Scenario:
         n_segments: MuJoCo segments per appendage (None: the model default).
         calibration: the MuJoCo springs' calibration, one of
             :data:`spaceslew.models.mjcf.CALIBRATIONS` (None: the model default).
+            ``n_segments``, ``calibration`` and ``modal_method`` are the plants' options:
+            each plant takes those its registry entry lists
+            (:mod:`spaceslew.sim.plant_registry`), in a single run and a batch alike.
         duration: s (None: DURATION_FACTOR * t_rigid + DURATION_MARGIN_S).
         control_dt: s, control period (zero-order hold between control steps).
         design: parameters the controller is designed on (None: ``spacecraft``); the
@@ -83,8 +88,7 @@ class Scenario:
     hardware: Hardware = IDEAL_HARDWARE
 
     def __post_init__(self) -> None:
-        if self.plant not in PLANTS:
-            raise ParameterError(f"plant must be one of {list(PLANTS)}, got {self.plant!r}")
+        plant_entry(self.plant)
         for name in ("initial_error", "initial_error_rate", "target_acceleration"):
             require_finite(name, getattr(self, name))
         require_positive("control_dt", self.control_dt)

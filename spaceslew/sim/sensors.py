@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from spaceslew.errors import SimulationError
-from spaceslew.params.hardware import SensorParams, per_run, period_steps
+from spaceslew.params.hardware import IDEAL_HARDWARE, SensorParams, per_run, period_steps
 from spaceslew.sim.sensor_noise import NoiseStream, bias_instability
 
 __all__ = [
@@ -62,8 +62,9 @@ __all__ = [
     "sample_values",
 ]
 
-#: The paper's sensors: the true state at every control step (bypassed: no model is built).
-IDEAL_SENSORS = SensorParams()
+#: The paper's sensors, ``IDEAL_HARDWARE.sensors``: the true state at every control step
+#: (bypassed: no model is built).
+IDEAL_SENSORS = IDEAL_HARDWARE.sensors
 #: Noise samples drawn at a time per run (a block of (attitude, rate) is 64 KiB).
 NOISE_BLOCK = 4096
 

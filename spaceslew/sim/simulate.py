@@ -27,10 +27,8 @@ from spaceslew.control.batch import estimated_hub
 from spaceslew.control.registry import build_controller, law_entry
 from spaceslew.control.rigid import minimum_time
 from spaceslew.errors import ParameterError, SimulationError
-from spaceslew.models.mjcf import spacecraft_beam
-from spaceslew.models.segments import DEFAULT_N_SEGMENTS
 from spaceslew.reference.modal import ModalModel, build_modal_model
-from spaceslew.sim.cost import chain_cost, check_cost, plant_cost, wall_limit_s
+from spaceslew.sim.cost import check_cost, plant_cost, wall_limit_s
 from spaceslew.sim.loop import (
     check_control_period,
     check_sampled_stability,
@@ -40,14 +38,9 @@ from spaceslew.sim.loop import (
     package_versions,
     progress_reporter,
 )
-from spaceslew.sim.plants import (
-    ModalReferencePlant,
-    MujocoPlant,
-    Plant,
-    PlantSample,
-    RotatingReferencePlant,
-)
-from spaceslew.sim.results import SERIES, SlewResult
+from spaceslew.sim.plant_registry import build_plant, plant_entry
+from spaceslew.sim.plants import Plant, PlantSample
+from spaceslew.sim.results import SERIES, SlewResult, series_sample
 from spaceslew.sim.scenario import DURATION_FACTOR, DURATION_MARGIN_S, Scenario
 
 
@@ -86,25 +79,13 @@ def slew(
 
     def record(k: int, t: float, m: Measurement, torque: float, sample: PlantSample) -> None:
         target_angle, target_rate, _ = target.state(t)
-        angle, rate = (m.angle, m.rate) if sample.hub is None else sample.hub  # the truth
-        estimate = estimated_hub(controller, m)
-        for name, value in (
-            ("torque_command", torque),
-            ("wheel_speed", sample.wheel_speed),
-            ("t", t),
-            ("hub_angle", angle),
-            ("hub_rate", rate),
-            ("error", angle - target_angle),
-            ("error_rate", rate - target_rate),
-            ("target_angle", target_angle),
-            ("torque", plant.applied_torque(torque)),
-            ("elastic_energy", sample.elastic_energy),
-            ("tip_deflection", sample.tip_deflection),
-            ("measured_angle", m.angle),
-            ("measured_rate", m.rate),
-            ("estimated_angle", estimate[0]),
-            ("estimated_rate", estimate[1]),
-        ):
+        hub = (m.angle, m.rate) if sample.hub is None else sample.hub  # the truth
+        row = series_sample(
+            t, hub, (target_angle, target_rate), torque, plant.applied_torque(torque),
+            sample.elastic_energy, sample.tip_deflection, sample.wheel_speed,
+            (m.angle, m.rate), estimated_hub(controller, m),
+        )  # fmt: skip
+        for name, value in row.items():
             series[name][k] = value
 
     def begin(t0: float, measurement: Measurement) -> None:
@@ -128,25 +109,6 @@ def rigid_time(scenario: Scenario) -> float:
 def default_duration(scenario: Scenario) -> float:
     """s, DURATION_FACTOR * t_rigid + DURATION_MARGIN_S (long enough to show settling)."""
     return DURATION_FACTOR * rigid_time(scenario) + DURATION_MARGIN_S
-
-
-def build_plant(scenario: Scenario, target: Target) -> Plant:
-    args = (
-        scenario.spacecraft,
-        target,
-        scenario.initial_error,
-        scenario.initial_error_rate,
-        scenario.control_dt,
-    )
-    hardware = scenario.hardware
-    parts = {name: getattr(hardware, name) for name in hardware.TABLES}
-    if scenario.plant == "mujoco":
-        return MujocoPlant(
-            *args, n_segments=scenario.n_segments, calibration=scenario.calibration, **parts
-        )
-    if scenario.plant == "modal-rotating":
-        return RotatingReferencePlant(*args, **parts)
-    return ModalReferencePlant(*args, method=scenario.modal_method, **parts)
 
 
 def run(scenario: Scenario, progress: bool | Callable[[float], None] = False) -> SlewResult:
@@ -183,7 +145,7 @@ def run(scenario: Scenario, progress: bool | Callable[[float], None] = False) ->
         close()
     return SlewResult(
         series,
-        plant.coordinate_name,
+        plant_entry(plant.name).coordinate_name,
         coordinates,
         _metadata(scenario, plant, controller, duration),
     )
@@ -193,8 +155,8 @@ def check_before_build(scenario: Scenario) -> tuple[float, int]:
     """(duration s, control steps) of ``scenario``, checked before anything is built:
     a rest-to-rest law's start (:func:`check_rest_start`), the control period and the
     sensors' sample period against the manoeuvre (:func:`check_sample_period`), the
-    control-step cap, and for MuJoCo the cost bound of
-    :func:`spaceslew.sim.cost.chain_cost` (a fine model takes minutes to build).
+    control-step cap, and the plant's cost bound before it is built (its registry
+    entry's ``structure_cost``: a fine MuJoCo model takes minutes to build).
 
     Raises:
         ParameterError: naming the rule the scenario breaks.
@@ -204,10 +166,10 @@ def check_before_build(scenario: Scenario) -> tuple[float, int]:
     check_control_period(scenario.control_dt, rigid_time(scenario))
     check_sample_period(scenario)
     n_steps = control_steps(duration, scenario.control_dt)
-    if scenario.plant == "mujoco":
-        craft, n_segments = scenario.spacecraft, scenario.n_segments or DEFAULT_N_SEGMENTS
-        beam = spacecraft_beam(craft)
-        cost = chain_cost(n_steps, scenario.control_dt, craft.n_appendages, n_segments, beam)
+    entry = plant_entry(scenario.plant)
+    if entry.structure_cost is not None:
+        options = {option: getattr(scenario, option) for option in entry.options}
+        cost = entry.structure_cost(scenario.spacecraft, options, n_steps, scenario.control_dt)
         check_cost(cost, wall_limit_s(scenario.force))
     return duration, n_steps
 
@@ -269,7 +231,9 @@ def _metadata(
         "hardware": scenario.hardware.to_dict(),
         **discretisation(plant, duration),
         "calibration": plant.calibration,
-        "modal_method": scenario.modal_method if plant.name == "modal" else None,
+        "modal_method": (
+            scenario.modal_method if "modal_method" in plant_entry(plant.name).options else None
+        ),
         "allow_unstable": scenario.allow_unstable,
         "target": {"angle": 0.0, "rate": 0.0, "acceleration": scenario.target_acceleration},
         "initial": {"error": scenario.initial_error, "error_rate": scenario.initial_error_rate},

@@ -4,8 +4,9 @@
 (:func:`scenario_wall_s`: :mod:`spaceslew.sim.cost`'s model, from the parameters alone,
 before anything is built), shares them among the study's worker processes, and refuses
 a study above :data:`~spaceslew.sim.cost.MAX_ESTIMATED_WALL_S` unless ``force``. The
-estimate of a modal run counts its control steps only, so it is a lower bound; a MuJoCo
-run's is :func:`~spaceslew.sim.cost.chain_cost`'s (also a lower bound).
+estimate of a run is its plant entry's cost bound before the build (MuJoCo's
+:func:`~spaceslew.sim.cost.chain_cost`), or for a plant without one (the modal plants)
+its control steps alone: a lower bound either way.
 """
 
 from __future__ import annotations
@@ -13,9 +14,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from spaceslew.errors import ParameterError
-from spaceslew.models.segments import DEFAULT_N_SEGMENTS
-from spaceslew.sim.cost import CONTROL_STEP_COST_S, chain_cost, format_duration, wall_limit_s
+from spaceslew.sim.cost import CONTROL_STEP_COST_S, format_duration, wall_limit_s
 from spaceslew.sim.loop import control_steps
+from spaceslew.sim.plant_registry import plant_entry
 from spaceslew.sim.scenario import Scenario
 
 __all__ = ["BATCH_RUN_STEP_COST_S", "check_study_cost", "scenario_wall_s"]
@@ -29,17 +30,15 @@ def scenario_wall_s(scenario: Scenario, batched: bool = False) -> float:
     """s, the estimated wall time of one run of ``scenario`` (module docstring), or of
     its share of a batch of the modal plant (``batched``: :data:`BATCH_RUN_STEP_COST_S`
     per control step)."""
-    from spaceslew.models.mjcf import spacecraft_beam
     from spaceslew.sim.simulate import default_duration
 
     duration = scenario.duration or default_duration(scenario)
     steps = control_steps(duration, scenario.control_dt)
-    if scenario.plant != "mujoco":
+    entry = plant_entry(scenario.plant)
+    if entry.structure_cost is None:
         return steps * (BATCH_RUN_STEP_COST_S if batched else CONTROL_STEP_COST_S)
-    craft = scenario.spacecraft
-    n_segments = scenario.n_segments or DEFAULT_N_SEGMENTS
-    beam = spacecraft_beam(craft)
-    return chain_cost(steps, scenario.control_dt, craft.n_appendages, n_segments, beam).wall_s
+    options = {option: getattr(scenario, option) for option in entry.options}
+    return entry.structure_cost(scenario.spacecraft, options, steps, scenario.control_dt).wall_s
 
 
 def check_study_cost(

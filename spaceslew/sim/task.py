@@ -31,7 +31,7 @@ from dm_control.rl import control
 from dm_control.suite import base
 from dm_control.utils import containers
 
-from spaceslew.control.base import Target
+from spaceslew.control.base import DEFAULT_CONTROL_DT, Target
 from spaceslew.errors import ParameterError, require_finite, require_positive
 from spaceslew.models.physics import SpacecraftPhysics
 from spaceslew.params import (
@@ -42,9 +42,10 @@ from spaceslew.params import (
     StructureParams,
     wheel_spin_inertia,
 )
-from spaceslew.sim.actuator import IDEAL_ACTUATOR, Drive, build_drive
+from spaceslew.sim.actuator import build_drive
+from spaceslew.sim.hardware import HardwareWrapper
 from spaceslew.sim.results import SETTLE_ANGLE_TOL_DEG, SETTLE_RATE_TOL_DEG_S
-from spaceslew.sim.sensors import IDEAL_SENSORS, SensorModel, sensor_model
+from spaceslew.sim.sensors import SensorModel, sensor_model
 
 #: This domain's tasks (tag "paper"); :mod:`spaceslew.suite` aggregates every domain.
 SUITE = containers.TaggedTasks()
@@ -52,7 +53,7 @@ SUITE = containers.TaggedTasks()
 #: s, default episode length of the registered tasks.
 _DEFAULT_TIME_LIMIT_S = 20.0
 #: s, default control period (1 kHz).
-_DEFAULT_CONTROL_TIMESTEP_S = 1e-3
+_DEFAULT_CONTROL_DT_S = DEFAULT_CONTROL_DT
 #: reward fall-off: the tolerance term is 0.1 at this distance outside the bounds.
 REWARD_MARGIN_DEG = 5.0
 
@@ -85,13 +86,13 @@ class SlewTask(base.Task):
         initial_error_rate: float = 0.0,
         initial_error_jitter: float = 0.0,
         random: Any = None,
-        actuator: ActuatorParams = IDEAL_ACTUATOR,
+        actuator: ActuatorParams = IDEAL_HARDWARE.actuator,
         sensors: SensorModel | None = None,
     ) -> None:
         self._target = target
         self._actuator = actuator
-        self._drive: Drive | None = None
         self._sensors = sensors
+        self._hardware = HardwareWrapper(None, sensors)  # the drive: bound with the physics
         self._initial_error = require_finite("initial_error", initial_error)
         self._initial_error_rate = require_finite("initial_error_rate", initial_error_rate)
         self._jitter = require_positive(
@@ -113,8 +114,10 @@ class SlewTask(base.Task):
     ) -> None:
         """Build the drive for torque limit ``max_torque`` (N*m), control period
         ``control_dt`` (s) and the wheel's spin inertia ``wheel_inertia`` (kg*m^2, needed
-        with friction) (:func:`spaceslew.sim.actuator.build_drive`; None if ideal)."""
-        self._drive = build_drive(self._actuator, max_torque, control_dt, wheel_inertia)
+        with friction) (:func:`spaceslew.sim.actuator.build_drive`; None if ideal), in the
+        task's :class:`~spaceslew.sim.hardware.HardwareWrapper` (MuJoCo has its own wheel)."""
+        drive = build_drive(self._actuator, max_torque, control_dt, wheel_inertia)
+        self._hardware = HardwareWrapper(drive, self._sensors)
 
     def initialize_episode(self, physics: SpacecraftPhysics) -> None:
         jitter = self.random.uniform(-self._jitter, self._jitter) if self._jitter else 0.0
@@ -124,26 +127,26 @@ class SlewTask(base.Task):
             rate + self._initial_error_rate,
             self._actuator.initial_wheel_speed,
         )
-        if self._drive is not None:
-            self._drive.reset()
+        self._hardware.reset(rate + self._initial_error_rate)
         if self._sensors is not None:
             self._sensors.restart()
         super().initialize_episode(physics)
 
     def before_step(self, action: np.ndarray, physics: SpacecraftPhysics) -> None:
-        if self._drive is None:
+        hardware = self._hardware
+        if hardware.drive is None:
             physics.set_control(action)
             return
-        physics.set_control(self._drive.step(float(action[0]), physics.wheel_speed()))
-        if self._drive.has_friction:
-            physics.set_wheel_friction(float(self._drive.friction))
+        physics.set_control(hardware.motor(float(action[0]), physics.wheel_speed()))
+        if hardware.has_friction:
+            physics.set_wheel_friction(float(hardware.friction))
 
     def applied_torque(self, command: float, physics: SpacecraftPhysics) -> float:
         """N*m, the torque the next step applies for ``command`` (N*m), the state unchanged
         (the command itself with no drive; MuJoCo then clamps it at the motor's range)."""
-        if self._drive is None:
+        if self._hardware.drive is None:
             return command
-        return float(self._drive.preview(command, physics.wheel_speed()))
+        return float(self._hardware.preview(command, physics.wheel_speed()))
 
     def get_observation(self, physics: SpacecraftPhysics) -> collections.OrderedDict:
         target_angle, target_rate, target_accel = self._target.state(physics.time())
@@ -189,35 +192,33 @@ def make_environment(
     params: SpacecraftParams = DEFAULT_SPACECRAFT,
     n_segments: int | None = None,
     time_limit: float = _DEFAULT_TIME_LIMIT_S,
-    control_timestep: float = _DEFAULT_CONTROL_TIMESTEP_S,
+    control_dt: float = _DEFAULT_CONTROL_DT_S,
     calibration: str | None = None,
     structure: StructureParams = IDEAL_HARDWARE.structure,
 ) -> control.Environment:
     """A dm_control Environment of ``task`` on the spacecraft's MuJoCo model.
 
-    The physics timestep is the largest stable one that divides ``control_timestep``
+    The physics timestep is the largest stable one that divides ``control_dt`` (s)
     into an integer number of physics steps (see :mod:`spaceslew.models.timestep`).
     ``calibration`` names the springs (:data:`spaceslew.models.mjcf.CALIBRATIONS`; None:
     the default); ``structure`` the modal damping tendons (:mod:`spaceslew.models.damping`).
     The wheel's spin inertia is the task's actuator's
     (:func:`spaceslew.params.wheel_spin_inertia`), and the task's drive is bound to
-    ``params.max_torque`` and ``control_timestep``.
+    ``params.max_torque`` and ``control_dt``.
     """
-    require_positive("control_timestep", control_timestep)
+    require_positive("control_dt", control_dt)
     if not time_limit > 0:  # math.inf allowed: the caller ends the run
         raise ParameterError(f"time_limit must be > 0 s, got {time_limit!r}")
     physics = SpacecraftPhysics.for_control_period(
         params,
-        control_timestep,
+        control_dt,
         n_segments,
         calibration=calibration,
         wheel_inertia=wheel_spin_inertia(params, task.actuator),
         structure=structure,
     )
-    task.bind_drive(params.max_torque, control_timestep, wheel_spin_inertia(params, task.actuator))
-    return control.Environment(
-        physics, task, time_limit=time_limit, control_timestep=control_timestep
-    )
+    task.bind_drive(params.max_torque, control_dt, wheel_spin_inertia(params, task.actuator))
+    return control.Environment(physics, task, time_limit=time_limit, control_timestep=control_dt)
 
 
 def _load_with(target: Target, e0: float, e_dot0: float, **kwargs: Any) -> control.Environment:
@@ -229,9 +230,9 @@ def _load_with(target: Target, e0: float, e_dot0: float, **kwargs: Any) -> contr
             if part in kwargs:
                 raise ParameterError(f"give hardware= or {part}=, not both")
             kwargs[part] = getattr(hardware, part)
-    actuator = kwargs.pop("actuator", IDEAL_ACTUATOR)
-    sensors = kwargs.pop("sensors", IDEAL_SENSORS)
-    period = kwargs.get("control_timestep", _DEFAULT_CONTROL_TIMESTEP_S)
+    actuator = kwargs.pop("actuator", IDEAL_HARDWARE.actuator)
+    sensors = kwargs.pop("sensors", IDEAL_HARDWARE.sensors)
+    period = kwargs.get("control_dt", _DEFAULT_CONTROL_DT_S)
     task = SlewTask(
         target,
         e0,

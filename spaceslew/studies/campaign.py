@@ -1,9 +1,9 @@
 """Run a campaign in chunks: ``runs.parquet``, ``campaign.json``, figures; restartable.
 
 The runs of each law are cut into chunks of ``spec.chunk`` consecutive indices, drawn
-lazily (a campaign of 10^8 runs starts at once); a chunk is one batch (:func:`run_chunk`:
-one batch plant, one batch controller, the batch closed loop of
-:mod:`spaceslew.sim.batch_loop`) and its rows are written at once to
+lazily (a campaign of 10^8 runs starts at once); a chunk is one batch (:func:`run_chunk`,
+through :func:`spaceslew.sim.batch_run.run_group`, as the batched studies' groups are)
+and its rows are written at once to
 ``DIR/chunks/<law>/<start>-<stop>.parquet``, through
 :class:`~spaceslew.studies.campaign_store.CampaignStore` (every file listed with its
 SHA-256 in ``DIR/manifest.json``). Restarting with the same ``DIR`` runs only the chunks
@@ -35,18 +35,16 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from spaceslew.control.base import Target
-from spaceslew.control.batch import build_batch_controller
 from spaceslew.control.rigid import arc_times
 from spaceslew.errors import ParameterError
 from spaceslew.io.run_dir import output_lock, resolve_out
-from spaceslew.reference.modal import build_modal_model
-from spaceslew.sim.batch_loop import METRIC_KEYS, run_batch
+from spaceslew.sim.batch_loop import METRIC_KEYS
+from spaceslew.sim.batch_run import BatchRuns, run_group
 from spaceslew.sim.loop import control_steps, package_versions
+from spaceslew.sim.plant_registry import plant_entry
 from spaceslew.sim.results import SlewResult
 from spaceslew.sim.scenario import DURATION_FACTOR, DURATION_MARGIN_S
 from spaceslew.sim.simulate import check_before_build, check_sampled_law
-from spaceslew.studies.batched import batch_plant
 from spaceslew.studies.campaign_cost import check_campaign_cost
 from spaceslew.studies.campaign_spec import CampaignSpec
 from spaceslew.studies.campaign_store import CampaignStore
@@ -95,18 +93,6 @@ def campaign_duration(spec: CampaignSpec) -> float:
     return float(DURATION_FACTOR * np.max(t_rigid) + DURATION_MARGIN_S)
 
 
-def _plant(
-    spec: CampaignSpec, law: str, crafts: list, hardware: list, draws: dict,
-    threads: int | None, basis: Any, duration: float,
-) -> Any:  # fmt: skip
-    n = len(crafts)
-    e0 = draws.get("initial_error", np.full(n, spec.initial["initial_error"]))
-    rate0 = draws.get("initial_error_rate", np.full(n, spec.initial["initial_error_rate"]))
-    template = spec.nominal_scenario(law, duration)
-    steps = control_steps(duration, spec.control_dt)
-    return batch_plant(template, crafts, hardware, e0, rate0, threads, basis, steps)
-
-
 def run_chunk(
     spec: CampaignSpec, law: str, start: int, stop: int, duration: float,
     threads: int | None = None, keep: int = 0,
@@ -120,20 +106,19 @@ def run_chunk(
         values = [spec.draw(i) for i in indices]
         draws = {p: np.array([v[p] for v in values]) for p in spec.parameters}
         crafts = [spec.spacecraft_of(v) for v in values]
-        hardware = [spec.hardware_of(i, v) for i, v in zip(indices, values, strict=True)]
         n = len(crafts)
-        controller = build_batch_controller(
-            law, [spec.design] * n, [spec.law_settings(law)] * n, spec.control_dt,
-            [h.sensors for h in hardware],
+        initial = {
+            name: draws.get(name, np.full(n, spec.initial[name]))
+            for name in ("initial_error", "initial_error_rate")
+        }
+        runs = BatchRuns(
+            crafts, [spec.hardware_of(i, v) for i, v in zip(indices, values, strict=True)],
+            [spec.law_settings(law)] * n, initial["initial_error"],
+            initial["initial_error_rate"],
+            draws.get("target_acceleration", spec.initial["target_acceleration"]),
         )  # fmt: skip
-        basis = build_modal_model(spec.design) if controller.needs_modal_state else None
-        plant = _plant(spec, law, crafts, hardware, draws, threads, basis, duration)
-        accel = draws.get("target_acceleration", spec.initial["target_acceleration"])
-        inertia = np.array([c.total_inertia for c in crafts])
-        outcome = run_batch(
-            plant, controller, Target(acceleration=accel), duration,
-            spec.design.max_torque, inertia, keep=max(0, keep - start), basis=basis,
-        )  # fmt: skip
+        template = spec.nominal_scenario(law, duration)
+        outcome = run_group(template, runs, duration, threads, keep=max(0, keep - start))
     table = {"index": np.arange(start, stop), "seed": [spec.run_seed(i) for i in indices]}
     table |= {"law": [law] * n, "status": outcome.status, **draws, **outcome.metrics}
     kept = [
@@ -180,7 +165,7 @@ def _kept_results(spec: CampaignSpec, law: str, kept: list, duration: float) -> 
             "target": {"angle": 0.0, "rate": 0.0,
                        "acceleration": scenario.target_acceleration},
         }  # fmt: skip
-        name = "eta" if spec.plant == "modal" else "qpos"
+        name = plant_entry(spec.plant).coordinate_name
         results.append((index, SlewResult(series, name, coordinates, metadata)))
     return results
 

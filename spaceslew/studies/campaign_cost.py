@@ -16,8 +16,9 @@ from __future__ import annotations
 from typing import Any
 
 from spaceslew.errors import ParameterError
-from spaceslew.sim.cost import MAX_ESTIMATED_WALL_S, chain_cost, format_duration, wall_limit_s
+from spaceslew.sim.cost import MAX_ESTIMATED_WALL_S, format_duration, wall_limit_s
 from spaceslew.sim.loop import control_steps
+from spaceslew.sim.plant_registry import plant_entry
 
 __all__ = ["LAW_RUN_STEP_COST_S", "campaign_wall_s", "check_campaign_cost"]
 
@@ -46,14 +47,10 @@ def campaign_wall_s(spec: Any, duration: float) -> float:
     per_run = (
         sum(LAW_RUN_STEP_COST_S.get(law, UNKNOWN_LAW_RUN_STEP_COST_S) for law in spec.laws) * steps
     )
-    if spec.plant == "mujoco":
-        from spaceslew.models.mjcf import spacecraft_beam
-        from spaceslew.models.segments import DEFAULT_N_SEGMENTS
-
-        craft = spec.design
-        n_segments = spec.n_segments or DEFAULT_N_SEGMENTS
-        beam = spacecraft_beam(craft)
-        physics = chain_cost(steps, spec.control_dt, craft.n_appendages, n_segments, beam)
+    structure_cost = plant_entry(spec.plant).structure_cost
+    if structure_cost is not None:
+        options = {"n_segments": spec.n_segments, "modal_method": spec.modal_method}
+        physics = structure_cost(spec.design, options, steps, spec.control_dt)
         per_run += len(spec.laws) * physics.wall_s
     return spec.samples * per_run
 

@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from spaceslew.control.base import DEFAULT_CONTROL_DT
 from spaceslew.control.registry import law_entry
 from spaceslew.errors import ParameterError, require_finite, require_int, require_positive
 from spaceslew.io.toml_file import read_toml
@@ -64,13 +65,19 @@ from spaceslew.params import (
     SpacecraftParams,
 )
 from spaceslew.params.hardware import MAX_DAMPING_RATIO
+from spaceslew.sim.plant_registry import (
+    BATCH_PLANTS,
+    check_modal_method,
+    plant_entry,
+    refuse_unused_options,
+)
 from spaceslew.sim.scenario import Scenario
 from spaceslew.studies.campaign_checks import check_runs, part_changes
 
 __all__ = ["CAMPAIGN_PLANTS", "INITIAL_STATE", "CampaignSpec", "Dispersion", "load_spec"]
 
-#: Plants a campaign runs on (batched).
-CAMPAIGN_PLANTS = ("modal", "mujoco")
+#: Plants a campaign runs on (batched): those with a batch form.
+CAMPAIGN_PLANTS = BATCH_PLANTS
 KINDS = ("uniform", "normal", "truncnormal")
 #: Dispersible initial-state parameters and their units.
 INITIAL_STATE = {
@@ -235,7 +242,7 @@ class CampaignSpec:
     settings: dict[str, Any] = field(default_factory=dict)
     n_segments: int | None = None
     duration: float | None = None
-    control_dt: float = 1e-3
+    control_dt: float = DEFAULT_CONTROL_DT
     modal_method: str = "zoh"
     chunk: int = DEFAULT_CHUNK
     source: dict[str, Any] = field(default_factory=dict)  # the TOML document, as read
@@ -351,24 +358,18 @@ def _laws(value: Any) -> tuple[str, ...]:
 def _check_spec(spec: CampaignSpec) -> None:
     require_int("samples", spec.samples, minimum=1)
     require_int("chunk", spec.chunk, minimum=1)
-    if spec.plant not in CAMPAIGN_PLANTS:
-        raise ParameterError(f"plant must be one of {list(CAMPAIGN_PLANTS)}, got {spec.plant!r}")
+    plant_entry(spec.plant, CAMPAIGN_PLANTS)
     taken: set[str] = set()
     for law in spec.laws:
         taken |= law_entry(law).settings
     unknown = sorted(set(spec.settings) - taken)
     if unknown:
         raise ParameterError(f"[settings]: no law of {list(spec.laws)} takes {unknown}")
-    if spec.modal_method not in ("zoh", "rk4"):
-        raise ParameterError(f"modal_method must be 'zoh' or 'rk4', got {spec.modal_method!r}")
+    check_modal_method(spec.modal_method)
     if len(set(spec.laws)) != len(spec.laws):
         twice = sorted({law for law in spec.laws if spec.laws.count(law) > 1})
         raise ParameterError(f"[campaign] law lists {twice} more than once; list each law once")
-    if spec.plant != "mujoco" and spec.n_segments is not None:
-        raise ParameterError(
-            f"[campaign] n_segments = {spec.n_segments} sets MuJoCo's segments per appendage, "
-            f"but the campaign runs on the {spec.plant} plant (drop it, or plant = 'mujoco')"
-        )
+    refuse_unused_options([spec.plant], {"n_segments": spec.n_segments}, "[campaign]")
     moving = spec.initial["initial_error_rate"] != 0.0 or "initial_error_rate" in spec.parameters
     resting = [law for law in spec.laws if law_entry(law).rest_to_rest]
     if moving and resting:
@@ -422,11 +423,6 @@ def spec_from_document(document: dict[str, Any]) -> CampaignSpec:
         _check_physical(dispersion, nominal, design)
         dispersions.append(dispersion)
     n_segments = table.get("n_segments")
-    if n_segments is not None:
-        n_segments = require_int("n_segments", n_segments, minimum=1)
-    duration = table.get("duration")
-    if duration is not None:
-        duration = require_positive("duration", duration)
     spec = CampaignSpec(
         samples=table.get("samples", 0),
         seed=require_int("seed", table.get("seed", 0), minimum=0),
@@ -442,7 +438,7 @@ def spec_from_document(document: dict[str, Any]) -> CampaignSpec:
         duration=None
         if "duration" not in table
         else require_positive("duration", table["duration"]),
-        control_dt=require_positive("control_dt", table.get("control_dt", 1e-3)),
+        control_dt=require_positive("control_dt", table.get("control_dt", DEFAULT_CONTROL_DT)),
         modal_method=table.get("modal_method", "zoh"),
         chunk=table.get("chunk", DEFAULT_CHUNK),
         source=document,
