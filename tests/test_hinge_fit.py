@@ -162,7 +162,7 @@ def test_calibrations_and_bad_input() -> None:
     with pytest.raises(ParameterError, match="calibration must be one of"):
         mjcf.spacecraft_spec(DEFAULT_SPACECRAFT, n, calibration="per_hinge")
     with pytest.raises(ParameterError, match="one value per spring"):
-        mjcf._spacecraft_spec(DEFAULT_SPACECRAFT, n, None, "RK4", [1.0] * (n - 1))
+        mjcf.spacecraft_chain_spec(DEFAULT_SPACECRAFT, n, None, "RK4", [1.0] * (n - 1))
 
 
 def test_per_hinge_spec_carries_the_fitted_stiffnesses_and_provenance() -> None:

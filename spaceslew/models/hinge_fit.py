@@ -29,7 +29,7 @@ Per-hinge method
    compliance ``sum_i V'_i^2 / omega_i^2`` is 98.7 % mode 1's on the default spacecraft
    (mode 2's term is 1/82 of mode 1's, mode 3's 1/2300), and the closed-loop hub angle and
    residual energy follow mode 1's ``V'`` error: at N = 10, modes 1-3 exact with |V'| errors
-   (-0.48, +0.27, -0.46) % (least squares over the three, the first version of this fit)
+   (-0.48, +0.27, -0.46) % (least squares over the three)
    give 0.0074 deg and 11 % in ``validate``'s Fig 3 checks, with mode 1's exact 0.00024 deg
    and 2.3 % (the single factor: 0.0028 deg, 4.2 %). If mode 1 exact puts mode 2 or 3 beyond
    :data:`PARTICIPATION_TOLERANCE` (N <= 13 on the default spacecraft, N <= 11 with the tip
@@ -65,7 +65,6 @@ depend only on ``V'_i^2`` (``theta / u = sum_i V'_i^2 / (s^2 + omega_i^2)``), so
 from __future__ import annotations
 
 import copy
-import functools
 import math
 import warnings
 from collections.abc import Iterator, Sequence
@@ -75,19 +74,25 @@ import mujoco
 import numpy as np
 import scipy.linalg
 from numpy.polynomial import legendre
-from numpy.typing import NDArray
 
 from spaceslew.errors import ParameterError, require_int
-from spaceslew.models.linearize import antisymmetric_basis, antisymmetric_modes, mass_matrix
+from spaceslew.models.hinge_chain import (
+    ChainProblem,
+    FloatArray,
+    chain_modes,
+    chain_problem,
+    frequency_jacobian,
+    hub_row,
+    participation_jacobian,
+    profile,
+    reference_modes,
+)
+from spaceslew.models.linearize import antisymmetric_modes
 from spaceslew.params import SpacecraftParams
-from spaceslew.reference.frequency_equation import antisymmetric_frequencies_hz
-from spaceslew.reference.modal import build_modal_model
-
-FloatArray = NDArray[np.float64]
 
 #: The calibrations, by name: per-hinge fit, one factor on every spring, plain ``EI/h``.
 CALIBRATIONS = ("per-hinge", "single-factor", "none")
-#: Antisymmetric flexible modes the per-hinge fit matches by default (issue 17).
+#: Antisymmetric flexible modes the per-hinge fit matches by default.
 DEFAULT_MATCHED_MODES = 3
 #: Largest accepted relative error of a matched frequency, on the verified model.
 FREQUENCY_TOLERANCE = 1e-10
@@ -166,119 +171,6 @@ def _rounded(errors: Sequence[float]) -> list[float]:
     return [round(float(e), PROVENANCE_ERROR_DIGITS) + 0.0 for e in errors]
 
 
-@dataclass(frozen=True, eq=False)
-class ChainProblem:
-    """The linear antisymmetric problem of one compiled chain (method step 1).
-
-    Attributes:
-        mass: kg*m^2, reduced mass matrix ``T^T M T``, (1 + N) x (1 + N).
-        basis: ``T``, nv x (1 + N).
-        springs: nv x N indicator, 1 where a degree of freedom carries spring j.
-        base_stiffness: N*m/rad, the compiled model's springs ``k^0`` (N,).
-        positions: Legendre coordinates ``x_j`` of the springs, in (-1, 1).
-        target_lambda: (rad/s)^2, exact ``omega_i^2`` of modes 1..k.
-        target_participation: |V'| of modes 1..k of the modal model.
-    """
-
-    mass: FloatArray
-    basis: FloatArray
-    springs: FloatArray
-    base_stiffness: FloatArray
-    positions: FloatArray
-    target_lambda: FloatArray
-    target_participation: FloatArray
-
-    @property
-    def n_matched(self) -> int:
-        return int(self.target_lambda.shape[0])
-
-
-@functools.lru_cache(maxsize=64)
-def reference_modes(params: SpacecraftParams, n_modes: int) -> tuple[FloatArray, FloatArray]:
-    """rad/s of flexible modes 1..n_modes (frequency equation) and their |V'| (modal
-    model), read-only."""
-    omega = 2.0 * math.pi * antisymmetric_frequencies_hz(params, n_modes)
-    participation = np.abs(build_modal_model(params, n_modes=1 + n_modes).modal_input[1:])
-    omega.setflags(write=False)
-    participation.setflags(write=False)
-    return omega, participation
-
-
-def spring_indicator(model: mujoco.MjModel, n_appendages: int, n_segments: int) -> FloatArray:
-    """nv x N: 1 on the degrees of freedom of spring ``j`` (``app{k}_j{j}``, every k)."""
-    springs = np.zeros((model.nv, n_segments))
-    for j in range(n_segments):
-        for k in range(n_appendages):
-            springs[model.jnt_dofadr[model.joint(f"app{k}_j{j}").id], j] = 1.0
-    return springs
-
-
-def spring_positions(n_segments: int) -> FloatArray:
-    """Legendre coordinates ``x_j = (2 j + 1) / N - 1`` of the springs (at ``(j + 1/2) h``)."""
-    return np.asarray((2.0 * np.arange(n_segments) + 1.0) / n_segments - 1.0)
-
-
-def chain_problem(
-    model: mujoco.MjModel, params: SpacecraftParams, n_segments: int, n_modes: int
-) -> ChainProblem:
-    """What the fit needs of a compiled chain: reduced mass, basis, springs, targets."""
-    basis = antisymmetric_basis(model, params.n_appendages, n_segments)
-    springs = spring_indicator(model, params.n_appendages, n_segments)
-    omega, participation = reference_modes(params, n_modes)
-    first = [model.joint(f"app0_j{j}").id for j in range(n_segments)]
-    return ChainProblem(
-        mass=basis.T @ mass_matrix(model) @ basis,
-        basis=basis,
-        springs=springs,
-        base_stiffness=np.array(model.jnt_stiffness[first], dtype=np.float64),
-        positions=spring_positions(n_segments),
-        target_lambda=omega**2,
-        target_participation=participation,
-    )
-
-
-def chain_modes(problem: ChainProblem, stiffness: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """(rad/s)^2 and full-coordinate M-normalised shapes (nv x (1 + N)) of the family for
-    springs ``stiffness`` (N*m/rad, N); hub entries made >= 0, ``lambda_0`` set to 0."""
-    joint_stiffness = problem.springs @ stiffness
-    reduced = problem.basis.T @ (joint_stiffness[:, None] * problem.basis)
-    lam, vectors = scipy.linalg.eigh(reduced, problem.mass)
-    lam[0] = 0.0
-    vectors *= np.where(vectors[0] < 0.0, -1.0, 1.0)
-    return lam, problem.basis @ vectors
-
-
-def _hub_row(problem: ChainProblem) -> int:
-    """Full-coordinate index of the hub (+1 in column 0 of T; the wheel holds -1)."""
-    return int(np.argmax(problem.basis[:, 0]))
-
-
-def frequency_jacobian(problem: ChainProblem, shapes: FloatArray) -> FloatArray:
-    """(rad/s)^2 per N*m/rad, k x N: ``d lambda_i / d k_j = phi_i^T S_j phi_i``."""
-    matched = shapes[:, 1 : 1 + problem.n_matched]
-    return np.asarray((matched**2).T @ problem.springs)
-
-
-def participation_jacobian(
-    problem: ChainProblem, lam: FloatArray, shapes: FloatArray
-) -> FloatArray:
-    """k x N: ``d phi_i[hub] / d k_j`` of modes 1..k (method step 3), per N*m/rad."""
-    hub = shapes[_hub_row(problem)]
-    rows = []
-    for i in range(1, 1 + problem.n_matched):
-        gaps = lam[i] - lam
-        gaps[i] = np.inf
-        weights = shapes @ (hub / gaps)  # sum_m phi_m phi_m[hub] / (lambda_i - lambda_m)
-        rows.append(problem.springs.T @ (shapes[:, i] * weights))
-    return np.array(rows)
-
-
-def profile(problem: ChainProblem, coefficients: FloatArray) -> FloatArray:
-    """N*m/rad, ``k_j^0 exp(sum_p a_p P_p(x_j))``."""
-    shape = legendre.legvander(problem.positions, coefficients.size - 1) @ coefficients
-    return np.asarray(problem.base_stiffness * np.exp(shape))
-
-
 @dataclass(frozen=True)
 class _Residuals:
     frequency: FloatArray  # lambda_i / lambda_i* - 1
@@ -295,7 +187,7 @@ def _residuals(problem: ChainProblem, a: FloatArray) -> _Residuals:
     target_v = problem.target_participation
     return _Residuals(
         frequency=lam[1 : 1 + k] / problem.target_lambda - 1.0,
-        participation=shapes[_hub_row(problem), 1 : 1 + k] / target_v - 1.0,
+        participation=shapes[hub_row(problem), 1 : 1 + k] / target_v - 1.0,
         frequency_jac=frequency_jacobian(problem, shapes)
         @ chain_rule
         / problem.target_lambda[:, None],
