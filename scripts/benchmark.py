@@ -9,7 +9,7 @@ slew through the dm_control environment at a 1 kHz control rate), ``overhead``
 (raw / closed loop), ``modal_rk4_steps_per_s`` and ``modal_zoh_steps_per_s`` (modal plant
 integrator steps per second).
 
-Section ``batch`` (issue 12), one row per N in ``--batch-segments`` (10, 20) and nsim in
+Section ``batch``, one row per N in ``--batch-segments`` (10, 20) and nsim in
 ``--nsim`` (1, 64, 512, 2048): ``threads`` (MuJoCo threads, all cores by default),
 ``closed_loop_sim_steps_per_s`` (physics steps summed over the runs, per second, of a
 batched smooth slew: ``BatchMujocoPlant`` + the batch law + the batch loop's metrics),

@@ -9,7 +9,7 @@ times stretch with the load; the CPU times and the ratios to the baselines do le
 
     python scripts/cli_startup.py [--repeat 7]
 
-The target is 0.3 s per command (README, issue 15); the script exits 1 if a median
+The target is 0.3 s per command (README); the script exits 1 if a median
 is above ``--limit``.
 """
 

@@ -45,8 +45,8 @@ FREE_DURATION = 10.0  # s
 TIP = 0.01  # m, initial first-mode tip deflection
 PERIOD = 1e-3  # s, control period of the slew (1 kHz, as the closed loop)
 #: The springs this study measured (models/README.md, "Convergence table", "Integrator
-#: and timestep"): the single factor, the default before issue 17, and its N = 20; the
-#: per-hinge springs and today's default N are scripts/segment_study.py's.
+#: and timestep"): the single factor, at N = 20; the per-hinge
+#: springs and the default N are scripts/segment_study.py's.
 UNIFORM = "single-factor"
 STUDY_N_SEGMENTS = 20
 

@@ -1,8 +1,8 @@
 """Segment-count study of the spring calibrations, and the default N from an error budget.
 
 For N in :data:`COUNTS` segments per appendage, each spacecraft (default and a 0.5 kg tip
-mass) and the ``per-hinge`` (default) and ``single-factor`` (before issue 17)
-calibrations of :func:`spaceslew.models.mjcf.spacecraft_spec`:
+mass) and the ``per-hinge`` (default) and ``single-factor`` (the
+reference) calibrations of :func:`spaceslew.models.mjcf.spacecraft_spec`:
 
 * relative errors of antisymmetric modes 1-5 of the compiled model against the
   closed-form frequency equation, and of |V'| of modes 1-3 against the modal model
@@ -23,7 +23,7 @@ The proposal: the smallest N whose default calibration meets the budget on both
 spacecraft (modes 1-3 within ``--frequency-budget``, |V'| within
 ``--participation-budget``, and, with ``--validate``, every validate check passing and
 the worst hub-angle and energy differences no larger than those of the single-factor
-N = 20 model of before: more fidelity, not just enough), and its cost against that model.
+N = 20 reference model: more fidelity, not just enough), and its cost against that model.
 
 Usage: ``OPENBLAS_NUM_THREADS=1 python scripts/segment_study.py [--validate] [--json]
 [--from-json FILE]`` (~20 s; ~10 min with ``--validate``). One BLAS thread: a
@@ -49,7 +49,7 @@ from spaceslew.params import DEFAULT_SPACECRAFT, SpacecraftParams
 
 COUNTS = (6, 8, 10, 12, 13, 14, 16, 20)
 CALIBRATIONS = ("per-hinge", "single-factor")
-REFERENCE = (20, "single-factor")  # the default model before issue 17
+REFERENCE = (20, "single-factor")  # the reference model: single-factor springs, N = 20
 N_FREQUENCIES = 5  # modes whose frequency error is reported
 BUDGET_MODES = 3  # modes the budget applies to
 REPEATS = 3

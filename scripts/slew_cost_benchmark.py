@@ -1,9 +1,9 @@
-"""Benchmark: closed-loop cost of the 15 deg smooth slew, old default model against new.
+"""Benchmark: closed-loop cost of the 15 deg smooth slew, reference model against the default.
 
 The Fig 3 smooth law (15 deg rest-to-rest, 1 kHz control) on the MuJoCo plant, built as
 ``spaceslew slew`` builds it (``MujocoPlant`` through the dm_control environment, the
-loop of ``spaceslew.sim.simulate.slew``), for two models: the default before issue 17
-(single-factor springs, N = 20) and today's default (per-hinge springs,
+loop of ``spaceslew.sim.simulate.slew``), for two models: the reference
+(single-factor springs, N = 20) and the default (per-hinge springs,
 ``DEFAULT_N_SEGMENTS``). Each run simulates ``--seconds`` (default 5 s); the models run
 alternately, ``--repeats`` times each (default 5), so a busy spell of the machine hits
 both. Reported: wall seconds per simulated second, median and [min, max] per model, and
@@ -31,8 +31,8 @@ from spaceslew.sim.simulate import slew
 
 CONTROL_DT_S = 1e-3
 MODELS = {
-    "before: single-factor, N = 20": (20, "single-factor"),
-    f"now: {DEFAULT_CALIBRATION}, N = {DEFAULT_N_SEGMENTS}": (
+    "reference: single-factor, N = 20": (20, "single-factor"),
+    f"default: {DEFAULT_CALIBRATION}, N = {DEFAULT_N_SEGMENTS}": (
         DEFAULT_N_SEGMENTS,
         DEFAULT_CALIBRATION,
     ),
@@ -70,16 +70,20 @@ def main() -> None:
         for name, (n, calibration) in MODELS.items():
             costs[name].append(wall_per_simulated_s(n, calibration, args.seconds))
     medians = {name: statistics.median(values) for name, values in costs.items()}
-    before, now = list(medians.values())
+    reference, default = list(medians.values())
     if args.json:
-        print(json.dumps({"costs_s_per_s": costs, "ratio_before_over_now": before / now}))
+        print(
+            json.dumps(
+                {"costs_s_per_s": costs, "ratio_reference_over_default": reference / default}
+            )
+        )
         return
     for name, values in costs.items():
         print(
             f"{name}: {medians[name]:.4f} s per simulated s "
             f"[{min(values):.4f}, {max(values):.4f}], {len(values)} runs of {args.seconds:g} s"
         )
-    print(f"ratio before / now (medians): {before / now:.2f}")
+    print(f"ratio reference / default (medians): {reference / default:.2f}")
 
 
 if __name__ == "__main__":

@@ -11,17 +11,41 @@ import pytest
 
 from spaceslew.errors import ParameterError, TimestepError
 from spaceslew.models import two_body
-from spaceslew.models.linearize import (
-    actuator_matrix,
-    highest_frequency,
-    r2p2_rigid_acceleration_map,
-)
+from spaceslew.models.linearize import actuator_matrix, highest_frequency, mass_matrix
 from spaceslew.models.physics import R2P2Physics, rigid_inertia_z, subtree_ids
 from spaceslew.models.timestep import max_accepted_timestep
 from spaceslew.params import DEFAULT_R2P2, DEFAULT_SPACECRAFT, R2P2Params
 from spaceslew.reference import two_body as r2p2_dynamics
+from spaceslew.reference.two_body import INPUTS as R2P2_INPUTS
 
 N = 4  # segments per appendage in the fast tests
+
+
+def _dof(model: mujoco.MjModel, joint: str) -> int:
+    return int(model.jnt_dofadr[model.joint(joint).id])
+
+
+def r2p2_rigid_acceleration_map(model: mujoco.MjModel) -> np.ndarray:
+    """The MuJoCo R2P2's map ``(F_y, U_A, U_B) -> (theta_B_dd, phi_dd, Y_dd)`` at rest.
+
+    Body B is made rigid by freezing its appendage joints (their rows and columns are
+    dropped from ``M``: zero appendage acceleration), so the rigid DOFs obey
+    ``M_rr q_dd_r = B_r u``. Then ``theta_B = theta_A + phi``.
+    """
+    flexible = {
+        int(model.jnt_dofadr[j])
+        for j in range(model.njnt)
+        if model.joint(j).name.startswith("app")
+    }
+    rigid = [d for d in range(model.nv) if d not in flexible]
+    mass = mass_matrix(model)[np.ix_(rigid, rigid)]
+    columns = [model.actuator(name).id for name in R2P2_INPUTS]
+    forcing = actuator_matrix(model)[np.ix_(rigid, columns)]
+    qacc = np.linalg.solve(mass, forcing)
+    row = {d: i for i, d in enumerate(rigid)}
+    theta_a, phi, lateral = (row[_dof(model, n)] for n in ("a_theta", "gimbal_phi", "gimbal_y"))
+    return np.vstack([qacc[theta_a] + qacc[phi], qacc[phi], qacc[lateral]])
+
 
 #: A second, deliberately lopsided system (long arms, light A) for the map test.
 LOPSIDED = dataclasses.replace(

@@ -104,8 +104,8 @@ def run_directory(out: str | Path, replaceable: Iterable[str] = ()) -> Iterator[
     Args:
         out: the run's output directory (``--out``).
         replaceable: file names this kind of run writes; an existing ``out`` without a
-            manifest may be replaced only if it holds nothing else (runs written before
-            manifests existed).
+            manifest may be replaced only if it holds nothing else (a run written without
+            a manifest).
 
     Yields:
         The staging directory to write every file into.
@@ -280,7 +280,7 @@ def _check_listed(out: Path, manifest: dict[str, object]) -> None:
 def check_manifest(directory: Path, name: str) -> None:
     """Raise ParameterError unless ``directory/name`` matches the directory's manifest.
 
-    A directory without a manifest (written before manifests existed) passes.
+    A directory without a manifest (a run written without one) passes.
     """
     manifest = directory / MANIFEST_FILE
     if not manifest.is_file():

@@ -17,7 +17,6 @@ import numpy as np
 import scipy.linalg
 
 from spaceslew.errors import ParameterError, require_int
-from spaceslew.reference.two_body import INPUTS as R2P2_INPUTS
 
 #: |omega^2| below this fraction of the largest one counts as a zero (rigid) mode.
 _ZERO_MODE_TOL = 1e-10
@@ -146,28 +145,6 @@ def actuator_matrix(model: mujoco.MjModel) -> np.ndarray:
         mujoco.mj_forward(model, data)
         columns.append(data.qfrc_actuator.copy() / scale)
     return np.column_stack(columns)
-
-
-def r2p2_rigid_acceleration_map(model: mujoco.MjModel) -> np.ndarray:
-    """The MuJoCo R2P2's map ``(F_y, U_A, U_B) -> (theta_B_dd, phi_dd, Y_dd)`` at rest.
-
-    Body B is made rigid by freezing its appendage joints (their rows and columns are
-    dropped from ``M``: zero appendage acceleration), so the rigid DOFs obey
-    ``M_rr q_dd_r = B_r u``. Then ``theta_B = theta_A + phi``.
-    """
-    flexible = {
-        int(model.jnt_dofadr[j])
-        for j in range(model.njnt)
-        if model.joint(j).name.startswith("app")
-    }
-    rigid = [d for d in range(model.nv) if d not in flexible]
-    mass = mass_matrix(model)[np.ix_(rigid, rigid)]
-    columns = [model.actuator(name).id for name in R2P2_INPUTS]
-    forcing = actuator_matrix(model)[np.ix_(rigid, columns)]
-    qacc = np.linalg.solve(mass, forcing)
-    row = {d: i for i, d in enumerate(rigid)}
-    theta_a, phi, lateral = (row[_dof(model, n)] for n in ("a_theta", "gimbal_phi", "gimbal_y"))
-    return np.vstack([qacc[theta_a] + qacc[phi], qacc[phi], qacc[lateral]])
 
 
 def mode_qpos(

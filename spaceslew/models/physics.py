@@ -226,7 +226,7 @@ class SpacecraftPhysics(_PlanarPhysics):
     def for_control_period(
         cls,
         params: SpacecraftParams,
-        control_period: float,
+        control_dt: float,
         n_segments: int | None = None,
         integrator: str = DEFAULT_INTEGRATOR,
         calibration: str | None = None,
@@ -235,14 +235,14 @@ class SpacecraftPhysics(_PlanarPhysics):
     ) -> SpacecraftPhysics:
         """As :meth:`from_params`, the timestep the largest one at or below the default
         (for a damped model, that of its damped eigenvalues) that divides
-        ``control_period`` (s) into an integer number of steps."""
+        ``control_dt`` (s) into an integer number of steps."""
         n = mjcf.DEFAULT_N_SEGMENTS if n_segments is None else n_segments
         springs = mjcf.DEFAULT_CALIBRATION if calibration is None else calibration
         model = mjcf.spacecraft_model(params, n, None, integrator, springs, None, structure)
         omega_max = stable_frequency(model, integrator)
-        steps = substeps_for_period(omega_max, integrator, control_period)
+        steps = substeps_for_period(omega_max, integrator, control_dt)
         return cls.from_params(
-            params, n, control_period / steps, integrator, springs, wheel_inertia, structure
+            params, n, control_dt / steps, integrator, springs, wheel_inertia, structure
         )
 
     @property

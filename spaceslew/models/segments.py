@@ -11,8 +11,8 @@ __all__ = ["DEFAULT_N_SEGMENTS", "MAX_N_SEGMENTS", "R2P2_DEFAULT_N_SEGMENTS"]
 #: Segments per appendage of the canonical spacecraft model: the smallest count whose
 #: default (per-hinge) springs meet the error budget on both test spacecraft (modes 1-3
 #: within 0.1 %, |V'| within 1 %, every ``validate`` check passing and no worse than the
-#: single-factor N = 20 model of before): models/README.md, "Segment count";
-#: scripts/segment_study.py --validate. Was 20 with the single factor.
+#: single-factor N = 20 reference model): models/README.md, "Segment count";
+#: scripts/segment_study.py --validate.
 DEFAULT_N_SEGMENTS = 14
 
 #: Segments per appendage of the canonical R2P2 model (stiffer, shorter beams: flexible

@@ -12,7 +12,7 @@ the hub torque alone). With ``D = diag(2 zeta omega)`` (1/s) eq (4) becomes
 still block diagonal mode by mode, so the integrators (exact ZOH, RK4) and the batch
 plant's per-mode 2 x 2 period maps keep their form. A free flexible mode decays as
 ``e^(-zeta omega t)`` and rings at ``omega sqrt(1 - zeta^2)``. The elastic energy keeps its
-one definition (``1/2 sum_{i>=2} (eta_dot_i^2 + omega_i^2 eta_i^2)``); it now decays at the
+one definition (``1/2 sum_{i>=2} (eta_dot_i^2 + omega_i^2 eta_i^2)``); it decays at the
 rate ``-eta_dot^T D eta_dot`` (the damping's power).
 
 Ideal structure (every ``zeta = 0``) is bypassed, not emulated: callers use

@@ -24,8 +24,8 @@ on one timeline ``time`` (s):
 * ``/plots``: error (deg), error and hub rate (deg/s), torque (N*m) with the ``+/-u0``
   limits, ``log10`` of the elastic energy (rerun has no log axis: the entity is named
   ``log10_elastic_energy_J``; energies below :data:`ENERGY_FLOOR_J` are clipped to it),
-  tip deflection (mm); every control sample. With sensors or a drive that are not ideal
-  (issue 16), also the error the law saw beside the true one and the torque command
+  tip deflection (mm); every control sample. With sensors or a drive that are not ideal,
+  also the error the law saw beside the true one and the torque command
   beside the applied torque.
 * ``/phase``: the phase plane (e in deg on x, e_dot in deg/s on y): the whole
   trajectory, the current state, the switching curve ``s = 0`` of the run's law, and the
