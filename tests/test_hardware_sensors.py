@@ -17,7 +17,7 @@ from spaceslew.sim.batch_modal import BatchModalPlant
 from spaceslew.sim.plants import ModalReferencePlant, MujocoPlant
 from spaceslew.sim.scenario import rest_to_rest
 from spaceslew.sim.sensor_noise import NoiseStream, bias_instability, gyro_allan_deviation
-from spaceslew.sim.sensors import BatchSensorModel, SensorModel, sample_values
+from spaceslew.sim.sensors import BatchSensorModel, SensorModel, attitude_value
 from spaceslew.sim.simulate import run
 
 #: rad/s^0.5, a tactical-grade gyro's angle random walk, 0.1 deg/sqrt(h).
@@ -173,8 +173,8 @@ def test_attitude_noise_sigma_and_quantum():
 def test_quantum_rounds_to_nearest_in_floats_and_arrays_alike():
     x = np.array([0.25, 0.36, -0.25, -1.05, 7.0, math.inf])
     q = np.array([0.1, 0.1, 0.1, 0.1, 0.0, 0.1])
-    arrays = sample_values(x, 0.0, 0.0, 0.0, q, np.floor)[0]
-    floats = [sample_values(a, 0.0, 0.0, 0.0, b, math.floor)[0] for a, b in zip(x, q, strict=True)]
+    arrays = attitude_value(x, 0.0, q, np.floor)
+    floats = [attitude_value(a, 0.0, b, math.floor) for a, b in zip(x, q, strict=True)]
     np.testing.assert_array_equal(arrays, floats)
     np.testing.assert_allclose(arrays[:5], [0.3, 0.4, -0.2, -1.0, 7.0])
 

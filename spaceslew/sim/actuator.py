@@ -76,7 +76,7 @@ import numpy as np
 
 from spaceslew.control.arrays import ops_of
 from spaceslew.errors import ParameterError
-from spaceslew.params import IDEAL_HARDWARE, ActuatorParams, SpacecraftParams, wheel_spin_inertia
+from spaceslew.params import IDEAL_HARDWARE, ActuatorParams
 
 __all__ = [
     "IDEAL_ACTUATOR",
@@ -89,7 +89,6 @@ __all__ = [
     "check_friction",
     "drive_step",
     "friction_torque",
-    "wheel_tracker",
 ]
 
 #: The paper's ideal torque source, ``IDEAL_HARDWARE.actuator`` (no drive; the default
@@ -364,11 +363,3 @@ class WheelTracker:
     def speed(self, hub_rate: Any) -> Any:
         """rad/s, the wheel's speed relative to a hub turning at ``hub_rate`` (rad/s)."""
         return self.absolute - hub_rate
-
-
-def wheel_tracker(
-    spacecraft: SpacecraftParams, actuator: ActuatorParams, control_dt: float
-) -> WheelTracker:
-    """The :class:`WheelTracker` of one run's spacecraft and actuator."""
-    inertia = wheel_spin_inertia(spacecraft, actuator)
-    return WheelTracker(inertia, actuator.initial_wheel_speed, control_dt)

@@ -59,7 +59,6 @@ __all__ = [
     "sensor_model",
     "sample_period",
     "sample_steps",
-    "sample_values",
 ]
 
 #: The paper's sensors, ``IDEAL_HARDWARE.sensors``: the true state at every control step
@@ -124,19 +123,6 @@ def gyro_value(mean_rate: Any, scale_error: Any, rate_error: Any) -> Any:
     """rad/s, a gyro sample ``(1 + k) mean_rate + rate_error`` (``k = 0``: exactly the
     mean rate plus the error)."""
     return (1.0 + scale_error) * mean_rate + rate_error
-
-
-def sample_values(
-    angle: Any,
-    mean_rate: Any,
-    attitude_noise: Any,
-    rate_error: Any,
-    quantum: Any,
-    floor: Callable[[Any], Any],
-) -> tuple[Any, Any]:
-    """(attitude rad, gyro rad/s) of a sample of both sensors at once, without a
-    scale-factor error (:func:`attitude_value`, :func:`gyro_value`)."""
-    return attitude_value(angle, attitude_noise, quantum, floor), mean_rate + rate_error
 
 
 class _Line:
