@@ -23,4 +23,3 @@ def test_no_export_is_named_like_a_submodule(package):
     exports = set(getattr(module, "_EXPORTS", {})) | set(getattr(module, "__all__", ()))
     submodules = {name for _, name, _ in pkgutil.iter_modules(module.__path__)}
     assert not exports & submodules, sorted(exports & submodules)
-
