@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from spaceslew.errors import SimulationError
-from spaceslew.params.hardware import SensorParams, per_run, period_steps
+from spaceslew.params.hardware import IDEAL_HARDWARE, SensorParams, per_run, period_steps
 from spaceslew.sim.sensor_noise import NoiseStream, bias_instability
 
 __all__ = [
@@ -59,11 +59,11 @@ __all__ = [
     "sensor_model",
     "sample_period",
     "sample_steps",
-    "sample_values",
 ]
 
-#: The paper's sensors: the true state at every control step (bypassed: no model is built).
-IDEAL_SENSORS = SensorParams()
+#: The paper's sensors, ``IDEAL_HARDWARE.sensors``: the true state at every control step
+#: (bypassed: no model is built).
+IDEAL_SENSORS = IDEAL_HARDWARE.sensors
 #: Noise samples drawn at a time per run (a block of (attitude, rate) is 64 KiB).
 NOISE_BLOCK = 4096
 
@@ -123,19 +123,6 @@ def gyro_value(mean_rate: Any, scale_error: Any, rate_error: Any) -> Any:
     """rad/s, a gyro sample ``(1 + k) mean_rate + rate_error`` (``k = 0``: exactly the
     mean rate plus the error)."""
     return (1.0 + scale_error) * mean_rate + rate_error
-
-
-def sample_values(
-    angle: Any,
-    mean_rate: Any,
-    attitude_noise: Any,
-    rate_error: Any,
-    quantum: Any,
-    floor: Callable[[Any], Any],
-) -> tuple[Any, Any]:
-    """(attitude rad, gyro rad/s) of a sample of both sensors at once, without a
-    scale-factor error (:func:`attitude_value`, :func:`gyro_value`)."""
-    return attitude_value(angle, attitude_noise, quantum, floor), mean_rate + rate_error
 
 
 class _Line:
