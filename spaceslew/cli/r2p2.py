@@ -6,6 +6,9 @@ Plants: ``mujoco`` (flexible appendages on B, through dm_control) or ``rigid`` (
 nonlinear rigid two-body model, on which the derived limits are exact). Prints the
 metrics (``--json``: one JSON document), writes ``result.npz`` + ``summary.json`` with
 ``--out`` and, with ``--rerun``, ``replay.rrd`` showing both bodies and the joint.
+The ``--params`` file may hold, beside ``[r2p2]``, a spacecraft file's ``[structure]``,
+``[actuator]`` and ``[sensors]`` tables (docs/hardware.md, "The R2P2 system"): B's damping,
+the motors' drives, B's attitude sensor and gyro.
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from spaceslew.cli.slew import SMOOTH_FLAGS, add_smooth_options, run_and_save
 from spaceslew.control.multibody import SCENARIOS
 from spaceslew.errors import ParameterError
 from spaceslew.models.segments import R2P2_DEFAULT_N_SEGMENTS
-from spaceslew.params import DEFAULT_R2P2, R2P2Params
+from spaceslew.r2p2.hardware import load_r2p2_file
 from spaceslew.r2p2.scenario import (
     DEFAULT_ANGLE_DEG,
     PLANTS,
@@ -72,8 +75,10 @@ def register(subparsers: Any) -> None:
         "--params",
         metavar="FILE.toml",
         default=None,
-        help="R2P2 parameters, SI units, in an [r2p2] table (default: the project's, "
-        "spaceslew.params.R2P2Params)",
+        help="R2P2 parameters, SI units, in an [r2p2] table, and optionally the hardware "
+        "flown in [structure], [actuator] and [sensors] tables, the keys of a spacecraft "
+        "file (docs/hardware.md) (default: the project's, spaceslew.params.R2P2Params, with "
+        "the paper's ideal hardware)",
     )
     parser.add_argument(
         "--omega-n",
@@ -104,15 +109,13 @@ def register(subparsers: Any) -> None:
     parser.set_defaults(func=run_command)
 
 
-def _params(path: str | None) -> R2P2Params:
-    return DEFAULT_R2P2 if path is None else R2P2Params.from_toml(path)
-
-
 def scenario_from_args(args: argparse.Namespace) -> R2P2Scenario:
     """The :class:`spaceslew.r2p2.scenario.R2P2Scenario` of the flags."""
     flags = {key: getattr(args, key) for key in SMOOTH_FLAGS if getattr(args, key) is not None}
+    params, hardware = load_r2p2_file(args.params)
     return R2P2Scenario(
-        params=_params(args.params),
+        params=params,
+        hardware=hardware,
         scenario=args.scenario,
         plant=args.plant,
         angle=math.radians(args.angle),

@@ -10,8 +10,10 @@ from __future__ import annotations
 import math
 
 import mujoco
+import numpy as np
 
 from spaceslew.errors import ParameterError
+from spaceslew.models.linearize import mass_matrix, stiffness_matrix
 from spaceslew.models.mjcf import (
     HINGE,
     SLIDE,
@@ -36,13 +38,14 @@ from spaceslew.models.mjcf import (
 )
 from spaceslew.models.segments import R2P2_DEFAULT_N_SEGMENTS
 from spaceslew.models.timestep import DEFAULT_INTEGRATOR
-from spaceslew.params import DEFAULT_R2P2, R2P2Params
+from spaceslew.params import DEFAULT_R2P2, IDEAL_HARDWARE, R2P2Params, StructureParams
 
 __all__ = [
     "CARRIAGE_INERTIA",
     "CARRIAGE_MASS",
     "R2P2_DEFAULT_N_SEGMENTS",
     "r2p2_beam",
+    "r2p2_damping_tendons",
     "r2p2_model",
     "r2p2_spec",
 ]
@@ -65,6 +68,8 @@ def r2p2_spec(
     n_segments: int = R2P2_DEFAULT_N_SEGMENTS,
     timestep: float | None = None,
     integrator: str = DEFAULT_INTEGRATOR,
+    wheel_inertia: float | None = None,
+    structure: StructureParams = IDEAL_HARDWARE.structure,
 ) -> mujoco.MjSpec:
     """The planar two-body R2P2 system (paper Fig 7).
 
@@ -75,6 +80,9 @@ def r2p2_spec(
     about the interface point (motor ``U_B``: torque on B, reaction on A), its centroid at
     ``(arm_b, 0)`` from the interface point. B is a rigid core with ``n_appendages_b``
     rigid-finite-element appendages, the first along B's +y, equally spaced.
+    ``wheel_inertia`` (kg*m^2) is the wheel's spin inertia (None: ``WHEEL_INERTIA_RATIO *
+    inertia_a``); a damped ``structure`` adds B's modal damping tendons
+    (:func:`r2p2_damping_tendons`), an ideal one nothing.
 
     Raises:
         ParameterError: bad ``params`` (fewer than 2 appendages on B: B's centroid must be
@@ -106,7 +114,7 @@ def r2p2_spec(
     )
     body_a.add_site(name="a_site", pos=[0.0, 0.0, 0.0])
     names = ("wheel_a", "wheel_a_spin", "U_A")
-    spin_inertia = WHEEL_INERTIA_RATIO * params.inertia_a
+    spin_inertia = wheel_inertia or WHEEL_INERTIA_RATIO * params.inertia_a
     add_wheel(spec, body_a, names, spin_inertia, wheel_mass, params.max_torque_a)
     gimbal = body_a.add_body(name="gimbal", pos=[params.arm_a, 0.0, 0.0])
     gimbal.add_joint(name="gimbal_y", type=SLIDE, axis=[0.0, 1.0, 0.0])
@@ -154,7 +162,65 @@ def r2p2_spec(
         spec, "b_quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT, mujoco.mjtObj.mjOBJ_SITE, "b_site"
     )
     add_sensor(spec, "b_gyro", mujoco.mjtSensor.mjSENS_GYRO, mujoco.mjtObj.mjOBJ_SITE, "b_site")
+    if not structure.is_ideal:
+        for index, (joints, coefficients) in enumerate(
+            r2p2_damping_tendons(spec.compile(), structure)
+        ):
+            tendon = spec.add_tendon(name=f"damper{index}")
+            tendon.damping = [1.0, 0.0, 0.0]  # N*m*s/rad per unit length rate (linear)
+            for joint, coefficient in zip(joints, coefficients, strict=True):
+                tendon.wrap_joint(joint, coefficient)
     return finish_spec(spec, integrator, timestep)
+
+
+#: |omega| below this (rad/s) is a rigid mode of the linearised system.
+_RIGID_RATE = 1e-6
+
+
+def _flexible_modes(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(rad/s, M-normalised shapes in columns, hinge dof indices): the flexible modes of
+    the undamped ``model`` linearised at rest, ascending, and the dofs of B's hinges."""
+    import scipy.linalg
+
+    mass, stiffness = mass_matrix(model), stiffness_matrix(model)
+    squared, shapes = scipy.linalg.eigh(stiffness, mass)
+    flexible = squared > _RIGID_RATE**2
+    hinges = np.array(
+        [
+            int(model.jnt_dofadr[j])
+            for j in range(model.njnt)
+            if model.joint(j).name.startswith("app")
+        ]
+    )
+    return np.sqrt(squared[flexible]), shapes[:, flexible], hinges
+
+
+def r2p2_damping_tendons(
+    model: mujoco.MjModel, structure: StructureParams
+) -> list[tuple[list[str], list[float]]]:
+    """B's modal damping as fixed tendons: ``(joints, coefficients)`` each, damping 1.
+
+    As the spacecraft's chain (:mod:`spaceslew.models.damping`), the modal damping matrix
+    ``C = sum_i 2 zeta_i omega_i (M phi_i)(M phi_i)^T`` over every flexible mode of the
+    linearised two-body system (``phi_i`` M-normalised, ascending ``omega_i``; mode ``i``
+    gets ``structure.ratio(i)``: B's two appendages bending together and against each
+    other are numbered in one sequence, as they come). The joint stiffness is B's hinges
+    alone, so every rigid degree of freedom (A's three, the slide, the gimbal, the wheel)
+    is a zero mode, and ``M phi_i`` is zero on each of them (M-orthogonality): ``C`` lies
+    on the hinges, its forces are internal, the rigid motion is undamped. The tendons are
+    the columns of the Cholesky factor of ``C``'s hinge block (tendon ``j`` spans hinges
+    ``j ..`` in dof order), or one per damped mode where a ``zeta = 0`` makes it singular.
+    """
+    omega, shapes, hinges = _flexible_modes(model)
+    rates = np.array([2.0 * structure.ratio(i + 1) * w for i, w in enumerate(omega)])
+    rows = (mass_matrix(model) @ shapes)[hinges]  # column i: M phi_i on the hinges
+    names = [model.joint(int(model.dof_jntid[d])).name for d in hinges]
+    try:
+        factor = np.linalg.cholesky((rows * rates) @ rows.T)
+        columns = [(j, factor[j:, j]) for j in range(len(hinges))]
+    except np.linalg.LinAlgError:
+        columns = [(0, math.sqrt(r) * rows[:, i]) for i, r in enumerate(rates) if r > 0.0]
+    return [(names[j:], [float(c) for c in column]) for j, column in columns]
 
 
 def r2p2_model(
@@ -162,6 +228,8 @@ def r2p2_model(
     n_segments: int = R2P2_DEFAULT_N_SEGMENTS,
     timestep: float | None = None,
     integrator: str = DEFAULT_INTEGRATOR,
+    wheel_inertia: float | None = None,
+    structure: StructureParams = IDEAL_HARDWARE.structure,
 ) -> mujoco.MjModel:
     """The compiled :func:`r2p2_spec`."""
-    return r2p2_spec(params, n_segments, timestep, integrator).compile()
+    return r2p2_spec(params, n_segments, timestep, integrator, wheel_inertia, structure).compile()

@@ -12,6 +12,13 @@
 
 The ``wheel_speed`` both report is A's reaction wheel relative to A (B has no wheel).
 
+Hardware (:mod:`spaceslew.r2p2.hardware`): both plants put the same three drives between
+the law's command and the motors (MuJoCo in the task's ``before_step``, the rigid model in
+its step, with A's wheel bearing friction on A and the wheel) and read B's attitude and
+rate through the same sensor model (MuJoCo in the task's observation, the rigid model in
+its measurement); :meth:`sample` then carries B's true angle and rate beside it.
+:meth:`applied` is what the drives make of a command over the next period.
+
 Both report through :class:`~spaceslew.sim.plants.PlantSample` and check their
 measurements with :func:`~spaceslew.sim.plants.checked_measurement`, as the single-body
 plants do.
@@ -19,6 +26,7 @@ plants do.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any, Protocol
@@ -26,12 +34,13 @@ from typing import Any, Protocol
 import numpy as np
 
 from spaceslew.control.multibody import Actuators, TwoBodyMeasurement
-from spaceslew.params import WHEEL_INERTIA_RATIO, R2P2Params
+from spaceslew.params import IDEAL_HARDWARE, Hardware, R2P2Params
+from spaceslew.r2p2.hardware import build_drives, wheel_a_tracker
 from spaceslew.r2p2.scenario import R2P2Scenario
 from spaceslew.r2p2.task import R2P2Task, make_r2p2_environment
 from spaceslew.reference.two_body import COORDINATES, RigidTwoBody, simulate
-from spaceslew.sim.actuator import WheelTracker
 from spaceslew.sim.plants import PlantSample, checked_measurement, step_environment
+from spaceslew.sim.sensors import sensor_model
 
 __all__ = [
     "RIGID_JOINTS",
@@ -57,6 +66,10 @@ class TwoBodyPlant(Protocol):
 
     def reset(self) -> TwoBodyMeasurement: ...
     def step(self, command: Actuators) -> TwoBodyMeasurement: ...
+    def applied(self, command: Actuators) -> Actuators:
+        """The actuators :meth:`step` would apply over the next period (changes nothing)."""
+        ...
+
     def time(self) -> float: ...
     def sample(self) -> PlantSample: ...
 
@@ -103,10 +116,20 @@ class MujocoTwoBodyPlant:
         offset: float,
         control_dt: float,
         n_segments: int | None = None,
+        hardware: Hardware = IDEAL_HARDWARE,
     ) -> None:
-        task = R2P2Task(scenario, target_angle, offset)
+        self.sensors = sensor_model(hardware.sensors, control_dt)
+        task = R2P2Task(
+            scenario, target_angle, offset, actuator=hardware.actuator, sensors=self.sensors
+        )
+        self._task = task
         self.env = make_r2p2_environment(
-            task, params, n_segments, time_limit=math.inf, control_timestep=control_dt
+            task,
+            params,
+            n_segments,
+            time_limit=math.inf,
+            control_timestep=control_dt,
+            structure=hardware.structure,
         )
         self.physics = self.env.physics
         model = self.physics.model
@@ -118,21 +141,14 @@ class MujocoTwoBodyPlant:
         self.coordinate_joints = tuple(names)  # every joint is a 1-dof hinge or slide
         self._tip = TipGauge(self.physics)
 
-    @staticmethod
-    def _measure(observation: Mapping[str, np.ndarray], time_s: float) -> TwoBodyMeasurement:
-        def value(key: str) -> float:
-            return float(observation[key][0])
-
-        measurement = TwoBodyMeasurement(
-            theta_a=value("theta_a"),
-            rate_a=value("rate_a"),
-            theta_b=value("theta_b"),
-            rate_b=value("rate_b"),
-            phi=value("phi"),
-            y=value("lateral_y"),
-            y_rate=value("lateral_y_rate"),
-        )
-        return checked_measurement(measurement, time_s)
+    def _measure(self, observation: Mapping[str, np.ndarray], time_s: float) -> TwoBodyMeasurement:
+        if self.sensors is not None:
+            physics = self.physics
+            truth = dataclasses.replace(
+                _measured(observation), theta_b=physics.theta_b(), rate_b=physics.rate_b()
+            )
+            checked_measurement(truth, time_s)
+        return checked_measurement(_measured(observation), time_s)
 
     def reset(self) -> TwoBodyMeasurement:
         return self._measure(self.env.reset().observation, self.time())
@@ -141,16 +157,39 @@ class MujocoTwoBodyPlant:
         timestep = step_environment(self.env, np.array(command, dtype=float), self.time())
         return self._measure(timestep.observation, self.time())
 
+    def applied(self, command: Actuators) -> Actuators:
+        return self._task.applied(command, self.physics)
+
     def time(self) -> float:
         return float(self.physics.time())
 
     def sample(self) -> PlantSample:
+        physics = self.physics
+        hub = None if self.sensors is None else (physics.theta_b(), physics.rate_b())
         return PlantSample(
-            self.physics.elastic_energy(),
-            self._tip(self.physics),
-            self.physics.generalised_coordinates(),
-            self.physics.wheel_a_speed(),
+            physics.elastic_energy(),
+            self._tip(physics),
+            physics.generalised_coordinates(),
+            physics.wheel_a_speed(),
+            hub,
         )
+
+
+def _measured(observation: Mapping[str, np.ndarray]) -> TwoBodyMeasurement:
+    """The law's measurement from the task's observation."""
+
+    def value(key: str) -> float:
+        return float(observation[key][0])
+
+    return TwoBodyMeasurement(
+        theta_a=value("theta_a"),
+        rate_a=value("rate_a"),
+        theta_b=value("theta_b"),
+        rate_b=value("rate_b"),
+        phi=value("phi"),
+        y=value("lateral_y"),
+        y_rate=value("lateral_y_rate"),
+    )
 
 
 class RigidTwoBodyPlant:
@@ -160,45 +199,81 @@ class RigidTwoBodyPlant:
     n_segments: int | None = None  # the rigid model has no segments
     coordinate_joints: tuple[str, ...] = RIGID_JOINTS
 
-    def __init__(self, params: R2P2Params, offset: float, control_dt: float) -> None:
+    def __init__(
+        self,
+        params: R2P2Params,
+        offset: float,
+        control_dt: float,
+        hardware: Hardware = IDEAL_HARDWARE,
+    ) -> None:
         self.model = RigidTwoBody.from_params(params)
         self.control_dt = self.timestep = control_dt
         self._q0 = np.zeros(len(COORDINATES))
         self._q0[COORDINATES.index("y")] = offset
         self._state = np.concatenate([self._q0, np.zeros(len(COORDINATES))])
         self._time = 0.0
-        # A's wheel, as in the MuJoCo model (spaceslew.models.two_body), at rest on A
-        self._wheel = WheelTracker(WHEEL_INERTIA_RATIO * params.inertia_a, 0.0, control_dt)
+        # A's wheel, as in the MuJoCo model (spaceslew.models.two_body)
+        self._wheel = wheel_a_tracker(params, hardware.actuator, control_dt)
+        self._drives = build_drives(params, hardware.actuator, control_dt)
+        self.sensors = sensor_model(hardware.sensors, control_dt)
 
-    def _measure(self) -> TwoBodyMeasurement:
+    def _measure(self, read: Any = None) -> TwoBodyMeasurement:
+        """The measurement; ``read`` (the sensors' reset or step) turns B's checked true
+        angle and rate into what the law sees."""
         n = len(COORDINATES)
         measurement = TwoBodyMeasurement.from_state(self._state[:n], self._state[n:])
-        return checked_measurement(measurement, self._time)
+        checked_measurement(measurement, self._time)
+        if read is None:
+            return measurement
+        theta_b, rate_b = read(measurement.theta_b, measurement.rate_b)
+        seen = dataclasses.replace(measurement, theta_b=theta_b, rate_b=rate_b)
+        return checked_measurement(seen, self._time)
 
     def reset(self) -> TwoBodyMeasurement:
         self._state = np.concatenate([self._q0, np.zeros(len(COORDINATES))])
         self._time = 0.0
         self._wheel.reset(0.0)
-        return self._measure()
+        if self._drives is not None:
+            self._drives.reset()
+        return self._measure(None if self.sensors is None else self.sensors.reset)
 
     def step(self, command: Actuators) -> TwoBodyMeasurement:
+        on_a = 0.0  # N*m, the bearing friction on A (-: on the wheel)
+        if self._drives is not None:
+            command = self._drives.step(command, self.wheel_speed())
+            on_a = self._drives.wheel_friction
         inputs = command.map_inputs()
+        if on_a:
+            inputs[1] += on_a  # U_A's slot in eq (49)'s order (F_y, U_A, U_B)
         n, dt = len(COORDINATES), self.control_dt
         _, states, _ = simulate(
             self.model, lambda t, q, q_dot: inputs, self._state[:n], self._state[n:], dt, dt
         )
         self._state = states[-1]
         self._time += dt
-        self._wheel.advance(command.U_A)
-        return self._measure()
+        self._wheel.advance(command.U_A + on_a if on_a else command.U_A)
+        return self._measure(None if self.sensors is None else self.sensors.step)
+
+    def applied(self, command: Actuators) -> Actuators:
+        if self._drives is None:
+            return command
+        return self._drives.preview(command, self.wheel_speed())
+
+    def wheel_speed(self) -> float:
+        """rad/s, A's wheel relative to A."""
+        n = len(COORDINATES)
+        return self._wheel.speed(float(self._state[n + COORDINATES.index("theta_a")]))
 
     def time(self) -> float:
         return self._time
 
     def sample(self) -> PlantSample:
         n = len(COORDINATES)
-        wheel_speed = self._wheel.speed(float(self._state[n + COORDINATES.index("theta_a")]))
-        return PlantSample(0.0, 0.0, self._state[:n].copy(), wheel_speed)
+        hub = None
+        if self.sensors is not None:
+            truth = TwoBodyMeasurement.from_state(self._state[:n], self._state[n:])
+            hub = (truth.theta_b, truth.rate_b)
+        return PlantSample(0.0, 0.0, self._state[:n].copy(), self.wheel_speed(), hub)
 
 
 def build_plant(scenario: R2P2Scenario) -> TwoBodyPlant:
@@ -211,5 +286,8 @@ def build_plant(scenario: R2P2Scenario) -> TwoBodyPlant:
             scenario.offset,
             scenario.control_dt,
             scenario.n_segments,
+            scenario.hardware,
         )
-    return RigidTwoBodyPlant(scenario.params, scenario.offset, scenario.control_dt)
+    return RigidTwoBodyPlant(
+        scenario.params, scenario.offset, scenario.control_dt, scenario.hardware
+    )

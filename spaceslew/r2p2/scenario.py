@@ -18,7 +18,8 @@ from spaceslew.control.multibody import (
     default_cutoff,
 )
 from spaceslew.errors import ParameterError, require_finite, require_positive
-from spaceslew.params import DEFAULT_R2P2, R2P2Params
+from spaceslew.params import DEFAULT_R2P2, IDEAL_HARDWARE, Hardware, R2P2Params
+from spaceslew.r2p2.hardware import check_r2p2_hardware
 
 __all__ = [
     "DEFAULT_ANGLE_DEG",
@@ -61,6 +62,9 @@ class R2P2Scenario:
         allow_unstable: run even if the sampled smooth profile is unstable at
             ``control_dt``.
         force: run even if the estimated wall time is above the limit.
+        hardware: the motors' drives, B's sensors and B's structural damping, the
+            tables of a spacecraft file (:mod:`spaceslew.r2p2.hardware`; default: the
+            paper's ideal ones).
     """
 
     params: R2P2Params = DEFAULT_R2P2
@@ -75,6 +79,7 @@ class R2P2Scenario:
     control_dt: float = DEFAULT_CONTROL_DT
     allow_unstable: bool = False
     force: bool = False
+    hardware: Hardware = IDEAL_HARDWARE
 
     def __post_init__(self) -> None:
         if self.plant not in PLANTS:
@@ -93,6 +98,7 @@ class R2P2Scenario:
             require_positive("omega_n", self.omega_n)
         omega_n = default_cutoff(self.params) if self.omega_n is None else self.omega_n
         check_lateral_loop(self.params, omega_n, self.offset)
+        check_r2p2_hardware(self.params, self.hardware)
 
     def controller(self) -> TwoBodySlew:
         """The scenario's controller (refuses limits beyond the physical ones)."""

@@ -22,7 +22,7 @@ import numpy as np
 
 from spaceslew.control.multibody import Actuators, TwoBodyMeasurement, TwoBodySlew, physical_limits
 from spaceslew.control.rigid import rest_to_rest_time
-from spaceslew.errors import SimulationError
+from spaceslew.errors import ParameterError, SimulationError
 from spaceslew.models.segments import R2P2_DEFAULT_N_SEGMENTS
 from spaceslew.models.two_body import r2p2_beam
 from spaceslew.r2p2.plants import TwoBodyPlant, build_plant
@@ -41,6 +41,7 @@ from spaceslew.sim.loop import (
 from spaceslew.sim.plants import PlantSample
 from spaceslew.sim.results import SERIES
 from spaceslew.sim.scenario import DURATION_FACTOR, DURATION_MARGIN_S
+from spaceslew.sim.sensors import sensor_model
 
 __all__ = ["default_duration", "rigid_time", "run", "slew"]
 
@@ -72,7 +73,7 @@ def slew(
     def record(
         k: int, t: float, m: TwoBodyMeasurement, command: Actuators, sample: PlantSample
     ) -> None:
-        _record(series, k, t, m, command, target_angle, sample)
+        _record(series, k, t, m, command, plant.applied(command), target_angle, sample)
 
     return series, closed_loop(plant, n_steps, begin, decide, record, on_progress=on_progress)
 
@@ -83,24 +84,26 @@ def _record(
     t: float,
     m: TwoBodyMeasurement,
     command: Actuators,
+    applied: Actuators,
     target_angle: float,
     sample: PlantSample,
 ) -> None:
+    angle, rate = (m.theta_b, m.rate_b) if sample.hub is None else sample.hub  # the truth
     values = {
         "t": t,
-        "hub_angle": m.theta_b,
-        "hub_rate": m.rate_b,
-        "error": m.theta_b - target_angle,
-        "error_rate": m.rate_b,
+        "hub_angle": angle,
+        "hub_rate": rate,
+        "error": angle - target_angle,
+        "error_rate": rate,
         "target_angle": target_angle,
-        "torque": command.U_B,
-        "torque_command": command.U_B,  # the two-body actuators are ideal
+        "torque": applied.U_B,  # what B's motor applies over the period
+        "torque_command": command.U_B,
         "wheel_speed": sample.wheel_speed,  # A's wheel relative to A
         "elastic_energy": sample.elastic_energy,
         "tip_deflection": sample.tip_deflection,
-        "measured_angle": m.theta_b,  # the two-body plants' sensors are ideal
+        "measured_angle": m.theta_b,  # what the law saw of B
         "measured_rate": m.rate_b,
-        "estimated_angle": m.theta_b,  # its laws read the sensors
+        "estimated_angle": m.theta_b,  # its law reads the sensors
         "estimated_rate": m.rate_b,
         "theta_a": m.theta_a,
         "rate_a": m.rate_a,
@@ -135,7 +138,9 @@ def run(scenario: R2P2Scenario, progress: bool | Callable[[float], None] = False
     """
     controller = scenario.controller()
     duration = scenario.duration or default_duration(scenario, controller)
-    check_control_period(scenario.control_dt, rigid_time(scenario, controller))
+    t_rigid = rigid_time(scenario, controller)
+    check_control_period(scenario.control_dt, t_rigid)
+    check_sample_periods(scenario, t_rigid)
     n_steps = control_steps(duration, scenario.control_dt)
     wall_limit = wall_limit_s(scenario.force)
     if scenario.plant == "mujoco":
@@ -158,6 +163,24 @@ def run(scenario: R2P2Scenario, progress: bool | Callable[[float], None] = False
     )
 
 
+def check_sample_periods(scenario: R2P2Scenario, t_rigid: float) -> None:
+    """Refuse B's sensors sampled too slowly for the manoeuvre (``t_rigid`` s): each
+    sensor's period is held to the control period's rule, as a spacecraft's
+    (:func:`spaceslew.sim.simulate.check_sample_period`), the key that set it named."""
+    sensors = scenario.hardware.sensors
+    sensor_model(sensors, scenario.control_dt)  # whole multiples of the control period
+    for own, period in (
+        ("attitude_sample_period", sensors.attitude_period_s),
+        ("gyro_sample_period", sensors.gyro_period_s),
+    ):
+        if period > scenario.control_dt:
+            try:
+                check_control_period(period, t_rigid)
+            except ParameterError as exc:
+                key = sensors.period_key(own)
+                raise ParameterError(f"[sensors] {key}, the law's own period: {exc}") from None
+
+
 def _metadata(
     scenario: R2P2Scenario, plant: TwoBodyPlant, controller: TwoBodySlew, duration: float
 ) -> dict[str, Any]:
@@ -170,6 +193,7 @@ def _metadata(
         "scenario": scenario.scenario,
         "controller_settings": controller.settings(),
         "r2p2": scenario.params.to_dict(),
+        "hardware": scenario.hardware.to_dict(),
         **discretisation(plant, duration),
         "target": {"angle": scenario.angle, "rate": 0.0, "acceleration": 0.0},
         "initial": {"error": -scenario.angle, "error_rate": 0.0, "offset": scenario.offset},

@@ -13,6 +13,12 @@ Action: ``(U_A N*m, U_B N*m, F_y N)``, the order of
 :class:`spaceslew.control.multibody.Actuators`, bounded by the physical limits of
 :class:`~spaceslew.params.R2P2Params` (MuJoCo clamps each control to its ``ctrlrange``).
 
+Hardware (:mod:`spaceslew.r2p2.hardware`): with an ``[actuator]`` that is not ideal the
+action is the law's command and :meth:`R2P2Task.before_step` applies what the three
+drives make of it (A's wheel bearing friction as a generalised force on
+``wheel_a_spin``); with ``[sensors]`` that are not ideal ``theta_b`` and ``rate_b`` are
+B's measured attitude and rate (the reward stays on the truth).
+
 Reward (documented, dense, in [0, 1]): the product of three
 ``dm_control.utils.rewards.tolerance`` terms with the bounds and fall-off of
 :mod:`spaceslew.sim.task`: B's attitude error, B's rate, and the quantity the scenario keeps
@@ -41,11 +47,20 @@ from dm_env import specs
 from spaceslew.control.multibody import SCENARIOS, Actuators
 from spaceslew.errors import ParameterError, require_finite, require_positive
 from spaceslew.models import two_body
-from spaceslew.models.linearize import highest_frequency
+from spaceslew.models.damping import stable_frequency
 from spaceslew.models.physics import R2P2Physics
 from spaceslew.models.timestep import DEFAULT_INTEGRATOR, substeps_for_period
-from spaceslew.params import DEFAULT_R2P2, R2P2Params
+from spaceslew.params import (
+    DEFAULT_R2P2,
+    IDEAL_HARDWARE,
+    ActuatorParams,
+    R2P2Params,
+    SensorParams,
+    StructureParams,
+)
+from spaceslew.r2p2.hardware import TwoBodyDrives, build_drives, wheel_a_inertia
 from spaceslew.sim.results import SETTLE_ANGLE_TOL_DEG, SETTLE_RATE_TOL_DEG_S
+from spaceslew.sim.sensors import SensorModel, sensor_model
 from spaceslew.sim.task import REWARD_MARGIN_DEG
 
 #: This domain's tasks (tag "r2p2"); :mod:`spaceslew.suite` aggregates every domain.
@@ -85,6 +100,11 @@ class R2P2Task(base.Task):
         initial_offset: m, Y0.
         random: seed or ``np.random.RandomState`` (dm_control convention; unused: the
             start is deterministic).
+        actuator: the drives of the three motors (:mod:`spaceslew.r2p2.hardware`);
+            :func:`make_r2p2_environment` binds them to the control period. Default: ideal
+            (no drive). A's wheel starts at ``initial_wheel_speed`` relative to A.
+        sensors: what B's attitude and rate observations go through (None: the truth);
+            the model holds the sensors' state, restarted every episode.
     """
 
     def __init__(
@@ -93,6 +113,8 @@ class R2P2Task(base.Task):
         target_angle: float,
         initial_offset: float = 0.0,
         random: Any = None,
+        actuator: ActuatorParams = IDEAL_HARDWARE.actuator,
+        sensors: SensorModel | None = None,
     ) -> None:
         if scenario not in SCENARIOS:
             raise ParameterError(
@@ -101,7 +123,20 @@ class R2P2Task(base.Task):
         self._scenario = scenario
         self._target_angle = require_finite("target_angle", target_angle)
         self._initial_offset = require_finite("initial_offset", initial_offset)
+        self._actuator = actuator
+        self._drives: TwoBodyDrives | None = None
+        self._sensors = sensors
         super().__init__(random=random)
+
+    @property
+    def actuator(self) -> ActuatorParams:
+        """The motors' drives (the ``[actuator]`` table)."""
+        return self._actuator
+
+    def bind_drives(self, params: R2P2Params, control_dt: float) -> None:
+        """Build the drives for ``params``' limits and the control period ``control_dt``
+        (s) (:func:`spaceslew.r2p2.hardware.build_drives`; None if ideal)."""
+        self._drives = build_drives(params, self._actuator, control_dt)
 
     @property
     def scenario(self) -> str:
@@ -121,6 +156,12 @@ class R2P2Task(base.Task):
         physics.data.qpos[:] = 0.0
         physics.data.qvel[:] = 0.0
         physics.named.data.qpos["gimbal_y"] = self._initial_offset
+        if self._actuator.initial_wheel_speed:
+            physics.named.data.qvel["wheel_a_spin"] = self._actuator.initial_wheel_speed
+        if self._drives is not None:
+            self._drives.reset()
+        if self._sensors is not None:
+            self._sensors.restart()
         super().initialize_episode(physics)
 
     def action_spec(self, physics: R2P2Physics) -> specs.BoundedArray:
@@ -135,14 +176,32 @@ class R2P2Task(base.Task):
         )
 
     def before_step(self, action: np.ndarray, physics: R2P2Physics) -> None:
-        physics.named.data.ctrl[list(ACTUATORS)] = np.asarray(action, dtype=float)
+        if self._drives is None:
+            physics.named.data.ctrl[list(ACTUATORS)] = np.asarray(action, dtype=float)
+            return
+        command = Actuators(*(float(v) for v in action))
+        applied = self._drives.step(command, physics.wheel_a_speed())
+        physics.named.data.ctrl[list(ACTUATORS)] = np.array(applied)
+        if self._drives.has_friction:  # +f on A, -f on the wheel
+            physics.named.data.qfrc_applied["wheel_a_spin"] = -self._drives.wheel_friction
+
+    def applied(self, command: Actuators, physics: R2P2Physics) -> Actuators:
+        """The actuators the next step applies for ``command``, the drives unchanged (the
+        command itself with no drive; MuJoCo then clamps it at the motors' ranges)."""
+        if self._drives is None:
+            return command
+        return self._drives.preview(command, physics.wheel_a_speed())
 
     def get_observation(self, physics: R2P2Physics) -> collections.OrderedDict:
+        theta_b, rate_b = physics.theta_b(), physics.rate_b()
+        if self._sensors is not None:
+            step = round(physics.time() / self._sensors.control_dt)
+            theta_b, rate_b = self._sensors.at_step(step, theta_b, rate_b)
         values = (
             physics.theta_a(),
             physics.rate_a(),
-            physics.theta_b(),
-            physics.rate_b(),
+            theta_b,
+            rate_b,
             physics.phi(),
             physics.phi_rate(),
             physics.lateral_y(),
@@ -175,18 +234,25 @@ def r2p2_physics(
     control_timestep: float = _DEFAULT_CONTROL_TIMESTEP_S,
     n_segments: int | None = None,
     integrator: str = DEFAULT_INTEGRATOR,
+    wheel_inertia: float | None = None,
+    structure: StructureParams = IDEAL_HARDWARE.structure,
 ) -> R2P2Physics:
     """The R2P2 physics whose timestep divides ``control_timestep`` (s) into whole steps.
 
     The timestep is the largest one at or below the model's default (from its highest
-    natural frequency, :mod:`spaceslew.models.timestep`) that does so. ``n_segments`` defaults
-    to :data:`spaceslew.models.two_body.R2P2_DEFAULT_N_SEGMENTS`.
+    natural frequency, with dampers its damped eigenvalues: :mod:`spaceslew.models.timestep`,
+    :func:`~spaceslew.models.damping.stable_frequency`) that does so. ``n_segments``
+    defaults to :data:`spaceslew.models.two_body.R2P2_DEFAULT_N_SEGMENTS`;
+    ``wheel_inertia`` (kg*m^2) and ``structure`` are those of
+    :func:`~spaceslew.models.two_body.r2p2_spec`.
     """
     require_positive("control_timestep", control_timestep)
     n = two_body.R2P2_DEFAULT_N_SEGMENTS if n_segments is None else n_segments
-    omega_max = highest_frequency(two_body.r2p2_model(params, n, integrator=integrator))
+    parts = {"integrator": integrator, "wheel_inertia": wheel_inertia, "structure": structure}
+    omega_max = stable_frequency(two_body.r2p2_model(params, n, **parts), integrator)
     steps = substeps_for_period(omega_max, integrator, control_timestep)
-    return R2P2Physics.from_params(params, n, control_timestep / steps, integrator)
+    model = two_body.r2p2_model(params, n, control_timestep / steps, **parts)
+    return R2P2Physics.from_mj_model(model)
 
 
 def make_r2p2_environment(
@@ -195,26 +261,44 @@ def make_r2p2_environment(
     n_segments: int | None = None,
     time_limit: float = _DEFAULT_TIME_LIMIT_S,
     control_timestep: float = _DEFAULT_CONTROL_TIMESTEP_S,
+    structure: StructureParams = IDEAL_HARDWARE.structure,
 ) -> control.Environment:
     """A dm_control Environment of ``task`` on the R2P2 MuJoCo model (see :func:`r2p2_physics`).
+
+    A's wheel has the task's actuator's spin inertia, B's appendages ``structure``'s
+    damping; the task's drives are bound to ``params`` and ``control_timestep``.
 
     Raises:
         ParameterError: bad ``params``, ``n_segments`` or ``time_limit`` (before any step).
     """
     if not time_limit > 0:  # math.inf allowed: the caller ends the run
         raise ParameterError(f"time_limit must be > 0 s, got {time_limit!r}")
-    physics = r2p2_physics(params, control_timestep, n_segments)
+    actuator = task.actuator
+    wheel = wheel_a_inertia(params, actuator) if actuator.wheel_inertia else None
+    physics = r2p2_physics(
+        params, control_timestep, n_segments, wheel_inertia=wheel, structure=structure
+    )
+    task.bind_drives(params, control_timestep)
     return control.Environment(
         physics, task, time_limit=time_limit, control_timestep=control_timestep
     )
 
 
 def _load_r2p2(scenario: str, **kwargs: Any) -> control.Environment:
+    hardware = kwargs.pop("hardware", None)  # a Hardware: its three parts at once
+    if hardware is not None:
+        for part in hardware.TABLES:
+            if part in kwargs:
+                raise ParameterError(f"give hardware= or {part}=, not both")
+            kwargs[part] = getattr(hardware, part)
+    sensors: SensorParams = kwargs.pop("sensors", IDEAL_HARDWARE.sensors)
     task = R2P2Task(
         scenario,
         kwargs.pop("target_angle", math.radians(DEFAULT_SLEW_DEG)),
         kwargs.pop("initial_offset", 0.0),
         random=kwargs.pop("random", None),
+        actuator=kwargs.pop("actuator", IDEAL_HARDWARE.actuator),
+        sensors=sensor_model(sensors, kwargs.get("control_timestep", _DEFAULT_CONTROL_TIMESTEP_S)),
     )
     return make_r2p2_environment(task, **kwargs)
 
