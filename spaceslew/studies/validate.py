@@ -27,11 +27,16 @@ model); the other reference's rows are reported for information.
 With noisy sensors (``hardware``) each case flies ``K`` seeds of the same noise on both
 plants and the counted checks follow :mod:`spaceslew.studies.validate_noise`'s criterion;
 a case that settles on neither plant (the hardware flown may keep a law from settling)
-reports its settle-time row as such, and passes it: the plants agree.
+reports its settle-time row as such, and passes it: the plants agree. A case whose target
+needs more angular momentum than the flown wheel holds (:mod:`spaceslew.studies.validate_wheel`:
+physically unreachable as stated, on any plant and under any law) is compared up to the
+wheel's saturation and reports the named outcome with both numbers; its counted row
+beside the comparisons is the plants' agreement on when the wheel saturates.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -57,6 +62,7 @@ from spaceslew.studies.validate_noise import (
     is_noisy,
     seeded_hardware,
 )
+from spaceslew.studies.validate_wheel import WheelLimit, saturation_index, until, wheel_limit
 
 #: J, energies below this are not compared (relative errors of nothing).
 ENERGY_FLOOR_J = 1e-9
@@ -229,6 +235,51 @@ def compare_seeded(
     return [Check(case, q, v, limit, unit, name) for q, v, limit, unit in rows]
 
 
+def compare_saturated(
+    case: str,
+    mujoco: list[SlewResult],
+    reference: list[SlewResult],
+    limits: Thresholds,
+    wheel: WheelLimit,
+    max_wheel_speed: float,
+) -> list[Check] | None:
+    """The checks of a case beyond its wheel's capacity (``wheel``), or None if some run's
+    wheel never reaches ``max_wheel_speed`` (rad/s; then the case is compared whole): the
+    comparisons of :func:`compare_seeded` up to the first saturation of any run, the
+    plants' saturation times against ``settle_time_s`` (counted, as the settle time is
+    for a case that settles), and the whole run's hub-angle gap (information)."""
+    plants = (mujoco, reference)
+    first = [[saturation_index(r, max_wheel_speed) for r in plant] for plant in plants]
+    if any(k is None for plant in first for k in plant):
+        return None
+    last = min(k for plant in first for k in plant)  # type: ignore[type-var]
+    times = [
+        [float(r.t[k]) for r, k in zip(p, ks, strict=True)]
+        for p, ks in zip(plants, first, strict=True)
+    ]
+    window = f" (until the wheel saturates, t <= {float(mujoco[0].t[last]):.4g} s)"
+    upto = [[until(r, last) for r in plant] for plant in plants]
+    checks = [
+        dataclasses.replace(c, quantity=c.quantity + window)
+        for c in compare_seeded(case, *upto, limits)
+        if not c.quantity.startswith("settle-time")
+    ]
+    gap = max(abs(m - r) for m, r in zip(*times, strict=True))
+    name = reference[0].metadata.get("plant", "-")
+    at = ", ".join(f"{t:.4g}" for t in times[0])
+    outcome = f"{wheel.describe()}; wheel at its limit at t = {at} s: plants' difference"
+    whole = max(
+        math.degrees(float(np.max(np.abs(m.hub_angle - r.hub_angle))))
+        for m, r in zip(mujoco, reference, strict=True)
+    )
+    return [
+        *checks,
+        Check(case, outcome, gap, limits.settle_time_s, "s", name),
+        Check(case, "max hub-angle difference, whole run (the target runs away)", whole,
+              limits.hub_angle_deg, "deg", name, counted=False),
+    ]  # fmt: skip
+
+
 def frequency_checks(
     params: SpacecraftParams, n_segments: int, limits: Thresholds, calibration: str | None = None
 ) -> tuple[list[Check], dict[str, list[float]]]:
@@ -293,8 +344,9 @@ def validate(
         )  # fmt: skip
         for name, scenario in (cases or validation_cases()).items()
     }
-    for base in bases.values():
-        check_before_build(base.with_(plant="mujoco"))
+    durations = {
+        name: check_before_build(base.with_(plant="mujoco"))[0] for name, base in bases.items()
+    }
     checks, table = frequency_checks(params, n_segments, limits, springs)
     provenance = spring_calibration(params, n_segments, springs).provenance()
     flown = seeded_hardware(hardware, (seeds or NOISE_SEEDS) if is_noisy(hardware) else 1)
@@ -307,7 +359,11 @@ def validate(
             progress(name)
         mujoco = [run(base.with_(plant="mujoco", hardware=h)) for h in flown]
         counted = [run(base.with_(plant=references[0], hardware=h)) for h in flown]
-        report.checks += compare_seeded(name, mujoco, counted, limits)
+        wheel = wheel_limit(base, durations[name])
+        saturated = wheel and compare_saturated(
+            name, mujoco, counted, limits, wheel, hardware.actuator.max_wheel_speed
+        )
+        report.checks += saturated or compare_seeded(name, mujoco, counted, limits)
         for reference in references[1:]:
             result = run(base.with_(plant=reference))
             report.checks += compare_runs(name, mujoco[0], result, limits, counted=False)
