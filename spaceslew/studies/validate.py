@@ -373,11 +373,10 @@ def validate(
 def format_report(report: ValidationReport) -> str:
     """The model's segments and springs, the checks as a text table (value and limit with
     their unit), then PASSED/FAILED."""
-    springs = report.calibration or {}
-    model = (
-        f"MuJoCo model: N = {report.n_segments} segments per appendage, springs "
-        f"{springs.get('method', '?')} ({springs.get('reason', '')})"
-    )
+    springs = report.calibration
+    model = f"MuJoCo model: N = {report.n_segments} segments per appendage"
+    if springs:
+        model += f", springs {springs.get('method', '?')} ({springs.get('reason', '')})"
     head = ["case", "reference", "check", "value", "limit", "result"]
     unit = {c: "" if c.unit == "-" else f" {c.unit}" for c in report.checks}  # "-": a ratio
     rows = [
