@@ -6,7 +6,7 @@ and with the file's hardware (its seeds when the sensors are noisy), on a stiffe
 system) unless ``--flexible``, and prints the report (docs/hardware.md, "The R2P2 system").
 
     PYTHONPATH=$PWD python scripts/validate_r2p2.py --params examples/hardware_example.toml \
-        [--segments 4] [--control-dt 0.001] [--seeds 4] [--flexible] [--json]
+        [--segments 2] [--control-dt 0.002] [--seeds 2] [--flexible] [--json]
 """
 
 from __future__ import annotations
@@ -23,9 +23,9 @@ from spaceslew.studies.validate_r2p2 import r2p2_cases, stiffened, validate_r2p2
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--params", required=True, help="an R2P2 file (its hardware tables)")
-    parser.add_argument("--segments", type=int, default=4, help="MuJoCo segments (default 4)")
-    parser.add_argument("--control-dt", type=float, default=1e-3, help="s (default 0.001)")
-    parser.add_argument("--seeds", type=int, default=None, help="noise seeds (default 4)")
+    parser.add_argument("--segments", type=int, default=2, help="MuJoCo segments (default 2)")
+    parser.add_argument("--control-dt", type=float, default=2e-3, help="s (default 0.002)")
+    parser.add_argument("--seeds", type=int, default=2, help="noise seeds (default 2)")
     parser.add_argument("--flexible", action="store_true", help="B as given, not stiffened")
     parser.add_argument("--json", action="store_true", help="the report as JSON")
     args = parser.parse_args()

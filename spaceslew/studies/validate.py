@@ -267,7 +267,7 @@ def compare_saturated(
     gap = max(abs(m - r) for m, r in zip(*times, strict=True))
     name = reference[0].metadata.get("plant", "-")
     at = ", ".join(f"{t:.4g}" for t in times[0])
-    outcome = f"{wheel.describe()}; wheel at its limit at t = {at} s: plants' difference"
+    outcome = f"{wheel.describe()}; wheel at its limit at t = {at} s on MuJoCo: plants' difference"
     whole = max(
         math.degrees(float(np.max(np.abs(m.hub_angle - r.hub_angle))))
         for m, r in zip(mujoco, reference, strict=True)
