@@ -19,9 +19,9 @@ noise when it is noisy, :mod:`spaceslew.studies.validate_noise`); the counted ch
 
 Reported for information, the hardware's effect on each plant, ``D_p = x_p^hw -
 x_p^ideal``, and the plants' difference in it. On the unstiffened B the counted rows
-fail with docs/hardware.md's example hardware (measured at N = 2, flexible-only: B 0.12
-deg apart against 0.020 deg ideal; 0.11 deg of it in the hardware's effect, against an
-effect of 0.77 deg): the example's lag and latency leave the loop less damped, and B's
+fail with docs/hardware.md's example hardware (measured at N = 2, flexible-only: B 0.067
+deg apart against 0.020 deg ideal; 0.062 deg of it in the hardware's effect, against an
+effect of 0.70 deg): the example's lag and latency leave the loop less damped, and B's
 flexibility, which the rigid plant does not have, moves B more. That is a difference of
 models, not of how the plants fly the hardware.
 
