@@ -217,3 +217,18 @@ def test_the_law_command_is_recorded_beside_the_applied_torque():
     first = s["U_B"][0] * (1.0 - tau / dt * -math.expm1(-dt / tau))  # the lag's first mean
     assert s["torque"][0] == pytest.approx(first, rel=1e-12)
     assert Actuators._fields == ("U_A", "U_B", "F_y")
+
+
+@pytest.mark.parametrize("plant", ["rigid", "mujoco"])
+def test_a_10_hz_star_tracker_beside_a_100_hz_gyro_on_b(plant):
+    rates = Hardware(sensors=SensorParams(attitude_sample_period=0.1, gyro_sample_period=0.01))
+    result = run(short("synchronized", plant, hardware=rates, duration=0.5))  # t_rigid 2.3 s
+    k = np.arange(result.t.size)
+    attitude, gyro = round(0.1 / CONTROL_DT), round(0.01 / CONTROL_DT)
+    seen = result.series["measured_angle"]
+    np.testing.assert_array_equal(seen, result.hub_angle[k // attitude * attitude])
+    held = result.series["measured_rate"]
+    assert np.unique(held[:gyro]).size == 1 and held[gyro] != held[0]  # a new gyro sample
+    slow = Hardware(sensors=SensorParams(attitude_sample_period=0.2))  # > t_rigid / 20
+    with pytest.raises(ParameterError, match="attitude_sample_period"):
+        run(short("synchronized", plant, hardware=slow))
