@@ -128,7 +128,7 @@ class MujocoTwoBodyPlant:
             params,
             n_segments,
             time_limit=math.inf,
-            control_timestep=control_dt,
+            control_dt=control_dt,
             structure=hardware.structure,
         )
         self.physics = self.env.physics

@@ -85,7 +85,7 @@ OBSERVATIONS = (
 DEFAULT_SLEW_DEG = 10.0
 #: s, default episode length and control period (1 kHz) of the registered tasks.
 _DEFAULT_TIME_LIMIT_S = 15.0
-_DEFAULT_CONTROL_TIMESTEP_S = 1e-3
+_DEFAULT_CONTROL_DT_S = 1e-3
 
 
 class R2P2Task(base.Task):
@@ -231,13 +231,13 @@ class R2P2Task(base.Task):
 
 def r2p2_physics(
     params: R2P2Params = DEFAULT_R2P2,
-    control_timestep: float = _DEFAULT_CONTROL_TIMESTEP_S,
+    control_dt: float = _DEFAULT_CONTROL_DT_S,
     n_segments: int | None = None,
     integrator: str = DEFAULT_INTEGRATOR,
     wheel_inertia: float | None = None,
     structure: StructureParams = IDEAL_HARDWARE.structure,
 ) -> R2P2Physics:
-    """The R2P2 physics whose timestep divides ``control_timestep`` (s) into whole steps.
+    """The R2P2 physics whose timestep divides ``control_dt`` (s) into whole steps.
 
     The timestep is the largest one at or below the model's default (from its highest
     natural frequency, with dampers its damped eigenvalues: :mod:`spaceslew.models.timestep`,
@@ -246,12 +246,12 @@ def r2p2_physics(
     ``wheel_inertia`` (kg*m^2) and ``structure`` are those of
     :func:`~spaceslew.models.two_body.r2p2_spec`.
     """
-    require_positive("control_timestep", control_timestep)
+    require_positive("control_dt", control_dt)
     n = two_body.R2P2_DEFAULT_N_SEGMENTS if n_segments is None else n_segments
     parts = {"integrator": integrator, "wheel_inertia": wheel_inertia, "structure": structure}
     omega_max = stable_frequency(two_body.r2p2_model(params, n, **parts), integrator)
-    steps = substeps_for_period(omega_max, integrator, control_timestep)
-    model = two_body.r2p2_model(params, n, control_timestep / steps, **parts)
+    steps = substeps_for_period(omega_max, integrator, control_dt)
+    model = two_body.r2p2_model(params, n, control_dt / steps, **parts)
     return R2P2Physics.from_mj_model(model)
 
 
@@ -260,13 +260,13 @@ def make_r2p2_environment(
     params: R2P2Params = DEFAULT_R2P2,
     n_segments: int | None = None,
     time_limit: float = _DEFAULT_TIME_LIMIT_S,
-    control_timestep: float = _DEFAULT_CONTROL_TIMESTEP_S,
+    control_dt: float = _DEFAULT_CONTROL_DT_S,
     structure: StructureParams = IDEAL_HARDWARE.structure,
 ) -> control.Environment:
     """A dm_control Environment of ``task`` on the R2P2 MuJoCo model (see :func:`r2p2_physics`).
 
     A's wheel has the task's actuator's spin inertia, B's appendages ``structure``'s
-    damping; the task's drives are bound to ``params`` and ``control_timestep``.
+    damping; the task's drives are bound to ``params`` and ``control_dt``.
 
     Raises:
         ParameterError: bad ``params``, ``n_segments`` or ``time_limit`` (before any step).
@@ -276,12 +276,10 @@ def make_r2p2_environment(
     actuator = task.actuator
     wheel = wheel_a_inertia(params, actuator) if actuator.wheel_inertia else None
     physics = r2p2_physics(
-        params, control_timestep, n_segments, wheel_inertia=wheel, structure=structure
+        params, control_dt, n_segments, wheel_inertia=wheel, structure=structure
     )
-    task.bind_drives(params, control_timestep)
-    return control.Environment(
-        physics, task, time_limit=time_limit, control_timestep=control_timestep
-    )
+    task.bind_drives(params, control_dt)
+    return control.Environment(physics, task, time_limit=time_limit, control_timestep=control_dt)
 
 
 def _load_r2p2(scenario: str, **kwargs: Any) -> control.Environment:
@@ -298,7 +296,7 @@ def _load_r2p2(scenario: str, **kwargs: Any) -> control.Environment:
         kwargs.pop("initial_offset", 0.0),
         random=kwargs.pop("random", None),
         actuator=kwargs.pop("actuator", IDEAL_HARDWARE.actuator),
-        sensors=sensor_model(sensors, kwargs.get("control_timestep", _DEFAULT_CONTROL_TIMESTEP_S)),
+        sensors=sensor_model(sensors, kwargs.get("control_dt", _DEFAULT_CONTROL_DT_S)),
     )
     return make_r2p2_environment(task, **kwargs)
 
