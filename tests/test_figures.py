@@ -191,3 +191,12 @@ def test_cli_makes_the_analytic_figures(tmp_path, capsys):
     assert printed == [str(tmp_path / n) for n in ("fig2.png", "fig5.png", "report.md")]
     with pytest.raises(ParameterError, match="unknown figure"):
         _cli(["figures", "--out", str(tmp_path), "--only", "fig1"])
+
+
+def test_figures_default_to_the_paper_and_add_the_studies_on_request():
+    from spaceslew.studies import figures as study_figures
+
+    assert study_figures.default_names() == PAPER_FIGURES
+    with_studies = study_figures.default_names(with_studies=True)
+    assert with_studies == [*PAPER_FIGURES, "sensitivity", "pareto"]
+    assert all(name in study_figures.CATALOGUE.figures for name in with_studies)

@@ -1,11 +1,11 @@
-"""``spaceslew figures``: the paper's figures on the default (or a given) spacecraft, and
-the limits study's sensitivity and Pareto figures (``--only sensitivity pareto``; modal
-plant, a few minutes on 2 cores).
+"""``spaceslew figures``: the paper's figures on the default (or a given) spacecraft;
+``--with-studies`` adds the limits study's sensitivity and Pareto figures (modal plant,
+its sweep run as batches), and ``--only NAME ...`` makes the named figures of either set.
 
 Writes ``fig2.png`` ... into ``--out``, each figure's runs beside it (``fig3/result.npz``,
 ``summary.json``, ``replay.rrd``) and ``report.md`` with the spacecraft and the metrics
 of every run. docs/reproducing.md maps each figure of the paper to its command. A
-progress bar is drawn on stderr. On MuJoCo the whole set takes about 1.5 minutes on 2 cores.
+progress bar is drawn on stderr.
 """
 
 from __future__ import annotations
@@ -43,7 +43,14 @@ def register(subparsers: Any) -> None:
         nargs="+",
         metavar="NAME",
         default=None,
-        help="make only these figures, e.g. fig3 fig8; an unknown name lists them (default: all)",
+        help="make only these figures, e.g. fig3 fig8 or pareto; an unknown name lists them "
+        "(default: the paper's figures)",
+    )
+    parser.add_argument(
+        "--with-studies",
+        action="store_true",
+        help="also the study figures (sensitivity, pareto: the limits study's sweep on the "
+        "modal plant)",
     )
     add_spacecraft_option(parser)
     add_n_segments_option(parser)
@@ -56,13 +63,13 @@ def register(subparsers: Any) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.studies.figures import CATALOGUE
+    from spaceslew.studies.figures import CATALOGUE, default_names
     from spaceslew.viz.figures import FigureOptions, make_figures
 
-    names = args.only
     refuse_segments_without_mujoco(args, args.plant)
-    for name in names or []:
+    for name in args.only or []:
         CATALOGUE.spec(name)  # unknown names fail before anything runs
+    names = args.only or default_names(args.with_studies)
     options = FigureOptions(
         plant=args.plant,
         quick=args.quick,

@@ -22,7 +22,7 @@ from spaceslew.viz.limits_plots import plot_pareto, plot_sensitivity
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["CATALOGUE", "LIMITS_FIGURES"]
+__all__ = ["CATALOGUE", "LIMITS_FIGURES", "default_names"]
 
 #: deg, the slew of the study figures (that of the paper's Figs 3 and 4).
 LIMITS_ANGLE_DEG = 15.0
@@ -79,3 +79,10 @@ CATALOGUE = viz_figures.FigureCatalogue.of(
     [*viz_figures.CATALOGUE.figures.values(), *LIMITS_FIGURES],
     viz_figures.CATALOGUE.overlays,
 )
+
+
+def default_names(with_studies: bool = False) -> list[str]:
+    """The figures ``spaceslew figures`` makes without ``--only``: the paper's, and with
+    ``with_studies`` the study figures after them."""
+    names = viz_figures.CATALOGUE.names()
+    return names + [spec.name for spec in LIMITS_FIGURES] if with_studies else names
