@@ -136,3 +136,24 @@ def test_figures_are_catalogued_and_drawn_with_units(small_study):
         labels = [label for ax in fig.axes for label in (ax.get_xlabel(), ax.get_ylabel())]
         plt.close(fig)
         assert all(label and label.endswith(")") for label in labels), labels
+
+
+def test_sweep_as_batches_gives_the_single_runs_numbers():
+    """Each law's detuned sweep is one batch; every run's metrics are its single run's
+    (the batch and single modal plants agree to round-off)."""
+    from spaceslew.studies.limits import sweep_metrics
+    from spaceslew.studies.parallel import simulate_metrics
+
+    base = BASE.with_(control_dt=2e-3, duration=2.5, plant="modal")
+    laws = [("time-optimal", {"n_modes": 0}), ("smooth", {})]  # a looped and an array law
+    scenarios = [
+        base.with_(spacecraft=detuned(DEFAULT_SPACECRAFT, x), law=law, settings=settings)
+        for law, settings in laws
+        for x in (0.0, 0.15)
+    ]
+    batched = sweep_metrics(scenarios, 1, "limits", False)
+    for scenario, metrics in zip(scenarios, batched, strict=True):
+        single = simulate_metrics(scenario)
+        assert metrics.keys() == single.keys()
+        for key, value in single.items():
+            assert metrics[key] == (value if value is None else pytest.approx(value, rel=1e-9))

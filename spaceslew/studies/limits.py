@@ -21,8 +21,12 @@ the stiffness matrix is proportional to EI and the hub has none). Per law:
   interpolated linearly in ``sqrt(energy)`` between the sweep's points, clipped at the
   sweep's ends.
 
-The runs go through :func:`spaceslew.studies.parallel.run_parallel` (one call for all of
-them) on the scenarios of :func:`spaceslew.studies.compare.scenarios_for`.
+The runs go as batches (:func:`sweep_metrics`): each law's sweep on the modal plant is one
+batch of :func:`spaceslew.studies.batched.batch_metrics` (the campaign's batch closed loop;
+one controller per run for a law whose batch form is looped), and so is its nominal
+MuJoCo run; the batches are spread over the cores by
+:func:`spaceslew.studies.parallel.run_parallel`. A batch's runs are element-wise, so the
+numbers are those of the single runs (``tests/test_limits.py``).
 """
 
 from __future__ import annotations
@@ -40,6 +44,7 @@ from spaceslew.errors import ParameterError
 from spaceslew.params import SpacecraftParams
 from spaceslew.sim.results import SETTLE_RULE, format_metric
 from spaceslew.sim.scenario import Scenario
+from spaceslew.studies.batched import BATCH_PLANTS, batch_metrics
 from spaceslew.studies.compare import SHAPER_MODES, Entry, default_entries
 from spaceslew.studies.defaults import LIMITS_MAX_ERROR_PCT, LIMITS_STEP_PCT
 from spaceslew.studies.parallel import run_parallel, simulate_metrics
@@ -223,7 +228,7 @@ def limits(
         scenario.with_(design=nominal, law=entry.law, settings=dict(entry.settings))
         for _, entry, scenario in jobs
     ]
-    metrics = run_parallel(scenarios, simulate_metrics, workers, "limits", progress)
+    metrics = sweep_metrics(scenarios, workers, "limits", progress)
     by_case: dict[tuple[str, float], dict[str, Mapping[str, Any]]] = {}
     for (case, entry, _), m in zip(jobs, metrics, strict=True):
         by_case.setdefault(case, {})[entry.label] = m
@@ -238,6 +243,45 @@ def limits(
     )
 
 
+def _batch_order(scenario: Scenario) -> tuple:
+    """What one batch of :func:`sweep_metrics` shares: plant, law and settings."""
+    return (scenario.plant, scenario.law, repr(sorted(scenario.settings.items())))
+
+
+def sweep_metrics(
+    scenarios: Sequence[Scenario], workers: int | None, label: str, progress: bool
+) -> list[dict[str, Any]]:
+    """Each scenario's metrics, in order: the scenarios of one plant, law and settings
+    form one batch (:func:`~spaceslew.studies.batched.batch_metrics`), the batches run
+    over ``workers`` processes, the MuJoCo ones first (the longest); a plant without a
+    batch form runs scenario by scenario in parallel."""
+    batches: dict[tuple, list[int]] = {}
+    loose = []
+    for index, scenario in enumerate(scenarios):
+        if scenario.plant in BATCH_PLANTS:
+            batches.setdefault(_batch_order(scenario), []).append(index)
+        else:
+            loose.append(index)
+    order = sorted(batches.values(), key=lambda b: scenarios[b[0]].plant != "mujoco")
+    jobs = [[scenarios[i] for i in batch] for batch in order]
+    results: list[Any] = [None] * len(scenarios)
+    found = run_parallel(jobs, batch_metrics, workers, label, progress, _batch_note, unit="batch")
+    for batch, rows in zip(order, found, strict=True):
+        for i, row in zip(batch, rows, strict=True):
+            results[i] = row
+    if loose:
+        rows = run_parallel(
+            [scenarios[i] for i in loose], simulate_metrics, workers, label, progress
+        )
+        for i, row in zip(loose, rows, strict=True):
+            results[i] = row
+    return results
+
+
+def _batch_note(batch: Sequence[Scenario]) -> str:
+    return f"{batch[0].law} on {batch[0].plant} ({len(batch)} runs)"
+
+
 # --- the table -------------------------------------------------------------------------------
 
 
@@ -246,7 +290,8 @@ def _check_cost(
     workers: int | None,
 ) -> None:  # fmt: skip
     """The study's estimated wall time, from one run per plant and entry, before the
-    sweep's scenarios are built (:func:`spaceslew.sim.study_cost.check_study_cost`)."""
+    sweep's scenarios are built (:func:`spaceslew.sim.study_cost.check_study_cost`; the
+    modal runs costed as in a batch, one batch per plant and entry over the workers)."""
     from spaceslew.sim.study_cost import check_study_cost
     from spaceslew.studies.parallel import default_workers
 
@@ -256,8 +301,8 @@ def _check_cost(
         for e in entries
     ]
     weights = [n_errors if s.plant == "modal" else 1 for s in sample]
-    total = sum(weights)
-    check_study_cost(sample, workers or default_workers(total), "limits", weights=weights)
+    processes = workers or default_workers(len(sample))
+    check_study_cost(sample, processes, "limits", weights=weights, batched=True)
 
 
 def table_rows(document: Mapping[str, Any]) -> tuple[list[str], list[list[str]]]:
