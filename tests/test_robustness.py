@@ -88,3 +88,43 @@ def test_cli_reports_the_distribution_as_json(capsys):
     assert set(summary["settle_time"]) == {"median", "p90", "max"}
     t_rigid = [s["metrics"]["t_rigid"] for s in document["samples"]]
     assert t_rigid[0] != pytest.approx(t_rigid[1])  # each plant's own rigid time
+
+
+def test_monte_carlo_is_the_equivalent_campaign(tmp_path, capsys):
+    """``robustness --samples N --out`` writes the runs.parquet of the campaign spec with
+    the same laws, settings and uniform dispersions (same draws, same engine), and its
+    summary is drawn from those rows."""
+    import pandas as pd
+
+    from spaceslew.cli.robustness import CAMPAIGN_FILES
+    from spaceslew.studies.campaign import run_campaign
+    from spaceslew.studies.campaign_spec import load_spec
+    from spaceslew.studies.robustness import CAMPAIGN_OUTPUTS
+
+    assert CAMPAIGN_FILES == CAMPAIGN_OUTPUTS
+    laws = ["smooth-fig4", "zv"]
+    args = ["robustness", "--samples", "2", "--seed", "5", "--laws", *laws]
+    args += ["--control-dt", str(DT), "--quiet", "--json", "--out", str(tmp_path / "rob")]
+    assert main(args) == 0
+    document = json.loads(capsys.readouterr().out)
+    settings = "\n".join(f"{k} = {json.dumps(v)}" for k, v in FIG4_SETTINGS.items())
+    dispersions = "".join(
+        f'[dispersions.{name}]\nkind = "uniform"\nrelative = {d!r}\n'
+        for name, d in DISPERSION.items()
+    )
+    spec = tmp_path / "spec.toml"
+    spec.write_text(
+        '[campaign]\nsamples = 2\nseed = 5\nplant = "modal"\nlaw = ["smooth", "zv"]\n'
+        f"angle_deg = 15.0\ncontrol_dt = {DT!r}\n[settings]\n{settings}\nn_modes = 2\n"
+        + dispersions
+    )
+    run_campaign(load_spec(spec), tmp_path / "mc", progress=False)  # what `campaign` runs
+    ours = pd.read_parquet(tmp_path / "rob" / "runs.parquet")
+    theirs = pd.read_parquet(tmp_path / "mc" / "runs.parquet")
+    pd.testing.assert_frame_equal(ours, theirs, check_exact=True)
+    assert (tmp_path / "rob" / "figures").is_dir() and (tmp_path / "rob" / "robustness.json")
+    smooth = theirs[theirs["law"] == "smooth"]
+    drawn = [s["metrics"]["settle_time"] for s in document["samples"][:2]]
+    assert drawn == [None if math.isnan(t) else t for t in smooth["settle_time"]]
+    factors = [s["plant"]["hub_inertia"] for s in document["samples"][:2]]
+    assert factors == list(smooth["hub_inertia"])

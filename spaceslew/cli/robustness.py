@@ -1,12 +1,14 @@
 """``spaceslew robustness``: laws designed on the nominal spacecraft, flown on dispersed ones.
 
 Plants: EI +-20 %, hub inertia +-10 %, linear density +-10 %, by seeded Monte Carlo
-(--samples N --seed S) or on the 27-point grid of {-, 0, +} (--grid). Runs on the modal
-plant by default (about 1 s a run; `spaceslew slew` defaults to MuJoCo): --plant mujoco
-flies the same study on MuJoCo, about 15 times slower. Prints, per law, the median,
-90th percentile and maximum of the settle time (s), of its ratio to t_rigid, of the
-residual elastic energy (J) and of the final error (deg), and how many runs never
-settled. The runs go in parallel over the cores.
+(--samples N --seed S), a campaign preset: the draws are those of the equivalent
+`spaceslew campaign` spec (uniform dispersions, run i from SeedSequence(S) child i), the
+runs go through the campaign engine, and --out DIR gets its runs.parquet, campaign.json
+and figures/ beside robustness.json; or on the 27-point grid of {-, 0, +} (--grid). Runs
+on the modal plant by default (`spaceslew slew` defaults to MuJoCo): --plant mujoco flies
+the same study on MuJoCo. Prints, per law, the median, 90th percentile and maximum of the
+settle time (s), of its ratio to t_rigid, of the residual elastic energy (J) and of the
+final error (deg), and how many runs never settled. The runs go as batches, one per law.
 """
 
 from __future__ import annotations
@@ -42,6 +44,8 @@ from spaceslew.sim.scenario import PLANTS, rest_to_rest
 from spaceslew.studies.defaults import ROBUSTNESS_LAWS, ROBUSTNESS_SAMPLES
 
 RESULT_FILE = "robustness.json"
+#: The campaign's outputs a Monte Carlo study writes beside RESULT_FILE.
+CAMPAIGN_FILES = ("runs.parquet", "campaign.json", "figures")
 
 
 def register(subparsers: Any) -> None:
@@ -80,7 +84,7 @@ def register(subparsers: Any) -> None:
     add_run_limit_options(parser, unstable=False)
     add_parallel_options(parser)
     add_json_option(parser, "the study")
-    add_study_out_option(parser, [RESULT_FILE])
+    add_study_out_option(parser, [RESULT_FILE, *CAMPAIGN_FILES])
     parser.set_defaults(func=run_command)
 
 
@@ -90,7 +94,7 @@ def run_command(args: argparse.Namespace) -> int:
         check_cost,
         format_summary,
         grid_plants,
-        monte_carlo_plants,
+        monte_carlo_study,
         robustness_entries,
         study,
     )
@@ -110,12 +114,14 @@ def run_command(args: argparse.Namespace) -> int:
         force=args.force,
     )
     check_cost(base, entries, 27 if args.grid else args.samples, args.workers)
-    if args.grid:
-        plants = grid_plants(nominal)
-    else:
-        plants = monte_carlo_plants(nominal, args.samples, args.seed)
-    with staged_output(args.out, [RESULT_FILE]) as staging:
-        result = study(base, plants, entries, args.workers, progress=not args.quiet)
+    progress = not args.quiet
+    with staged_output(args.out, [RESULT_FILE, *CAMPAIGN_FILES]) as staging:
+        if args.grid:
+            result = study(base, grid_plants(nominal), entries, args.workers, progress)
+        else:
+            result = monte_carlo_study(
+                base, entries, args.samples, args.seed, args.angle, staging, args.workers, progress
+            )
         document = result.as_dict()
         if staging is not None:
             write_json(document, Path(staging) / RESULT_FILE)

@@ -252,34 +252,48 @@ def sweep_metrics(
     scenarios: Sequence[Scenario], workers: int | None, label: str, progress: bool
 ) -> list[dict[str, Any]]:
     """Each scenario's metrics, in order: the scenarios of one plant, law and settings
-    form one batch (:func:`~spaceslew.studies.batched.batch_metrics`), the batches run
-    over ``workers`` processes, the MuJoCo ones first (the longest); a plant without a
-    batch form runs scenario by scenario in parallel."""
-    batches: dict[tuple, list[int]] = {}
-    loose = []
+    form one batch (:func:`~spaceslew.studies.batched.batch_metrics`); a plant without a
+    batch form, and a law reading the modal state on MuJoCo, run one by one. The jobs run
+    over ``workers`` processes, the MuJoCo ones first (the longest)."""
+    groups: dict[tuple, list[int]] = {}
     for index, scenario in enumerate(scenarios):
-        if scenario.plant in BATCH_PLANTS:
-            batches.setdefault(_batch_order(scenario), []).append(index)
-        else:
-            loose.append(index)
-    order = sorted(batches.values(), key=lambda b: scenarios[b[0]].plant != "mujoco")
-    jobs = [[scenarios[i] for i in batch] for batch in order]
+        alone = scenario.plant not in BATCH_PLANTS or _modal_state_on_mujoco(scenario)
+        key = ("alone", index) if alone else _batch_order(scenario)
+        groups.setdefault(key, []).append(index)
+    order = sorted(groups.items(), key=lambda item: scenarios[item[1][0]].plant != "mujoco")
+    jobs = [(key[0] != "alone", [scenarios[i] for i in batch]) for key, batch in order]
+    found = run_parallel(jobs, _metrics_job, workers, label, progress, _job_note, unit="group")
     results: list[Any] = [None] * len(scenarios)
-    found = run_parallel(jobs, batch_metrics, workers, label, progress, _batch_note, unit="batch")
-    for batch, rows in zip(order, found, strict=True):
+    for (_, batch), rows in zip(order, found, strict=True):
         for i, row in zip(batch, rows, strict=True):
-            results[i] = row
-    if loose:
-        rows = run_parallel(
-            [scenarios[i] for i in loose], simulate_metrics, workers, label, progress
-        )
-        for i, row in zip(loose, rows, strict=True):
             results[i] = row
     return results
 
 
-def _batch_note(batch: Sequence[Scenario]) -> str:
-    return f"{batch[0].law} on {batch[0].plant} ({len(batch)} runs)"
+def _metrics_job(job: tuple[bool, list[Scenario]]) -> list[dict[str, Any]]:
+    batched, scenarios = job
+    return batch_metrics(scenarios) if batched else [simulate_metrics(s) for s in scenarios]
+
+
+def _modal_state_on_mujoco(scenario: Scenario) -> bool:
+    """Whether the run is a law reading the modal state on MuJoCo, which only the single
+    MuJoCo plant reports (its modal projection)."""
+    if scenario.plant != "mujoco":
+        return False
+    from spaceslew.control.registry import law_entry
+
+    needs = getattr(law_entry(scenario.law), "needs_modal_state", None)
+    if needs is None:  # a registry without the fact: the law itself says
+        controller = build_controller(
+            scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
+        )
+        needs = controller.needs_modal_state
+    return bool(needs)
+
+
+def _job_note(job: tuple[bool, list[Scenario]]) -> str:
+    first = job[1][0]
+    return f"{first.law} on {first.plant} ({len(job[1])} runs)"
 
 
 # --- the table -------------------------------------------------------------------------------

@@ -5,10 +5,18 @@ plants whose flexural rigidity, hub inertia and linear density are dispersed by 
 :data:`DISPERSION` (relative half-widths: EI +-20 %, hub inertia +-10 %, linear density
 +-10 %), either
 
-* seeded Monte Carlo (:func:`monte_carlo_plants`): each factor uniform in
-  ``[1 - d, 1 + d]``, independent, from ``numpy.random.default_rng(seed)``; or
+* seeded Monte Carlo, a campaign preset (:func:`monte_carlo_study`): the laws and the
+  dispersions (each uniform in ``nominal (1 +- d)``) become a campaign spec
+  (:func:`campaign_document`, :mod:`spaceslew.studies.campaign_spec`), run ``i`` draws
+  its plant from the spec's ``SeedSequence(seed)`` child ``i``, and the campaign engine
+  runs it (:func:`spaceslew.studies.campaign.run_campaign`: ``runs.parquet``,
+  ``campaign.json``, the campaign figures), so ``spaceslew robustness --samples N``
+  writes the ``runs.parquet`` of the equivalent ``spaceslew campaign`` spec; or
 * a grid (:func:`grid_plants`): every combination of ``{1 - d, 1, 1 + d}``
-  (27 plants, the corners of the box included).
+  (27 plants, the corners of the box included), run by :func:`study`.
+
+(:func:`monte_carlo_plants` is an independent uniform sampler of the same box, seeded by
+``numpy.random.default_rng(seed)``, for other studies.)
 
 For each law the distribution over the plants of the settle time (and its ratio to the
 plant's own rigid-body minimum time, eq 10) and of the residual elastic energy is
@@ -17,10 +25,10 @@ that never settles is left with). A run that never settles counts
 as infinitely slow and energetic; the statistics are order statistics (no
 interpolation), so they stay defined (``inf``) when such runs are among them.
 
-On the modal and MuJoCo plants the runs go as batches, one per law
-(:func:`spaceslew.studies.batched.batch_metrics`, the campaign's machinery); on the
-rotating modal plant in parallel over the machine's cores
-(:func:`spaceslew.studies.parallel.run_parallel`).
+On the modal and MuJoCo plants the runs go as batches, one per law (the campaign's chunks,
+or :func:`spaceslew.studies.batched.batch_metrics` for the grid); on the rotating modal
+plant, which has no batch form, in parallel over the machine's cores
+(:func:`spaceslew.studies.parallel.run_parallel`), on the same draws.
 
 Measured (15 deg, modal plant, ``spaceslew robustness --grid``, 27 plants, 1.7 min on 2
 cores): the tuned smooth law settles on every plant, median 5.01 s (1.99 t_rigid), p90
@@ -37,6 +45,7 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -277,3 +286,168 @@ def format_summary(result: RobustnessStudy) -> str:
             body.append([law, title, *cells])
         body.append([law, "never settled", f"{dist['never_settled']}/{dist['runs']}", "", ""])
     return format_table(head, body, left=2)
+
+
+# --- Monte Carlo: a campaign preset -------------------------------------------------------
+
+#: What a Monte Carlo study writes beside its own document: the campaign's outputs.
+CAMPAIGN_OUTPUTS = ("runs.parquet", "campaign.json", "figures")
+
+
+def dispersion_tables(dispersion: Mapping[str, float] = DISPERSION) -> dict[str, Any]:
+    """The ``[dispersions]`` of the campaign spec: each parameter uniform, relative ``d``."""
+    return {name: {"kind": "uniform", "relative": d} for name, d in dispersion.items()}
+
+
+def campaign_groups(entries: Sequence[Entry]) -> list[list[Entry]]:
+    """The entries cut into campaigns, in order: in one campaign each registered law
+    appears once and one ``[settings]`` table gives every law exactly its entry's
+    settings (a campaign's law takes the keys of that table it knows)."""
+    groups: list[list[Entry]] = []
+    for entry in entries:
+        for group in groups:
+            if _fits(group, entry):
+                group.append(entry)
+                break
+        else:
+            groups.append([entry])
+    return groups
+
+
+def _merged(group: Sequence[Entry]) -> dict[str, Any]:
+    merged: dict[str, Any] = {}
+    for entry in group:
+        merged |= dict(entry.settings)
+    return merged
+
+
+def _fits(group: Sequence[Entry], entry: Entry) -> bool:
+    from spaceslew.control.registry import law_entry
+
+    if entry.law in {e.law for e in group}:
+        return False
+    together = [*group, entry]
+    merged = _merged(together)
+    if any(merged[k] != v for e in together for k, v in e.settings.items()):
+        return False
+    taken = {e.label: law_entry(e.law).settings for e in together}
+    return all({k: v for k, v in merged.items() if k in taken[e.label]} == dict(e.settings)
+               for e in together)  # fmt: skip
+
+
+def campaign_document(
+    base: Scenario, entries: Sequence[Entry], samples: int, seed: int, angle_deg: float,
+    dispersion: Mapping[str, float] = DISPERSION,
+) -> dict[str, Any]:  # fmt: skip
+    """The campaign spec (as its TOML document, :mod:`spaceslew.studies.campaign_spec`) of
+    ``entries`` (one campaign: :func:`campaign_groups`) flown from ``base``'s nominal
+    spacecraft, hardware and discretisation on ``samples`` dispersed plants, a rest-to-rest
+    slew of ``angle_deg`` (``base``'s initial error, in degrees)."""
+    from spaceslew.params import DEFAULT_SPACECRAFT, IDEAL_HARDWARE
+
+    if not math.isclose(-math.radians(angle_deg), base.initial_error, rel_tol=1e-12):
+        raise ParameterError(
+            f"angle_deg = {angle_deg!r} is not the base's slew "
+            f"({-math.degrees(base.initial_error)!r} deg)"
+        )
+    table: dict[str, Any] = {
+        "samples": samples, "seed": seed, "plant": base.plant,
+        "law": [e.law for e in entries], "angle_deg": angle_deg,
+        "control_dt": base.control_dt, "modal_method": base.modal_method,
+    }  # fmt: skip
+    if base.n_segments is not None:
+        table["n_segments"] = base.n_segments
+    if base.duration is not None:
+        table["duration"] = base.duration
+    document: dict[str, Any] = {"campaign": table, "settings": _merged(entries)}
+    if base.design_params != DEFAULT_SPACECRAFT:
+        document["spacecraft"] = base.design_params.to_dict()
+    for part, values in base.hardware.to_dict().items():
+        if getattr(base.hardware, part) != getattr(IDEAL_HARDWARE, part):
+            document[part] = values
+    document["dispersions"] = dispersion_tables(dispersion)
+    return document
+
+
+def monte_carlo_study(
+    base: Scenario, entries: Sequence[Entry], samples: int, seed: int,
+    angle_deg: float | None = None, out: str | Path | None = None,
+    workers: int | None = None, progress: bool = True,
+) -> RobustnessStudy:  # fmt: skip
+    """Every entry on ``samples`` plants drawn by the campaign spec of
+    :func:`campaign_document` (``angle_deg`` default: ``base``'s), run as campaigns
+    (one per :func:`campaign_groups` group). With ``out``, each campaign's
+    :data:`CAMPAIGN_OUTPUTS` are written into ``out`` (one campaign) or into
+    ``out/<label>+<label>...`` (several). A plant without a batch form flies the same
+    draws through :func:`study`."""
+    from spaceslew.studies.campaign_spec import CAMPAIGN_PLANTS, spec_from_document
+
+    angle = -math.degrees(base.initial_error) if angle_deg is None else angle_deg
+    groups = campaign_groups(entries)
+    if base.plant not in CAMPAIGN_PLANTS:
+        document = campaign_document(base.with_(plant="modal"), entries[:1], samples, seed, angle)
+        spec = spec_from_document(document)
+        plants = [spec.spacecraft_of(spec.draw(i)) for i in range(samples)]
+        return study(base, plants, entries, workers, progress)
+    found: dict[str, list[Sample]] = {}
+    for group in groups:
+        document = campaign_document(base, group, samples, seed, angle)
+        spec = spec_from_document(document).with_overrides(force=base.force)
+        where = None if out is None else Path(out)
+        if where is not None and len(groups) > 1:
+            where = where / "+".join(e.label for e in group)
+        found |= _campaign_samples(spec, group, where, progress)
+    samples_in_order = [s for e in entries for s in found[e.label]]
+    return RobustnessStudy(samples_in_order, [e.label for e in entries], base.design_params)
+
+
+def _campaign_samples(
+    spec: Any, group: Sequence[Entry], out: Path | None, progress: bool
+) -> dict[str, list[Sample]]:
+    """Run ``spec``: with ``out``, the whole campaign (in a scratch directory, its outputs
+    copied to ``out``); without, its chunks alone (the same rows, no files)."""
+    import pandas as pd
+
+    from spaceslew.studies.campaign import RUNS_FILE, check_campaign, run_campaign, run_chunk
+
+    if out is None:
+        duration, _ = check_campaign(spec, spec.force)
+        chunks = [
+            (law, start, min(start + spec.chunk, spec.samples))
+            for law in spec.laws
+            for start in range(0, spec.samples, spec.chunk)
+        ]
+        runs = pd.concat([run_chunk(spec, *chunk, duration)[0] for chunk in chunks])
+    else:
+        import shutil
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="spaceslew-robustness-") as scratch:
+            directory = Path(scratch) / "campaign"
+            run_campaign(spec, directory, progress=progress, force=spec.force)
+            runs = pd.read_parquet(directory / RUNS_FILE)
+            out.mkdir(parents=True, exist_ok=True)
+            for name in CAMPAIGN_OUTPUTS:
+                source = directory / name
+                copy = shutil.copytree if source.is_dir() else shutil.copyfile
+                copy(source, out / name)
+    return {entry.label: _samples_of(spec, entry, runs) for entry in group}
+
+
+def _samples_of(spec: Any, entry: Entry, runs: Any) -> list[Sample]:
+    from spaceslew.sim.batch_loop import METRIC_KEYS
+
+    rows = runs[runs["law"] == entry.law].sort_values("index")
+    samples = []
+    for row in rows.itertuples(index=False):
+        values = row._asdict()
+        plant = spec.spacecraft_of({p: float(values[p]) for p in spec.parameters})
+        samples.append(Sample(entry.label, plant, {k: _metric(values[k]) for k in METRIC_KEYS}))
+    return samples
+
+
+def _metric(value: Any) -> float | int | None:
+    """A runs.parquet cell as in ``summary.json``: an int, a float, or None for NaN."""
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    return None if math.isnan(value) else float(value)
