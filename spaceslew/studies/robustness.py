@@ -379,10 +379,12 @@ def monte_carlo_study(
     (one per :func:`campaign_groups` group). With ``out``, each campaign's
     :data:`CAMPAIGN_OUTPUTS` are written into ``out`` (one campaign) or into
     ``out/<label>+<label>...`` (several). A plant without a batch form flies the same
-    draws through :func:`study`."""
+    draws through :func:`study`. The estimated wall time is checked first
+    (:func:`check_cost`)."""
     from spaceslew.studies.campaign_spec import CAMPAIGN_PLANTS, spec_from_document
 
     angle = -math.degrees(base.initial_error) if angle_deg is None else angle_deg
+    check_cost(base, entries, samples, workers)
     groups = campaign_groups(entries)
     if base.plant not in CAMPAIGN_PLANTS:
         document = campaign_document(base.with_(plant="modal"), entries[:1], samples, seed, angle)
@@ -410,8 +412,10 @@ def _campaign_samples(
 
     from spaceslew.studies.campaign import RUNS_FILE, check_campaign, run_campaign, run_chunk
 
+    # The study's cost was checked by check_cost (the command does it before the draws);
+    # the campaign's own estimate is not applied twice.
     if out is None:
-        duration, _ = check_campaign(spec, spec.force)
+        duration, _ = check_campaign(spec, force=True)
         chunks = [
             (law, start, min(start + spec.chunk, spec.samples))
             for law in spec.laws
@@ -424,7 +428,7 @@ def _campaign_samples(
 
         with tempfile.TemporaryDirectory(prefix="spaceslew-robustness-") as scratch:
             directory = Path(scratch) / "campaign"
-            run_campaign(spec, directory, progress=progress, force=spec.force)
+            run_campaign(spec, directory, progress=progress, force=True)
             runs = pd.read_parquet(directory / RUNS_FILE)
             out.mkdir(parents=True, exist_ok=True)
             for name in CAMPAIGN_OUTPUTS:

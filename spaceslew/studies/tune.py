@@ -28,9 +28,10 @@ Search
 1. A scrambled Sobol sample (seeded) of the unit cube mapped to the box of
    :class:`SearchSpace`: ``T1`` linear, the widths log-uniform, ``phi`` linear as a
    fraction of the rigid peak rate ``sqrt(u0 |e0| / I)``.
-2. Nelder-Mead (``scipy.optimize.minimize``, bounded) from the best few points, on the
-   penalised objective ``t_settle + ENERGY_PENALTY_S * max(0, log10(E / bound))``
-   (never settled: the run length and the final energy), in parallel.
+2. Nelder-Mead (the method of ``scipy.optimize.minimize``, bounded) from the best few
+   points, on the penalised objective ``t_settle + ENERGY_PENALTY_S * max(0, log10(E /
+   bound))`` (never settled: the run length and the final energy); the searches run side
+   by side, every step's trial points of every search in one batch (:func:`refine`).
 3. The best feasible candidate (every candidate's settings are already rounded to 4
    significant digits, so the winner is exactly what was run and what is saved) is run
    on the confirmation plant, against that plant's own bang-bang.
@@ -45,7 +46,6 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-import scipy.optimize
 import scipy.stats.qmc
 
 from spaceslew.control.smooth import TANH_UNITS, SmoothSlew
@@ -59,7 +59,7 @@ from spaceslew.studies.defaults import (
     TUNE_SAMPLES,
     TUNE_STARTS,
 )
-from spaceslew.studies.parallel import RUN_TICKS, run_parallel, simulate_metrics, tick
+from spaceslew.studies.parallel import run_parallel, simulate_metrics
 
 #: Default energy bound as a fraction of bang-bang's residual elastic energy, and the
 #: search's defaults (Sobol points, Nelder-Mead starts, evaluations per start): in
@@ -231,46 +231,48 @@ def evaluate_many(
     ]
 
 
-@dataclass(frozen=True)
-class _Refinement:
-    """A picklable Nelder-Mead job: the base, the box, the start, the bound."""
-
-    base: Scenario
-    space: SearchSpace
-    start: tuple[float, ...]
-    bound: float
-    max_evals: int
-
-
-def _refine(job: _Refinement) -> list[Candidate]:
-    """Nelder-Mead from ``job.start`` in unit-cube coordinates; every evaluation kept."""
-    duration = job.base.duration or default_duration(job.base)
-    seen: dict[tuple, Candidate] = {}
-
-    def cost(u: np.ndarray) -> float:
-        settings = job.space.settings(u)
-        key = tuple(sorted(settings.items()))
-        if key not in seen:
-            seen[key] = evaluate(job.base, settings, "refine")  # a run ticks as it goes
-            if seen[key].metrics is None:
-                tick(RUN_TICKS)  # refused unstable: counted as one evaluation, not run
-        return seen[key].objective(job.bound, duration)
-
-    start = np.asarray(job.start, dtype=float)
-    simplex = [start] + [np.clip(start + SIMPLEX_EDGE * e, 0.0, 1.0) for e in np.eye(start.size)]
-    scipy.optimize.minimize(
-        cost,
-        start,
-        method="Nelder-Mead",
-        bounds=[(0.0, 1.0)] * start.size,
-        options={
-            "maxfev": job.max_evals,
-            "initial_simplex": np.array(simplex),
-            "xatol": SIMPLEX_XATOL,
-            "fatol": 1e-3,
-        },
+def _initial_simplex(start: np.ndarray) -> np.ndarray:
+    """The start and a step of :data:`SIMPLEX_EDGE` along each axis (clipped to the cube)."""
+    return np.array(
+        [start] + [np.clip(start + SIMPLEX_EDGE * e, 0.0, 1.0) for e in np.eye(start.size)]
     )
-    return list(seen.values())
+
+
+def refine(
+    base: Scenario, space: SearchSpace, starts: Sequence[Sequence[float]], bound: float,
+    max_evals: int, workers: int | None = None, progress: bool = True,
+) -> list[Candidate]:  # fmt: skip
+    """Nelder-Mead from each of ``starts`` (unit-cube points), side by side: every step's
+    trial points of every search are evaluated as one batch (:func:`evaluate_many`,
+    :func:`spaceslew.studies.nelder_mead.nelder_mead`); each search visits the points of
+    SciPy's bounded Nelder-Mead on the penalised objective. Returns, per search in order,
+    the candidates it visited (each setting once; settings met again are not re-run)."""
+    from spaceslew.io.progress import progress_bar
+    from spaceslew.studies.nelder_mead import nelder_mead
+
+    duration = base.duration or default_duration(base)
+    known: dict[tuple, Candidate] = {}
+
+    def key(u: np.ndarray) -> tuple:
+        return tuple(sorted(space.settings(u).items()))
+
+    def objectives(points: list[np.ndarray]) -> list[float]:
+        keys = [key(u) for u in points]
+        new = list(dict.fromkeys(k for k in keys if k not in known))
+        for k, found in zip(new, evaluate_many(base, [dict(k) for k in new], "refine",
+                                               workers, False), strict=True):  # fmt: skip
+            known[k] = found
+        bar.update(len(new))
+        return [known[k].objective(bound, duration) for k in keys]
+
+    simplices = [_initial_simplex(np.asarray(u, dtype=float)) for u in starts]
+    with progress_bar(None, "tune: refine", progress) as bar:
+        visits = nelder_mead(simplices, objectives, (0.0, 1.0), max_evals, SIMPLEX_XATOL, 1e-3)
+    candidates = []
+    for visited in visits:
+        mine = {key(u): None for u, _ in visited}
+        candidates += [known[k] for k in mine]
+    return candidates
 
 
 @dataclass
@@ -350,15 +352,8 @@ def tune(
         base, [space.settings(u) for u in points], "sample", workers, progress
     )
     order = np.argsort([c.objective(bound, duration) for c in candidates])
-    jobs = [
-        _Refinement(base, space, tuple(points[i]), bound, max_evals)
-        for i in order[:starts]
-        if candidates[i].stable
-    ]
-    for found in run_parallel(
-        jobs, _refine, workers, "tune: refine", progress, _job_note, max_evals * RUN_TICKS, "start"
-    ):
-        candidates.extend(found)
+    chosen = [tuple(points[i]) for i in order[:starts] if candidates[i].stable]
+    candidates += refine(base, space, chosen, bound, max_evals, workers, progress)
     best = _best(candidates, bound, duration)
     winner = replace(best, stage="winner")
     result = TuneResult(dict(best.settings), bound, reference, winner, candidates)
@@ -376,10 +371,6 @@ def _sobol(samples: int, seed: int) -> np.ndarray:
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*balance properties.*")
         return sobol.random(samples)
-
-
-def _job_note(job: _Refinement) -> str:
-    return "nelder-mead"
 
 
 def confirm(
