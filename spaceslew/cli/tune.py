@@ -2,10 +2,10 @@
 with the residual elastic energy at most a bound (default 1e-3 x bang-bang's).
 
 Searched on the modal plant by default (a seeded Sobol sample, then Nelder-Mead from the
-best points, in parallel; about 1 s a run), then confirmed on MuJoCo against MuJoCo's own
-bang-bang; `spaceslew slew` defaults to MuJoCo. The settings are printed and written to
---out FILE.toml, which `spaceslew slew --law smooth --settings FILE` reads. About 3
-minutes on 2 cores with the defaults.
+best points, the searches side by side: the sample and every step's trial points run as
+batches), then confirmed on MuJoCo against MuJoCo's own bang-bang; `spaceslew slew`
+defaults to MuJoCo. The settings are printed and written to --out FILE.toml, which
+`spaceslew slew --law smooth --settings FILE` reads.
 """
 
 from __future__ import annotations
