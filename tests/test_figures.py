@@ -98,9 +98,24 @@ def test_accelerating_target_reference_is_the_rigid_body_under_its_torque():
 
 @pytest.fixture(scope="module")
 def quick_figures(tmp_path_factory):
+    from spaceslew.studies.figures import run_in_parallel
+
     out = tmp_path_factory.mktemp("figures")
-    report = make_figures(out, FigureOptions(plant="modal", quick=True), progress=False)
+    options = FigureOptions(plant="modal", quick=True)
+    report = make_figures(out, options, progress=False, run_many=run_in_parallel)
     return out, report
+
+
+def test_runs_made_in_parallel_are_the_runs_of_the_figure(quick_figures):
+    from spaceslew.sim.simulate import run
+
+    out, _ = quick_figures
+    scenario = figures.planned_runs(figure_spec("fig3"), FigureOptions(plant="modal", quick=True))
+    alone = run(next(iter(scenario.values())), progress=False)
+    saved = load_result(out / "fig3")
+    assert saved.series.keys() == alone.series.keys()
+    for key, values in alone.series.items():
+        np.testing.assert_array_equal(saved.series[key], values, err_msg=key)
 
 
 def test_quick_figures_write_every_png_with_its_runs_and_report(quick_figures):

@@ -63,7 +63,7 @@ def register(subparsers: Any) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
-    from spaceslew.studies.figures import CATALOGUE, default_names
+    from spaceslew.studies.figures import CATALOGUE, default_names, run_in_parallel
     from spaceslew.viz.figures import FigureOptions, make_figures
 
     refuse_segments_without_mujoco(args, args.plant)
@@ -78,7 +78,7 @@ def run_command(args: argparse.Namespace) -> int:
         replays=not args.no_replay,
         force=args.force,
     )
-    report = make_figures(args.out, options, names, not args.quiet, CATALOGUE)
+    report = make_figures(args.out, options, names, not args.quiet, CATALOGUE, run_in_parallel)
     for path in [*report.pngs, report.report]:
         print(path)
     return 0

@@ -8,21 +8,22 @@ runs in parallel; coarser with ``quick``) once per options and draws from its do
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any
 
 from spaceslew.sim.results import SlewResult
 from spaceslew.sim.scenario import Scenario, rest_to_rest
 from spaceslew.studies.limits import limits, sweep_errors
+from spaceslew.studies.parallel import run_parallel
 from spaceslew.viz import figures as viz_figures
-from spaceslew.viz.figure_spec import QUICK_CONTROL_DT, FigureOptions, FigureSpec
+from spaceslew.viz.figure_spec import QUICK_CONTROL_DT, FigureOptions, FigureSpec, Runner
 from spaceslew.viz.limits_plots import plot_pareto, plot_sensitivity
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["CATALOGUE", "LIMITS_FIGURES", "default_names"]
+__all__ = ["CATALOGUE", "LIMITS_FIGURES", "default_names", "run_in_parallel"]
 
 #: deg, the slew of the study figures (that of the paper's Figs 3 and 4).
 LIMITS_ANGLE_DEG = 15.0
@@ -86,3 +87,30 @@ def default_names(with_studies: bool = False) -> list[str]:
     ``with_studies`` the study figures after them."""
     names = viz_figures.CATALOGUE.names()
     return names + [spec.name for spec in LIMITS_FIGURES] if with_studies else names
+
+
+def _run_job(job: tuple[Runner, Any]) -> SlewResult:
+    runner, scenario = job
+    return runner(scenario, progress=False)
+
+
+def run_in_parallel(jobs: Sequence[tuple[Runner, Any]], progress: bool) -> list[SlewResult]:
+    """Every figure's runs over the cores, the longest first (the estimated wall time
+    of each: :func:`spaceslew.sim.study_cost.scenario_wall_s`), results in order."""
+    from spaceslew.sim.study_cost import scenario_wall_s
+
+    def cost(index: int) -> float:
+        scenario = jobs[index][1]
+        return scenario_wall_s(scenario) if isinstance(scenario, Scenario) else 0.0
+
+    order = sorted(range(len(jobs)), key=cost, reverse=True)
+    found = run_parallel([jobs[i] for i in order], _run_job, None, "figures: runs", progress,
+                         _job_note)  # fmt: skip
+    results: list[Any] = [None] * len(jobs)
+    for i, result in zip(order, found, strict=True):
+        results[i] = result
+    return results
+
+
+def _job_note(job: tuple[Runner, Any]) -> str:
+    return str(getattr(job[1], "law", ""))

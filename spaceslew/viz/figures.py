@@ -17,10 +17,10 @@ entry in its module's ``FIGURES``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from spaceslew.errors import ParameterError
 from spaceslew.io.atomic import staged_file
@@ -141,19 +141,26 @@ def slug(label: str) -> str:
     return "-".join(part for part in text.split("-") if part) or "run"
 
 
+#: Runs many ``(runner, scenario)`` jobs, e.g. over processes; returns their results in
+#: order (``spaceslew.studies.figures.run_in_parallel``).
+RunMany = Callable[[Sequence[tuple[Runner, Any]], bool], list[SlewResult]]
+
+
 def make_figures(
     out_dir: str | Path,
     options: FigureOptions | None = None,
     names: Sequence[str] | None = None,
     progress: bool = True,
     catalogue: FigureCatalogue | None = None,
+    run_many: RunMany | None = None,
 ) -> FiguresReport:
     """Make the figures ``names`` of ``catalogue`` (default: every figure of
     :data:`CATALOGUE`) into ``out_dir``.
 
-    Each figure's runs are simulated, saved (``save_result``) and, with
-    ``options.replays``, replayed to ``replay.rrd``; then the figure is drawn and saved
-    as ``<name>.png``. ``report.md`` tabulates the metrics of every run.
+    Each figure's runs are simulated (every run of every figure first, through
+    ``run_many``, when given), saved (``save_result``) and, with ``options.replays``,
+    replayed to ``replay.rrd``; then the figure is drawn and saved as ``<name>.png``.
+    ``report.md`` tabulates the metrics of every run.
     """
     options = options or FigureOptions()
     out = Path(out_dir)
@@ -166,10 +173,18 @@ def make_figures(
     every = [s for _, runs in plans for s in runs.values() if isinstance(s, Scenario)]
     check_study_cost(every, 1, "figures", force=options.force)
     report = FiguresReport(out)
+    done: list[SlewResult] = []
+    if run_many is not None:
+        jobs = [
+            (spec.runner or _default_runner(), s) for spec, runs in plans for s in runs.values()
+        ]
+        done = run_many(jobs, progress)
+    finished = iter(done)
     total = sum(len(runs) + 1 for _, runs in plans)
     with progress_bar(total, "figures", progress, unit="step", leave=True) as bar:
         for spec, runs in plans:
-            results = _run_figure(spec, runs, options, out, report, bar, progress)
+            known = [next(finished) for _ in runs] if done else None
+            results = _run_figure(spec, runs, options, out, report, bar, progress, known)
             bar.set_postfix_str(f"{spec.name}: drawing")
             report.pngs.append(_save_png(spec.draw(results, options), out / f"{spec.name}.png"))
             bar.update()
@@ -185,12 +200,13 @@ def _run_figure(
     report: FiguresReport,
     bar: tqdm,
     progress: bool,
+    known: Sequence[SlewResult] | None = None,
 ) -> dict[str, SlewResult]:
     runner = spec.runner or _default_runner()
     results: dict[str, SlewResult] = {}
     for index, (label, scenario) in enumerate(runs.items()):
-        bar.set_postfix_str(f"{spec.name}: running {label}")
-        result = runner(scenario, progress=progress)
+        bar.set_postfix_str(f"{spec.name}: {'saving' if known else 'running'} {label}")
+        result = known[index] if known else runner(scenario, progress=progress)
         directory = out / spec.name if index == 0 else out / spec.name / slug(label)
         save_result(result, directory)
         if options.replays:
