@@ -44,6 +44,7 @@ from spaceslew.errors import ParameterError
 from spaceslew.params import SpacecraftParams
 from spaceslew.sim.results import SETTLE_RULE, format_metric
 from spaceslew.sim.scenario import Scenario
+from spaceslew.sim.simulate import default_duration
 from spaceslew.studies.batched import BATCH_PLANTS, batch_metrics
 from spaceslew.studies.compare import SHAPER_MODES, Entry, default_entries
 from spaceslew.studies.defaults import LIMITS_MAX_ERROR_PCT, LIMITS_STEP_PCT
@@ -254,20 +255,40 @@ def sweep_metrics(
     """Each scenario's metrics, in order: the scenarios of one plant, law and settings
     form one batch (:func:`~spaceslew.studies.batched.batch_metrics`); a plant without a
     batch form, and a law reading the modal state on MuJoCo, run one by one. The jobs run
-    over ``workers`` processes, the MuJoCo ones first (the longest)."""
+    over ``workers`` processes, the longest first (:func:`_job_cost_s`)."""
     groups: dict[tuple, list[int]] = {}
     for index, scenario in enumerate(scenarios):
         alone = scenario.plant not in BATCH_PLANTS or _modal_state_on_mujoco(scenario)
         key = ("alone", index) if alone else _batch_order(scenario)
         groups.setdefault(key, []).append(index)
-    order = sorted(groups.items(), key=lambda item: scenarios[item[1][0]].plant != "mujoco")
-    jobs = [(key[0] != "alone", [scenarios[i] for i in batch]) for key, batch in order]
+    jobs = [(key[0] != "alone", [scenarios[i] for i in batch]) for key, batch in groups.items()]
+    order = sorted(range(len(jobs)), key=lambda k: -_job_cost_s(jobs[k]))
+    jobs = [jobs[k] for k in order]
+    batches = [list(groups.values())[k] for k in order]
     found = run_parallel(jobs, _metrics_job, workers, label, progress, _job_note, unit="group")
     results: list[Any] = [None] * len(scenarios)
-    for (_, batch), rows in zip(order, found, strict=True):
+    for batch, rows in zip(batches, found, strict=True):
         for i, row in zip(batch, rows, strict=True):
             results[i] = row
     return results
+
+
+def _job_cost_s(job: tuple[bool, list[Scenario]]) -> float:
+    """s, a job's estimated wall time: a modal batch at the campaign's per-law cost of a
+    run's control step, any other run at its single-run estimate."""
+    from spaceslew.sim.loop import control_steps
+    from spaceslew.sim.study_cost import scenario_wall_s
+    from spaceslew.studies.campaign_cost import (
+        LAW_RUN_STEP_COST_S,
+        UNKNOWN_LAW_RUN_STEP_COST_S,
+    )
+
+    batched, scenarios = job
+    first = scenarios[0]
+    if not batched or first.plant != "modal":
+        return sum(scenario_wall_s(s) for s in scenarios)
+    steps = control_steps(first.duration or default_duration(first), first.control_dt)
+    return len(scenarios) * steps * LAW_RUN_STEP_COST_S.get(first.law, UNKNOWN_LAW_RUN_STEP_COST_S)
 
 
 def _metrics_job(job: tuple[bool, list[Scenario]]) -> list[dict[str, Any]]:
