@@ -1,9 +1,11 @@
-"""Every figure ``spaceslew figures`` makes: the catalogue of :mod:`spaceslew.viz.figures`
-plus the figures drawn from studies (the limits study's sensitivity and Pareto figures).
+"""Every figure ``spaceslew figures`` can make: the paper's (the catalogue of
+:mod:`spaceslew.viz.figures`, made by default) and the study figures (the limits study's
+sensitivity and Pareto figures, with ``--with-studies`` or ``--only``: :func:`default_names`).
 
 The study figures have no runs of their own in the catalogue's sense: their draw function
-runs the limits study (:func:`spaceslew.studies.limits.limits`, modal plant only, all
-runs in parallel; coarser with ``quick``) once per options and draws from its document.
+runs the limits study (:func:`spaceslew.studies.limits.limits`, modal plant only, each
+law's sweep one batch; coarser with ``quick``) once per options and draws from its
+document. The paper figures' runs go over the cores (:func:`run_in_parallel`).
 """
 
 from __future__ import annotations
