@@ -98,9 +98,24 @@ def test_accelerating_target_reference_is_the_rigid_body_under_its_torque():
 
 @pytest.fixture(scope="module")
 def quick_figures(tmp_path_factory):
+    from spaceslew.studies.figures import run_in_parallel
+
     out = tmp_path_factory.mktemp("figures")
-    report = make_figures(out, FigureOptions(plant="modal", quick=True), progress=False)
+    options = FigureOptions(plant="modal", quick=True)
+    report = make_figures(out, options, progress=False, run_many=run_in_parallel)
     return out, report
+
+
+def test_runs_made_in_parallel_are_the_runs_of_the_figure(quick_figures):
+    from spaceslew.sim.simulate import run
+
+    out, _ = quick_figures
+    scenario = figures.planned_runs(figure_spec("fig3"), FigureOptions(plant="modal", quick=True))
+    alone = run(next(iter(scenario.values())), progress=False)
+    saved = load_result(out / "fig3")
+    assert saved.series.keys() == alone.series.keys()
+    for key, values in alone.series.items():
+        np.testing.assert_array_equal(saved.series[key], values, err_msg=key)
 
 
 def test_quick_figures_write_every_png_with_its_runs_and_report(quick_figures):
@@ -191,3 +206,12 @@ def test_cli_makes_the_analytic_figures(tmp_path, capsys):
     assert printed == [str(tmp_path / n) for n in ("fig2.png", "fig5.png", "report.md")]
     with pytest.raises(ParameterError, match="unknown figure"):
         _cli(["figures", "--out", str(tmp_path), "--only", "fig1"])
+
+
+def test_figures_default_to_the_paper_and_add_the_studies_on_request():
+    from spaceslew.studies import figures as study_figures
+
+    assert study_figures.default_names() == PAPER_FIGURES
+    with_studies = study_figures.default_names(with_studies=True)
+    assert with_studies == [*PAPER_FIGURES, "sensitivity", "pareto"]
+    assert all(name in study_figures.CATALOGUE.figures for name in with_studies)

@@ -21,8 +21,12 @@ the stiffness matrix is proportional to EI and the hub has none). Per law:
   interpolated linearly in ``sqrt(energy)`` between the sweep's points, clipped at the
   sweep's ends.
 
-The runs go through :func:`spaceslew.studies.parallel.run_parallel` (one call for all of
-them) on the scenarios of :func:`spaceslew.studies.compare.scenarios_for`.
+The runs go as batches (:func:`sweep_metrics`): each law's sweep on the modal plant is one
+batch of :func:`spaceslew.studies.batched.batch_metrics` (the campaign's batch closed loop;
+one controller per run for a law whose batch form is looped), and so is its nominal
+MuJoCo run; the batches are spread over the cores by
+:func:`spaceslew.studies.parallel.run_parallel`. A batch's runs are element-wise, so the
+numbers are those of the single runs (``tests/test_limits.py``).
 """
 
 from __future__ import annotations
@@ -40,6 +44,8 @@ from spaceslew.errors import ParameterError
 from spaceslew.params import SpacecraftParams
 from spaceslew.sim.results import SETTLE_RULE, format_metric
 from spaceslew.sim.scenario import Scenario
+from spaceslew.sim.simulate import default_duration
+from spaceslew.studies.batched import BATCH_PLANTS, batch_metrics
 from spaceslew.studies.compare import SHAPER_MODES, Entry, default_entries
 from spaceslew.studies.defaults import LIMITS_MAX_ERROR_PCT, LIMITS_STEP_PCT
 from spaceslew.studies.parallel import run_parallel, simulate_metrics
@@ -223,7 +229,7 @@ def limits(
         scenario.with_(design=nominal, law=entry.law, settings=dict(entry.settings))
         for _, entry, scenario in jobs
     ]
-    metrics = run_parallel(scenarios, simulate_metrics, workers, "limits", progress)
+    metrics = sweep_metrics(scenarios, workers, "limits", progress)
     by_case: dict[tuple[str, float], dict[str, Mapping[str, Any]]] = {}
     for (case, entry, _), m in zip(jobs, metrics, strict=True):
         by_case.setdefault(case, {})[entry.label] = m
@@ -238,6 +244,79 @@ def limits(
     )
 
 
+def _batch_order(scenario: Scenario) -> tuple:
+    """What one batch of :func:`sweep_metrics` shares: plant, law and settings."""
+    return (scenario.plant, scenario.law, repr(sorted(scenario.settings.items())))
+
+
+def sweep_metrics(
+    scenarios: Sequence[Scenario], workers: int | None, label: str, progress: bool
+) -> list[dict[str, Any]]:
+    """Each scenario's metrics, in order: the scenarios of one plant, law and settings
+    form one batch (:func:`~spaceslew.studies.batched.batch_metrics`); a plant without a
+    batch form, and a law reading the modal state on MuJoCo, run one by one. The jobs run
+    over ``workers`` processes, the longest first (:func:`_job_cost_s`)."""
+    groups: dict[tuple, list[int]] = {}
+    for index, scenario in enumerate(scenarios):
+        alone = scenario.plant not in BATCH_PLANTS or _modal_state_on_mujoco(scenario)
+        key = ("alone", index) if alone else _batch_order(scenario)
+        groups.setdefault(key, []).append(index)
+    jobs = [(key[0] != "alone", [scenarios[i] for i in batch]) for key, batch in groups.items()]
+    order = sorted(range(len(jobs)), key=lambda k: -_job_cost_s(jobs[k]))
+    jobs = [jobs[k] for k in order]
+    batches = [list(groups.values())[k] for k in order]
+    found = run_parallel(jobs, _metrics_job, workers, label, progress, _job_note, unit="group")
+    results: list[Any] = [None] * len(scenarios)
+    for batch, rows in zip(batches, found, strict=True):
+        for i, row in zip(batch, rows, strict=True):
+            results[i] = row
+    return results
+
+
+def _job_cost_s(job: tuple[bool, list[Scenario]]) -> float:
+    """s, a job's estimated wall time: a modal batch at the campaign's per-law cost of a
+    run's control step, any other run at its single-run estimate."""
+    from spaceslew.sim.loop import control_steps
+    from spaceslew.sim.study_cost import scenario_wall_s
+    from spaceslew.studies.campaign_cost import (
+        LAW_RUN_STEP_COST_S,
+        UNKNOWN_LAW_RUN_STEP_COST_S,
+    )
+
+    batched, scenarios = job
+    first = scenarios[0]
+    if not batched or first.plant != "modal":
+        return sum(scenario_wall_s(s) for s in scenarios)
+    steps = control_steps(first.duration or default_duration(first), first.control_dt)
+    return len(scenarios) * steps * LAW_RUN_STEP_COST_S.get(first.law, UNKNOWN_LAW_RUN_STEP_COST_S)
+
+
+def _metrics_job(job: tuple[bool, list[Scenario]]) -> list[dict[str, Any]]:
+    batched, scenarios = job
+    return batch_metrics(scenarios) if batched else [simulate_metrics(s) for s in scenarios]
+
+
+def _modal_state_on_mujoco(scenario: Scenario) -> bool:
+    """Whether the run is a law reading the modal state on MuJoCo, which only the single
+    MuJoCo plant reports (its modal projection)."""
+    if scenario.plant != "mujoco":
+        return False
+    from spaceslew.control.registry import law_entry
+
+    needs = getattr(law_entry(scenario.law), "needs_modal_state", None)
+    if needs is None:  # a registry without the fact: the law itself says
+        controller = build_controller(
+            scenario.law, scenario.design_params, scenario.settings, scenario.control_dt
+        )
+        needs = controller.needs_modal_state
+    return bool(needs)
+
+
+def _job_note(job: tuple[bool, list[Scenario]]) -> str:
+    first = job[1][0]
+    return f"{first.law} on {first.plant} ({len(job[1])} runs)"
+
+
 # --- the table -------------------------------------------------------------------------------
 
 
@@ -246,7 +325,8 @@ def _check_cost(
     workers: int | None,
 ) -> None:  # fmt: skip
     """The study's estimated wall time, from one run per plant and entry, before the
-    sweep's scenarios are built (:func:`spaceslew.sim.study_cost.check_study_cost`)."""
+    sweep's scenarios are built (:func:`spaceslew.sim.study_cost.check_study_cost`; the
+    modal runs costed as in a batch, one batch per plant and entry over the workers)."""
     from spaceslew.sim.study_cost import check_study_cost
     from spaceslew.studies.parallel import default_workers
 
@@ -256,8 +336,8 @@ def _check_cost(
         for e in entries
     ]
     weights = [n_errors if s.plant == "modal" else 1 for s in sample]
-    total = sum(weights)
-    check_study_cost(sample, workers or default_workers(total), "limits", weights=weights)
+    processes = workers or default_workers(len(sample))
+    check_study_cost(sample, processes, "limits", weights=weights, batched=True)
 
 
 def table_rows(document: Mapping[str, Any]) -> tuple[list[str], list[list[str]]]:
