@@ -12,7 +12,8 @@ import pytest
 from spaceslew.cli import main
 from spaceslew.control.base import Measurement, Target
 from spaceslew.control.registry import build_controller
-from spaceslew.control.time_optimal import rigid_profile, robustness_width
+from spaceslew.control.time_optimal import rigid_profile
+from spaceslew.control.time_optimal_robustness import robustness_width
 from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.reference.modal import build_modal_model
@@ -100,7 +101,7 @@ def test_simulated_width_is_the_analytic_one_and_robust_is_wider(small_study):
     exact = [law.profile.residual_energy(w * (1 + x), b).sum() for x in errors]
     exact = np.array(exact) / rigid.residual_energy(w, b).sum()
     np.testing.assert_allclose(small_study["sensitivity"]["time-optimal-1"], exact, rtol=2e-3)
-    # Mode 1 alone (time_optimal.robustness_width) gives nearly the same band.
+    # Mode 1 alone (time_optimal_robustness.robustness_width) gives nearly the same band.
     analytic = robustness_width(law.profile, model.omega[1], model.modal_input[1])
     assert rows["time-optimal-1"]["width_pct"] == pytest.approx(analytic, abs=1.0)
     lower, upper = rows["time-optimal-1"]["width_pct"]

@@ -11,12 +11,12 @@ import scipy.integrate
 import scipy.linalg
 
 from spaceslew.control.base import Measurement, ModalMeasurement, Target
-from spaceslew.control.lqr import (
+from spaceslew.control.lqr import TerminalLQRModal
+from spaceslew.control.lqr_solver import (
     DEFAULT_WEIGHTS,
     LQRDesign,
     LQRWeights,
     TerminalLQR,
-    TerminalLQRModal,
     bisect_final_time,
     expm,
     open_loop,

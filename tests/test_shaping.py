@@ -10,11 +10,9 @@ import pytest
 import scipy.optimize
 
 from spaceslew.control.base import Measurement, Target
-from spaceslew.control.shaping import (
+from spaceslew.control.shapers import (
     IDENTITY,
     KINDS,
-    ShapedBangBang,
-    ShapedCommand,
     Shaper,
     design_shaper,
     ei,
@@ -23,6 +21,7 @@ from spaceslew.control.shaping import (
     sensitivity,
     zv_family,
 )
+from spaceslew.control.shaping import ShapedBangBang, ShapedCommand
 from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.reference.modal import build_modal_model

@@ -15,6 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spaceslew.control import time_optimal as to
+from spaceslew.control.bang_bang_profile import BangBangProfile
 from spaceslew.control.base import Measurement, Target
 from spaceslew.control.time_optimal import (
     TimeOptimalBangBang,
@@ -23,10 +24,9 @@ from spaceslew.control.time_optimal import (
     pontryagin_margin,
     rest_to_rest_conditions,
     rigid_profile,
-    robustness_width,
-    sensitivity,
     time_optimal_profile,
 )
+from spaceslew.control.time_optimal_robustness import robustness_width, sensitivity
 from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.reference.modal import build_modal_model
@@ -177,7 +177,7 @@ def test_certificate_rejects_a_slower_rest_to_rest_profile(two_mass):
 
     t1, T = scipy.optimize.fsolve(conditions, [1.74, 10.96], xtol=1e-12)
     assert np.max(np.abs(conditions([t1, T]))) < 1e-12 and T > 2.0 * two_mass.duration
-    slower = to.BangBangProfile(
+    slower = BangBangProfile(
         (0.0, t1, T / 2, T - t1, T), amplitudes, 1.0, 2.0, 1.0, (math.sqrt(2.0),)
     )
     assert pontryagin_margin(slower) < 0.0 < pontryagin_margin(two_mass)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from spaceslew.control.base import Measurement, Target
-from spaceslew.control.shaping import design_shaper
+from spaceslew.control.shapers import design_shaper
 from spaceslew.control.time_optimal import from_modal_model, rigid_profile
 from spaceslew.control.tracked import TrackedTimeOptimal, predicted_hub_motion, shaped_profile
 from spaceslew.errors import ParameterError

@@ -17,7 +17,9 @@ each run's own initial error).
 
 from __future__ import annotations
 
+import inspect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
@@ -151,6 +153,38 @@ class Controller(Protocol):
     def settings(self) -> dict[str, float | str | bool]:
         """Every design setting (including ``inertia`` and ``max_torque``), for metadata."""
         ...
+
+
+def keyword_defaults(constructor: Callable[..., Any], *exclude: str) -> dict[str, Any]:
+    """``{name: default}`` of the keywords ``constructor`` (a class or function) takes,
+    without ``exclude`` (the design values it is built from, the control period): a law's
+    settings and their defaults, read from the signature that takes them
+    (``inspect.Parameter.empty`` for a keyword without a default)."""
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    parameters = inspect.signature(constructor).parameters.values()
+    return {p.name: p.default for p in parameters if p.kind in kinds and p.name not in exclude}
+
+
+def keyword_settings(constructor: Callable[..., Any], *exclude: str) -> frozenset[str]:
+    """The names of :func:`keyword_defaults`."""
+    return frozenset(keyword_defaults(constructor, *exclude))
+
+
+class HoldInterval:
+    """s, the zero-order-hold interval of the coming control step, from the spacing of
+    the calls: 0 until a second call (or, with ``start``, the time since ``start``),
+    then the last positive spacing (a repeated time keeps it)."""
+
+    def __init__(self, start: float | None = None) -> None:
+        self._last = start
+        self.hold = 0.0
+
+    def update(self, t: float) -> float:
+        """The hold from ``t`` (s), after a call at ``t``."""
+        if self._last is not None and t > self._last:
+            self.hold = t - self._last
+        self._last = t
+        return self.hold
 
 
 def max_stable_step(controller: object) -> float:

@@ -48,24 +48,20 @@ model; ``tracked-time-optimal`` takes the settings of
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 from spaceslew.control.adaptive import ADAPTIVE_SETTINGS, AdaptiveTimeOptimal
-from spaceslew.control.base import DEFAULT_CONTROL_DT, Controller
+from spaceslew.control.base import DEFAULT_CONTROL_DT, Controller, keyword_defaults
 from spaceslew.control.design_estimator import design_estimator
-from spaceslew.control.lqr import LQR_SETTINGS, TerminalLQRModal
+from spaceslew.control.lqr import LQR_DEFAULTS, TerminalLQRModal
 from spaceslew.control.rigid import BangBang
-from spaceslew.control.shaping import (
-    KINDS,
-    ShapedBangBang,
-    ShapedCommand,
-    Shaper,
-    first_mode_shaper,
-)
+from spaceslew.control.shapers import KINDS, Shaper, first_mode_shaper
+from spaceslew.control.shaping import ShapedBangBang, ShapedCommand
 from spaceslew.control.smooth import SmoothSlew
 from spaceslew.control.time_optimal import TimeOptimalBangBang
-from spaceslew.control.tracked import TRACKED_SETTINGS, TrackedTimeOptimal
+from spaceslew.control.tracked import TrackedTimeOptimal
 from spaceslew.control.user_law import is_user_law, user_law_parts
 from spaceslew.errors import ParameterError, require_int
 from spaceslew.params import SensorParams, SpacecraftParams
@@ -78,9 +74,12 @@ __all__ = [
     "BATCH_KINDS",
     "LAWS",
     "SMOOTH_SETTINGS",
+    "TIME_OPTIMAL_SETTINGS",
+    "TRACKED_SETTINGS",
     "Builder",
     "Law",
     "build_controller",
+    "cancelled_modes",
     "design_shaper_for",
     "law_entry",
     "law_names",
@@ -91,9 +90,10 @@ __all__ = [
 #: (design spacecraft, law settings, control period s, the flown sensors) -> controller.
 Builder = Callable[[SpacecraftParams, Mapping[str, Any], float, Any], Controller]
 
-#: The smooth law's setting keys (:class:`~spaceslew.control.smooth.SmoothSlew`).
-SMOOTH_SETTINGS = frozenset({"T1", "alpha", "beta", "phi", "tanh_unit", "feedforward"})
-_SHAPER_KEYS = frozenset({"n_modes", "zeta"})
+#: The smooth law's settings and their defaults: :class:`~spaceslew.control.smooth.
+#: SmoothSlew`'s keywords.
+SMOOTH_DEFAULTS = keyword_defaults(SmoothSlew, "inertia", "max_torque")
+SMOOTH_SETTINGS = frozenset(SMOOTH_DEFAULTS)
 
 
 #: How a law runs a batch (module docstring).
@@ -102,30 +102,61 @@ BATCH_KINDS = ("arrays", "shared-design", "looped")
 
 @dataclass(frozen=True)
 class Law:
-    """A registered law: how to build it, which settings it takes, how it batches."""
+    """A registered law: how to build it, which settings it takes, how it batches, and
+    what it is. Every study, plot and test that needs one of these facts reads it here.
+
+    Attributes:
+        builder: (design, settings, control_dt s, sensors) -> controller.
+        settings: the setting keys it takes (read from the signature that takes them:
+            ``defaults``).
+        batch: how it runs a batch (:data:`BATCH_KINDS`, module docstring).
+        rest_to_rest: it plans a rest-to-rest slew: the run must start at rest, to a
+            fixed target.
+        closed_loop: it reads the sensors after ``plan`` (False: an open-loop profile).
+        needs_modal_state: it reads privileged modal coordinates (its name ends in
+            ``-modal``).
+    """
 
     builder: Builder
     settings: frozenset[str]
-    #: How the law batches; "looped" (always correct) unless the law declares more.
     batch: str = "looped"
-    #: The law plans a rest-to-rest slew: the run must start at rest, to a fixed target.
     rest_to_rest: bool = False
+    closed_loop: bool = True
+    needs_modal_state: bool = False
+    #: The settings' defaults, from the signature that takes them (a registered law has
+    #: one for every setting; a user law's are its constructor's).
+    defaults: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.batch not in BATCH_KINDS:
             raise ParameterError(f"Law.batch must be one of {BATCH_KINDS}, got {self.batch!r}")
 
 
+def _law(builder: Builder, defaults: Mapping[str, Any], batch: str, **facts: bool) -> Law:
+    """The entry of a law whose settings are the keys of ``defaults``."""
+    return Law(
+        builder, frozenset(defaults), batch, defaults=MappingProxyType(dict(defaults)), **facts
+    )
+
+
+def shaper_defaults(kind: str) -> dict[str, Any]:
+    """The settings of a ``kind`` shaper and their defaults: :func:`~spaceslew.control.
+    shapers.first_mode_shaper`'s keywords (``tolerance`` only for EI)."""
+    return keyword_defaults(
+        first_mode_shaper, "model", "kind", *([] if kind == "ei" else ["tolerance"])
+    )
+
+
 def shaper_keys(kind: str) -> frozenset[str]:
     """The settings of a ``kind`` shaper (``tolerance`` only for EI)."""
-    return _SHAPER_KEYS | ({"tolerance"} if kind == "ei" else frozenset())
+    return frozenset(shaper_defaults(kind))
 
 
 def design_shaper_for(kind: str, design: SpacecraftParams, settings: Mapping[str, Any]) -> Shaper:
     """The ``kind`` shaper of the design spacecraft's first flexible mode(s)."""
-    keys = shaper_keys(kind)
-    options = {key: value for key, value in settings.items() if key in keys}
-    n_modes = require_int("n_modes", options.pop("n_modes", 1), minimum=1)
+    defaults = shaper_defaults(kind)
+    options = {key: value for key, value in settings.items() if key in defaults}
+    n_modes = require_int("n_modes", options.pop("n_modes", defaults["n_modes"]), minimum=1)
     model = build_modal_model(design, n_modes=max(2, 1 + n_modes))
     return first_mode_shaper(model, kind, n_modes=n_modes, **options)
 
@@ -186,6 +217,22 @@ def _shaped_smooth(kind: str) -> Builder:
     return build
 
 
+def cancelled_modes(design: SpacecraftParams, robust: bool, n_modes: int = 1) -> Any:
+    """rad/s, the first ``n_modes`` flexible modes of the design spacecraft (>= 0, robust
+    >= 1): the modes a time-optimal profile cancels."""
+    n_modes = require_int("n_modes", n_modes, minimum=int(robust))
+    return build_modal_model(design, n_modes=max(2, 1 + n_modes)).omega[1 : 1 + n_modes]
+
+
+#: The time-optimal laws' settings and defaults: :func:`cancelled_modes`' keywords.
+TIME_OPTIMAL_DEFAULTS = keyword_defaults(cancelled_modes, "design", "robust")
+TIME_OPTIMAL_SETTINGS = frozenset(TIME_OPTIMAL_DEFAULTS)
+#: The tracked law's settings and defaults: :class:`~spaceslew.control.tracked.
+#: TrackedTimeOptimal`'s keywords.
+TRACKED_DEFAULTS = keyword_defaults(TrackedTimeOptimal, "model", "control_step")
+TRACKED_SETTINGS = frozenset(TRACKED_DEFAULTS)
+
+
 def _time_optimal(robust: bool) -> Builder:
     def build(
         design: SpacecraftParams,
@@ -193,8 +240,7 @@ def _time_optimal(robust: bool) -> Builder:
         control_dt: float,
         sensors: Any = IDEAL_SENSORS,
     ) -> Controller:
-        n_modes = require_int("n_modes", settings.get("n_modes", 1), minimum=int(robust))
-        omega = build_modal_model(design, n_modes=max(2, 1 + n_modes)).omega[1 : 1 + n_modes]
+        omega = cancelled_modes(design, robust, **settings)
         law = TimeOptimalBangBang(
             design.total_inertia, design.max_torque, omega, robust, control_step=control_dt
         )
@@ -239,20 +285,35 @@ def with_estimator(law: Any, design: Any, sensors: Any, control_dt: float) -> An
 
 
 #: Every law by name.
-LAWS: Mapping[str, Law] = {
-    "bang-bang": Law(_bang_bang, frozenset(), batch="arrays"),
-    "smooth": Law(_smooth, SMOOTH_SETTINGS, batch="arrays"),
-    "lqr-modal": Law(_lqr, LQR_SETTINGS, batch="looped"),
-    "time-optimal": Law(_time_optimal(robust=False), frozenset({"n_modes"}), rest_to_rest=True),
-    "robust-time-optimal": Law(
-        _time_optimal(robust=True), frozenset({"n_modes"}), rest_to_rest=True
+LAWS: dict[str, Law] = {
+    "bang-bang": _law(_bang_bang, {}, "arrays"),
+    "smooth": _law(_smooth, SMOOTH_DEFAULTS, "arrays"),
+    "lqr-modal": _law(_lqr, LQR_DEFAULTS, "looped", needs_modal_state=True),
+    "time-optimal": _law(
+        _time_optimal(robust=False),
+        TIME_OPTIMAL_DEFAULTS,
+        "looped",
+        rest_to_rest=True,
+        closed_loop=False,
     ),
-    "tracked-time-optimal": Law(_tracked, TRACKED_SETTINGS, rest_to_rest=True),
+    "robust-time-optimal": _law(
+        _time_optimal(robust=True),
+        TIME_OPTIMAL_DEFAULTS,
+        "looped",
+        rest_to_rest=True,
+        closed_loop=False,
+    ),
+    "tracked-time-optimal": _law(_tracked, TRACKED_DEFAULTS, "looped", rest_to_rest=True),
     "adaptive-time-optimal": Law(_adaptive, ADAPTIVE_SETTINGS, "shared-design", rest_to_rest=True),
-    **{kind: Law(_shaped_bang_bang(kind), shaper_keys(kind), "shared-design") for kind in KINDS},
     **{
-        f"smooth-{kind}": Law(
-            _shaped_smooth(kind), SMOOTH_SETTINGS | shaper_keys(kind), "shared-design"
+        kind: _law(
+            _shaped_bang_bang(kind), shaper_defaults(kind), "shared-design", closed_loop=False
+        )
+        for kind in KINDS
+    },
+    **{
+        f"smooth-{kind}": _law(
+            _shaped_smooth(kind), SMOOTH_DEFAULTS | shaper_defaults(kind), "shared-design"
         )
         for kind in KINDS
     },

@@ -37,14 +37,15 @@ returned profile passes it and meets the conditions to ``RESIDUAL_TOL``, or desi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spaceslew.control.bang_bang_profile import BangBangProfile
 from spaceslew.control.base import (
     ErrorFeedback,
+    HoldInterval,
     Measurement,
     Target,
     fixed_target,
@@ -62,90 +63,10 @@ _MIN_GAP = 1e-7
 #: Intervals of the half manoeuvre in the linear programme, tried in turn.
 _LP_INTERVALS = (2000, 8000)
 _TIGHT = {"xtol": 1e-15, "ftol": 1e-15, "gtol": 1e-15}
-#: Default of :func:`robustness_width`: 5 % of the rigid bang-bang's residual energy.
-DEFAULT_THRESHOLD = 0.05
 
 
 class TimeOptimalDesignError(ParameterError):
     """No certified time-optimal profile found (solver or optimality check failed)."""
-
-
-@dataclass(frozen=True)
-class BangBangProfile:
-    """``u(t) = max_torque * sum_j amplitudes[j] * H(t - switch_times[j])``.
-
-    Attributes:
-        switch_times: s, every step time: ``0``, the interior switches, the duration ``T``.
-        amplitudes: in units of u0, ``+-[1, -2, 2, ..., -2, 1]`` (sign of the first push).
-        max_torque: N*m, u0.
-        inertia: kg*m^2, total rigid inertia I.
-        angle: rad, the slew (signed).
-        design_omega: rad/s, the flexible modes cancelled (empty: rigid bang-bang).
-        robust: True if ``dZ/domega`` is also zero at every design mode.
-    """
-
-    switch_times: tuple[float, ...]
-    amplitudes: tuple[float, ...]
-    max_torque: float
-    inertia: float
-    angle: float
-    design_omega: tuple[float, ...] = ()
-    robust: bool = False
-
-    @property
-    def duration(self) -> float:
-        """s, the manoeuvre time T."""
-        return self.switch_times[-1]
-
-    @property
-    def n_modes(self) -> int:
-        return len(self.design_omega)
-
-    @property
-    def sign_changes(self) -> FloatArray:
-        """s, the interior switch times."""
-        return np.array(self.switch_times[1:-1])
-
-    @property
-    def rigid_time(self) -> float:
-        """s, ``t_r = 2 sqrt(I |angle| / u0)``, eq (10): the rigid minimum time."""
-        return 2.0 * math.sqrt(self.inertia * abs(self.angle) / self.max_torque)
-
-    def torque(self, t: ArrayLike) -> FloatArray:
-        """N*m at times ``t`` (s, any shape): zero before 0 and from ``T`` on."""
-        levels = np.concatenate([[0.0], np.cumsum(self.amplitudes)])
-        index = np.searchsorted(self.switch_times, np.asarray(t, dtype=float), side="right")
-        return self.max_torque * levels[index]  # type: ignore[no-any-return]
-
-    def impulse(self, t: ArrayLike) -> FloatArray:
-        """N*m*s, ``int_0^t u``, at times ``t`` (s, any shape)."""
-        ramps = np.maximum(np.asarray(t, dtype=float)[..., None] - self.switch_times, 0.0)
-        return self.max_torque * (ramps @ np.asarray(self.amplitudes))  # type: ignore[no-any-return]
-
-    def mean_torque(self, start: ArrayLike, length: float) -> FloatArray:
-        """N*m, the mean over ``[start, start + length]`` (s); the value if ``length`` is 0."""
-        if length <= 0.0:
-            return self.torque(start)
-        start = np.asarray(start, dtype=float)
-        return (self.impulse(start + length) - self.impulse(start)) / length  # type: ignore[no-any-return]
-
-    def phasor(self, omega: ArrayLike) -> NDArray[np.complex128]:
-        """``Z(omega) = sum_j a_j exp(-i omega t_j)`` (dimensionless), ``omega`` in rad/s."""
-        phases = np.exp(-1j * np.asarray(omega, dtype=float)[..., None] * self.switch_times)
-        return phases @ np.asarray(self.amplitudes, dtype=complex)  # type: ignore[no-any-return]
-
-    def residual_energy(self, omega: ArrayLike, gain: ArrayLike) -> FloatArray:
-        """J, ``0.5 |b u0 Z(omega) / omega|^2`` left in undamped modes after ``T``.
-
-        Args:
-            omega: rad/s (> 0), natural frequencies (broadcast with ``gain``).
-            gain: 1/(kg^0.5*m), modal input gains ``b`` of mass-normalised modes.
-        """
-        omega = np.asarray(omega, dtype=float)
-        if not np.all(omega > 0.0):
-            raise ParameterError(f"omega must be > 0 rad/s, got {omega!r}")
-        amplitude = np.asarray(gain, dtype=float) * self.max_torque * np.abs(self.phasor(omega))
-        return 0.5 * (amplitude / omega) ** 2  # type: ignore[no-any-return]
 
 
 def _checked_inputs(
@@ -428,61 +349,6 @@ def from_modal_model(
     )
 
 
-# ----------------------------------------------------------------------------- robustness
-
-
-def sensitivity(
-    profile: BangBangProfile, omega_nominal: float, gain: float, frequency_errors: ArrayLike
-) -> FloatArray:
-    """J, a mode's residual energy at ``omega_nominal (1 + frequency_errors)`` (rad/s;
-    errors relative) with its modal gain ``gain`` (1/(kg^0.5*m)) unchanged."""
-    omega = require_positive("omega_nominal (rad/s)", omega_nominal)
-    errors = np.asarray(frequency_errors, dtype=float)
-    if not np.all(errors > -1.0):
-        raise ParameterError(f"frequency_errors must be > -1 (relative), got {errors!r}")
-    return profile.residual_energy(omega * (1.0 + errors), gain)
-
-
-def robustness_width(
-    profile: BangBangProfile,
-    omega_nominal: float,
-    gain: float = 1.0,
-    threshold: float = DEFAULT_THRESHOLD,
-    reference_energy: float | None = None,
-    max_error: float = 0.5,
-) -> tuple[float, float]:
-    """%, the band ``(lower <= 0, upper >= 0)`` of relative frequency error about 0 where
-    the mode's residual energy stays below ``threshold * reference_energy``.
-
-    ``reference_energy`` (J) defaults to the rigid bang-bang's residual energy in the
-    same mode (same slew, ``omega_nominal`` rad/s, ``gain``), so the band then does not
-    depend on ``gain``. Clipped at ``+-100 max_error``; ``(0, 0)`` if the mode is not
-    cancelled at ``omega_nominal``.
-    """
-    threshold = require_positive("threshold", threshold)
-    if reference_energy is None:
-        rigid = rigid_profile(profile.inertia, profile.max_torque, profile.angle)
-        reference_energy = float(sensitivity(rigid, omega_nominal, gain, 0.0))
-    limit = threshold * require_positive("reference_energy (J)", reference_energy)
-
-    def excess(error: FloatArray) -> FloatArray:
-        return sensitivity(profile, omega_nominal, gain, error) / limit - 1.0
-
-    step = min(2e-3, 0.05 / (omega_nominal * profile.duration))  # <= 0.05 rad of phase
-    ends = []
-    for direction in (-1.0, 1.0):
-        grid = direction * np.arange(0.0, max_error + step, step)
-        above = np.nonzero(excess(grid) >= 0.0)[0]
-        if above.size and above[0] == 0:
-            return 0.0, 0.0
-        ends.append(
-            grid[-1]
-            if above.size == 0
-            else _optimize().brentq(excess, grid[above[0] - 1], grid[above[0]], xtol=1e-12)
-        )
-    return 100.0 * float(ends[0]), 100.0 * float(ends[1])
-
-
 # ----------------------------------------------------------------------------- controller
 
 
@@ -524,15 +390,14 @@ class TimeOptimalBangBang(ErrorFeedback):
         if control_step is not None:
             self.control_step = require_positive("control_step (s)", control_step)
         self.profile: BangBangProfile | None = None
-        self._last: float | None = None
-        self._hold = 0.0
+        self._holds = HoldInterval()
 
     def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
         super().plan(t0, measurement, fixed_target(self.name, target))
 
     def _plan(self, e0: float, e_dot0: float) -> None:
         rest_rate(self.name, e_dot0, self.rest_rate_sigma)  # planned from rest
-        self._last, self._hold, self.profile = None, 0.0, None
+        self._holds, self.profile = HoldInterval(), None
         if e0 != 0.0:
             self.profile = time_optimal_profile(
                 self.inertia, self.max_torque, -e0, self.omega, self.robust
@@ -543,9 +408,7 @@ class TimeOptimalBangBang(ErrorFeedback):
             return 0.0
         hold = self.control_step
         if hold is None:
-            if self._last is not None and tau > self._last:
-                self._hold = tau - self._last
-            self._last, hold = tau, self._hold
+            hold = self._holds.update(tau)
         mean = float(self.profile.mean_torque(tau, hold))
         return min(max(mean, -self.max_torque), self.max_torque)
 

@@ -52,6 +52,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spaceslew.control.bang_bang_profile import BangBangProfile
 from spaceslew.control.base import (
     ErrorFeedback,
     Measurement,
@@ -59,8 +60,8 @@ from spaceslew.control.base import (
     fixed_target,
     rest_rate,
 )
-from spaceslew.control.shaping import Shaper, design_shaper
-from spaceslew.control.time_optimal import BangBangProfile, time_optimal_profile
+from spaceslew.control.shapers import Shaper, design_shaper
+from spaceslew.control.time_optimal import time_optimal_profile
 from spaceslew.errors import ParameterError, require_finite, require_int, require_positive
 from spaceslew.reference.modal import ModalModel
 
@@ -74,11 +75,6 @@ DEFAULT_TORQUE_MARGIN = 0.05
 DEFAULT_N_MODES = 3
 DEFAULT_ROBUST = True
 DEFAULT_SHAPER = "zv"
-
-#: The law's settings (:mod:`spaceslew.control.registry`).
-TRACKED_SETTINGS = frozenset(
-    {"n_modes", "robust", "band", "shaper", "shaper_mode", "bandwidth", "damping", "torque_margin"}
-)
 
 
 def predicted_hub_motion(

@@ -9,7 +9,8 @@ given in a ``[settings]`` table). It has
   ``-modal``: hub-only sensing unless declared, as for a registered law);
 * ``plan(t0, measurement, target)``, ``__call__(t, measurement) -> torque`` (N*m) and
   ``settings() -> dict``;
-* optionally ``rest_to_rest = True`` (it plans only rest-to-rest slews to a fixed target).
+* optionally ``rest_to_rest = True`` (it plans only rest-to-rest slews to a fixed target)
+  and ``closed_loop = False`` (it ignores the measurements after ``plan``).
 
 Only the standard library and numpy are needed; see ``examples/my_law.py``.
 
@@ -35,7 +36,7 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote, unquote
 
-from spaceslew.control.base import Measurement, ModalMeasurement, Target
+from spaceslew.control.base import Measurement, ModalMeasurement, Target, keyword_settings
 from spaceslew.errors import ParameterError
 from spaceslew.params import SpacecraftParams
 
@@ -140,10 +141,7 @@ def _setting_names(spec: str, cls: type) -> frozenset[str]:
             f"--law {spec!r}: the constructor must take {' and '.join(DESIGN_KEYWORDS)} "
             f"(kg*m^2, N*m) as keywords; it lacks {missing}"
         )
-    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
-    return frozenset(
-        name for name, p in parameters.items() if p.kind in kinds and name not in DESIGN_KEYWORDS
-    )
+    return keyword_settings(cls, *DESIGN_KEYWORDS)
 
 
 def user_law_label(spec: str) -> str:
@@ -155,17 +153,24 @@ def user_law_label(spec: str) -> str:
 
 
 def user_law_parts(spec: str) -> dict[str, Any]:
-    """``builder``, ``settings`` (the names it takes), ``batch`` and ``rest_to_rest`` of the
-    user law ``spec``: the fields of a :class:`~spaceslew.control.registry.Law`."""
+    """The fields of a :class:`~spaceslew.control.registry.Law` for the user law ``spec``:
+    ``builder``, ``settings`` (the names it takes), ``batch`` (looped), and the facts its
+    class declares (``rest_to_rest``, ``closed_loop``, ``needs_modal_state``)."""
     cls = load_law_class(spec)
-    rest_to_rest = getattr(cls, "rest_to_rest", False)
-    if not isinstance(rest_to_rest, bool):
-        raise ParameterError(f"--law {spec!r}: rest_to_rest must be a bool, got {rest_to_rest!r}")
+    facts = {}
+    for fact, default in (
+        ("rest_to_rest", False),
+        ("closed_loop", True),
+        ("needs_modal_state", False),
+    ):
+        facts[fact] = getattr(cls, fact, default)
+        if not isinstance(facts[fact], bool):
+            raise ParameterError(f"--law {spec!r}: {fact} must be a bool, got {facts[fact]!r}")
     return {
         "builder": _builder(spec, cls),
         "settings": _setting_names(spec, cls),
         "batch": "looped",
-        "rest_to_rest": rest_to_rest,
+        **facts,
     }
 
 

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from spaceslew.control.registry import law_entry
 from spaceslew.errors import NotAtRestError, ParameterError
 from spaceslew.params import SensorParams
 from spaceslew.sim.scenario import Scenario
@@ -62,11 +63,12 @@ REFERENCE_SENSORS = SensorParams(
 DEFAULT_NOISE_SCALES = TOLERANCE_NOISE_SCALES
 DEFAULT_DELAYS = TOLERANCE_DELAYS
 DEFAULT_SEEDS = TOLERANCE_SEEDS
-#: The closed-loop laws (the open-loop ones see no sensor).
+#: The closed-loop laws (the open-loop ones see no sensor; the registry says which are).
 DEFAULT_ENTRIES = tuple(
     entry
     for entry in default_entries()
-    if entry.label in ("smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal")
+    if law_entry(entry.law).closed_loop
+    and entry.label in ("smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal")
 )
 #: s, the window of the pointing jitter, at the end of the run.
 JITTER_WINDOW_S = 5.0

@@ -11,17 +11,17 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
+from spaceslew.control.registry import law_entry
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = ["plot_pareto", "plot_sensitivity"]
 
-#: Row labels drawn in the sensitivity figure's second panel (the open-loop profiles).
-_OPEN_LOOP = ("time-optimal", "robust-time-optimal", "zv", "zvd", "ei", "rigid")
-
 
 def _is_open_loop(row: Mapping[str, Any]) -> bool:
-    return str(row["registered_law"]) in _OPEN_LOOP
+    """Whether the row's law is an open-loop profile (its registry entry says)."""
+    return not law_entry(str(row["registered_law"])).closed_loop
 
 
 def plot_sensitivity(document: Mapping[str, Any]) -> Figure:
