@@ -85,9 +85,11 @@ def test_settings_round_trip_through_a_settings_file(law, tmp_path):
 
 @pytest.mark.parametrize("law", law_names())
 def test_hub_only_laws_say_so(law):
-    """Only the LQR baseline declares modal sensing, and its name says so."""
+    """Only the LQR baseline declares modal sensing, its name and its entry say so, and a
+    law's entry says whether it is rest-to-rest as the law does."""
     controller = build_controller(law, DEFAULT_SPACECRAFT, _settings(law))
-    assert controller.needs_modal_state == law.endswith("-modal")
+    assert controller.needs_modal_state == law.endswith("-modal") == LAWS[law].needs_modal_state
+    assert getattr(controller, "rest_to_rest", False) == LAWS[law].rest_to_rest
 
 
 # --- suite tasks ---------------------------------------------------------------------

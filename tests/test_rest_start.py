@@ -11,12 +11,13 @@ import pytest
 
 from spaceslew.control.base import REST_RATE_TOL, Measurement, Target
 from spaceslew.control.batch import build_batch_controller
+from spaceslew.control.registry import LAWS, law_names
 from spaceslew.errors import NotAtRestError, ParameterError
 from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.sim.scenario import rest_to_rest
 from spaceslew.sim.simulate import run
 
-REST_LAWS = ("time-optimal", "robust-time-optimal", "tracked-time-optimal")
+REST_LAWS = [law for law in law_names() if LAWS[law].rest_to_rest]
 
 
 @pytest.mark.parametrize("law", REST_LAWS)

@@ -36,7 +36,13 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote, unquote
 
-from spaceslew.control.base import Measurement, ModalMeasurement, Target, keyword_settings
+from spaceslew.control.base import (
+    Measurement,
+    ModalMeasurement,
+    Target,
+    keyword_defaults,
+    keyword_settings,
+)
 from spaceslew.errors import ParameterError
 from spaceslew.params import SpacecraftParams
 
@@ -154,7 +160,8 @@ def user_law_label(spec: str) -> str:
 
 def user_law_parts(spec: str) -> dict[str, Any]:
     """The fields of a :class:`~spaceslew.control.registry.Law` for the user law ``spec``:
-    ``builder``, ``settings`` (the names it takes), ``batch`` (looped), and the facts its
+    ``builder``, ``settings`` (the names it takes), ``defaults`` (of those that have
+    one), ``batch`` (looped), and the facts its
     class declares (``rest_to_rest``, ``closed_loop``, ``needs_modal_state``)."""
     cls = load_law_class(spec)
     facts = {}
@@ -169,6 +176,11 @@ def user_law_parts(spec: str) -> dict[str, Any]:
     return {
         "builder": _builder(spec, cls),
         "settings": _setting_names(spec, cls),
+        "defaults": {
+            key: value
+            for key, value in keyword_defaults(cls, *DESIGN_KEYWORDS).items()
+            if value is not inspect.Parameter.empty
+        },
         "batch": "looped",
         **facts,
     }
