@@ -17,13 +17,20 @@ import pytest
 from threadpoolctl import threadpool_limits
 
 from spaceslew.control.base import Measurement, ModalMeasurement, Target
-from spaceslew.control.batch import LoopedBatch, build_batch_controller, merged_settings
+from spaceslew.control.batch import (
+    GroupedBatch,
+    LoopedBatch,
+    build_batch_controller,
+    merged_settings,
+)
 from spaceslew.control.registry import LAWS, build_controller, law_names, takes_smooth_settings
 from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_SPACECRAFT
 
 DT_S = 1e-3
 N_STEPS = 400
+#: A second design spacecraft: a "shared-design" law batches its runs apart.
+SOFT = replace(DEFAULT_SPACECRAFT, flexural_rigidity=15.0)
 
 
 @pytest.fixture(autouse=True)
@@ -34,19 +41,13 @@ def _one_blas_thread():
         yield
 
 
-#: Laws planned for rest-to-rest slews only (they refuse an initial rate or a moving target).
-REST_TO_REST = frozenset(
-    {"time-optimal", "robust-time-optimal", "tracked-time-optimal", "adaptive-time-optimal"}
-)
-
-
 def _runs(law: str, n: int) -> tuple[list, list, list]:
     """Per-run designs, settings and (e0, e_dot0, target acceleration)."""
     rng = np.random.default_rng(12)
     kind = LAWS[law].batch
     designs, settings, starts = [], [], []
     for i in range(n):
-        design = DEFAULT_SPACECRAFT
+        design = SOFT if kind == "shared-design" and i % 2 else DEFAULT_SPACECRAFT
         if kind == "arrays":
             design = replace(
                 DEFAULT_SPACECRAFT,
@@ -61,14 +62,14 @@ def _runs(law: str, n: int) -> tuple[list, list, list]:
         accel = 0.0 if i % 3 == 0 else math.radians(rng.uniform(-2.0, 2.0))
         e0 = math.radians((-1) ** i * rng.uniform(5, 20))
         e_dot0 = math.radians(rng.uniform(-1, 1))
-        if law in REST_TO_REST:
+        if LAWS[law].rest_to_rest:  # it refuses an initial rate or a moving target
             accel = e_dot0 = 0.0
         starts.append((e0, e_dot0, accel))
     return designs, settings, starts
 
 
 def _measure(law: str, angle: float, rate: float, inertia: float) -> Measurement:
-    if LAWS[law].batch != "looped":
+    if not LAWS[law].needs_modal_state:
         return Measurement(angle, rate)
     root = math.sqrt(inertia)
     return ModalMeasurement(angle, rate, (root * angle, 0.0), (root * rate, 0.0))
@@ -96,7 +97,7 @@ def _scalar_runs(law, designs, settings, starts):
 
 
 def _batch_measurement(law, angle, rate, inertia):
-    if LAWS[law].batch != "looped":
+    if not LAWS[law].needs_modal_state:
         return Measurement(angle, rate)
     root = np.sqrt(inertia)
     zeros = np.zeros_like(angle)
@@ -106,7 +107,7 @@ def _batch_measurement(law, angle, rate, inertia):
 
 @pytest.mark.parametrize("law", law_names())
 def test_batch_agrees_with_scalar_runs(law: str) -> None:
-    n = 2 if LAWS[law].batch == "looped" else 8
+    n = 3 if LAWS[law].rest_to_rest or LAWS[law].needs_modal_state else 8  # costly plans
     designs, settings, starts = _runs(law, n)
     angles, rates, torques = _scalar_runs(law, designs, settings, starts)
     batch = build_batch_controller(law, designs, settings, DT_S)
@@ -134,10 +135,11 @@ def test_batch_of_one_is_the_scalar_run(law: str) -> None:
         assert abs(u[0] - torques[k, 0]) <= 1e-12 * designs[0].max_torque
 
 
-def test_shaped_law_with_different_designs_runs_looped() -> None:
-    soft = replace(DEFAULT_SPACECRAFT, flexural_rigidity=15.0)
-    batch = build_batch_controller("zv", [DEFAULT_SPACECRAFT, soft], [{}, {}], DT_S)
-    assert isinstance(batch, LoopedBatch)
+def test_a_shared_design_law_batches_each_design_apart() -> None:
+    designs = [DEFAULT_SPACECRAFT, SOFT, DEFAULT_SPACECRAFT]
+    batch = build_batch_controller("zv", designs, [{}] * 3, DT_S)
+    assert isinstance(batch, GroupedBatch)
+    assert [rows.tolist() for rows, _ in batch.groups] == [[0, 2], [1]]
 
 
 def test_merged_settings_refuses_differing_keys_and_strings() -> None:

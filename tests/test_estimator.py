@@ -230,9 +230,9 @@ def test_reinitialise_on_the_same_model_keeps_the_state_and_goes_on() -> None:
     assert np.all(np.isfinite(_drive(estimator, 40, rng, None, first=36)))
 
 
-def test_a_looped_batch_shares_one_estimator_and_reproduces_each_run() -> None:
-    """tracked-time-optimal on noisy sensors: one batched estimator behind the looped
-    laws; each run's series equals its single run (the seed reproduces it alone)."""
+def test_a_batch_shares_one_estimator_and_reproduces_each_run() -> None:
+    """tracked-time-optimal on noisy sensors: one batched estimator behind the batched
+    law; each run's series equals its single run (the seed reproduces it alone)."""
     from spaceslew.control.base import Target
     from spaceslew.control.batch import build_batch_controller
     from spaceslew.params.hardware import Hardware
@@ -244,7 +244,7 @@ def test_a_looped_batch_shares_one_estimator_and_reproduces_each_run() -> None:
     plant = BatchModalPlant([DEFAULT_SPACECRAFT] * 2, e0, np.zeros(2), DT_S, sensors=runs)
     law = build_batch_controller("tracked-time-optimal", [DEFAULT_SPACECRAFT] * 2, [{}] * 2,
                                  DT_S, runs)  # fmt: skip
-    assert law.estimator is not None and all(c.estimator is None for c in law.controllers)
+    assert law.estimator is not None  # one batched estimator for the whole batch
     inertia = np.full(2, DEFAULT_SPACECRAFT.total_inertia)
     outcome = run_batch(plant, law, Target(), 1.0, DEFAULT_SPACECRAFT.max_torque, inertia, keep=2)
     for i, sensors in enumerate(runs):

@@ -11,13 +11,12 @@ import scipy.integrate
 import scipy.linalg
 
 from spaceslew.control.base import Measurement, ModalMeasurement, Target
-from spaceslew.control.lqr import TerminalLQRModal
+from spaceslew.control.lqr import TerminalLQRModal, bisect_final_time
 from spaceslew.control.lqr_solver import (
     DEFAULT_WEIGHTS,
     LQRDesign,
     LQRWeights,
     TerminalLQR,
-    bisect_final_time,
     expm,
     open_loop,
     scaled_norm,

@@ -11,7 +11,7 @@ import pytest
 
 from spaceslew.control.base import REST_RATE_TOL, Measurement, Target
 from spaceslew.control.batch import build_batch_controller
-from spaceslew.control.registry import LAWS, law_names
+from spaceslew.control.registry import LAWS, build_controller, law_names
 from spaceslew.errors import NotAtRestError, ParameterError
 from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.sim.scenario import rest_to_rest
@@ -29,16 +29,16 @@ def test_a_start_that_is_not_at_rest_is_refused_before_the_run(law: str) -> None
         run(moving)
 
 
-def test_one_run_refusing_to_start_fails_alone_in_a_looped_batch() -> None:
+def test_one_run_refusing_to_start_fails_alone_in_a_batch() -> None:
     law = build_batch_controller("tracked-time-optimal", [DEFAULT_SPACECRAFT] * 3, [{}] * 3, 1e-3)
     rates = np.array([0.0, 0.5 * REST_RATE_TOL, 2.0 * REST_RATE_TOL])
     law.plan(0.0, Measurement(np.full(3, -math.radians(15.0)), rates), Target())
     assert list(law.failures) == [2] and "measured initial error rate" in law.failures[2]
     torque = law(0.0, Measurement(np.full(3, -math.radians(15.0)), np.zeros(3)))
     assert torque[2] == 0.0 and torque[0] == torque[1] != 0.0  # run 1 planned as rest
-    with pytest.raises(NotAtRestError):
-        single = build_batch_controller("tracked-time-optimal", [DEFAULT_SPACECRAFT], [{}], 1e-3)
-        single.controllers[0].plan(0.0, Measurement(-0.26, 2.0 * REST_RATE_TOL), Target())
+    single = build_controller("tracked-time-optimal", DEFAULT_SPACECRAFT, {}, 1e-3)
+    with pytest.raises(NotAtRestError):  # a single run is refused outright
+        single.plan(0.0, Measurement(-0.26, 2.0 * REST_RATE_TOL), Target())
 
 
 def test_a_campaign_of_a_rest_to_rest_law_with_a_moving_start_is_refused() -> None:

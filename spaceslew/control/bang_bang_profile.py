@@ -11,6 +11,7 @@ sum a_j exp(-i omega t_j)``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -97,3 +98,76 @@ class BangBangProfile:
             raise ParameterError(f"omega must be > 0 rad/s, got {omega!r}")
         amplitude = np.asarray(gain, dtype=float) * self.max_torque * np.abs(self.phasor(omega))
         return 0.5 * (amplitude / omega) ** 2  # type: ignore[no-any-return]
+
+
+class ProfileBatch:
+    """One profile per run of a batch (None: no torque), evaluated on ``(nsim,)`` arrays.
+
+    Runs with the same number of steps form a group whose switch times and amplitudes are
+    ``(g, m)`` arrays; every group's arithmetic is :class:`BangBangProfile`'s, row by row
+    (numpy's stacked products make the same BLAS call per row), so run ``i``'s values are
+    bit for bit those of ``profiles[i]`` alone.
+    """
+
+    def __init__(self, profiles: Sequence[BangBangProfile | None]) -> None:
+        self.size = len(profiles)
+        by_length: dict[int, list[int]] = {}
+        for i, profile in enumerate(profiles):
+            if profile is not None:
+                by_length.setdefault(len(profile.switch_times), []).append(i)
+        self.groups = [_group(profiles, rows) for rows in by_length.values()]
+        self.durations = np.zeros(self.size)
+        for group in self.groups:
+            self.durations[group.rows] = group.switch_times[:, -1]
+
+    def mean_torque(self, start: ArrayLike, length: float) -> FloatArray:
+        """N*m, each run's :meth:`BangBangProfile.mean_torque` (0 for a run without one)."""
+        start = np.broadcast_to(np.asarray(start, dtype=float), (self.size,))
+        out = np.zeros(self.size)
+        for group in self.groups:
+            out[group.rows] = group.mean_torque(start[group.rows], length)
+        return out
+
+
+@dataclass(frozen=True)
+class ProfileGroup:
+    """Profiles of one step count: ``rows`` of the batch, ``(g, m)`` times (s) and
+    amplitudes (u0), ``(g,)`` torque limits (N*m)."""
+
+    rows: NDArray[np.intp]
+    switch_times: FloatArray
+    amplitudes: FloatArray
+    max_torque: FloatArray
+
+    def torque(self, t: FloatArray) -> FloatArray:
+        """N*m at ``(g,)`` times ``t`` (s)."""
+        levels = np.concatenate([np.zeros((len(self.rows), 1)), np.cumsum(self.amplitudes, 1)], 1)
+        index = np.sum(self.switch_times <= t[:, None], axis=1)
+        return self.max_torque * levels[np.arange(len(self.rows)), index]  # type: ignore[no-any-return]
+
+    def impulse(self, t: FloatArray) -> FloatArray:
+        """N*m*s, ``int_0^t u`` at ``(g,)`` times ``t`` (s)."""
+        ramps = np.maximum(t[:, None] - self.switch_times, 0.0)
+        return self.max_torque * row_dot(ramps, self.amplitudes)
+
+    def mean_torque(self, start: FloatArray, length: float) -> FloatArray:
+        """N*m over ``[start, start + length]`` (s); the value if ``length`` is 0."""
+        if length <= 0.0:
+            return self.torque(start)
+        return (self.impulse(start + length) - self.impulse(start)) / length  # type: ignore[no-any-return]
+
+
+def row_dot(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``(g,)``: each row of ``a`` (g, m) dotted with the same row of ``b``, by the same BLAS
+    call as ``a[i] @ b[i]``."""
+    return np.matmul(a[:, None, :], b[:, :, None])[:, 0, 0]
+
+
+def _group(profiles: Sequence[BangBangProfile | None], rows: list[int]) -> ProfileGroup:
+    chosen = [profiles[i] for i in rows]
+    return ProfileGroup(
+        np.array(rows, dtype=np.intp),
+        np.array([p.switch_times for p in chosen if p is not None]),
+        np.array([p.amplitudes for p in chosen if p is not None]),
+        np.array([p.max_torque for p in chosen if p is not None]),
+    )

@@ -235,7 +235,8 @@ class ErrorFeedback:
         its estimate, and it is updated at every call with the torque of the step before
         (what the loop records as ``estimated_angle`` and ``estimated_rate``)."""
         self.estimator = estimator
-        self.rest_rate_sigma = float(np.max(estimator.channels.rest_rate_sigma))
+        sigma = np.asarray(estimator.channels.rest_rate_sigma, dtype=float)
+        self.rest_rate_sigma = float(sigma.max()) if sigma.size == 1 else sigma
 
     def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
         """Check the start and the target, then plan from the initial error (e0, e_dot0).
@@ -307,6 +308,30 @@ def rest_rate(name: str, e_dot0: float, rate_sigma: float = 0.0) -> float:
             f"1-sigma), got {e_dot0!r} rad/s (fly a law that is not rest-to-rest)"
         )
     return 0.0
+
+
+def rest_to_rest_plans(
+    name: str, e0: Any, e_dot0: Any, rate_sigma: Any, design: Callable[[float], Any]
+) -> tuple[list[Any], dict[int, str]]:
+    """Each run's plan of a batch of rest-to-rest law ``name``: ``design(e0)`` once per
+    distinct initial error (rad; None for 0), and the runs refused by :func:`rest_rate`
+    (index -> why; their plan is None), from the ``(nsim,)`` errors, rates (rad/s) and
+    gyro 1-sigmas (rad/s)."""
+    runs = np.broadcast_arrays(np.atleast_1d(e0), e_dot0, rate_sigma)
+    plans: list[Any] = []
+    failures: dict[int, str] = {}
+    designed: dict[float, Any] = {}
+    for i, (e, rate, sigma) in enumerate(zip(*(r.tolist() for r in runs), strict=True)):
+        try:
+            rest_rate(name, rate, sigma)
+        except NotAtRestError as refusal:
+            failures[i] = str(refusal)
+            plans.append(None)
+            continue
+        if e not in designed:
+            designed[e] = None if e == 0.0 else design(e)
+        plans.append(designed[e])
+    return plans, failures
 
 
 def fixed_target(name: str, target: Target) -> Target:

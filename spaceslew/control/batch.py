@@ -6,11 +6,14 @@ measurements and targets as arrays, then ``controller(t, measurement) -> (nsim,)
 torques. How a law gets there is its registry entry's ``batch`` kind
 (:mod:`spaceslew.control.registry`):
 
-* ``"arrays"`` and ``"shared-design"``: the law itself, built once with each run's
-  design values (I, u0) and numeric settings as arrays where they differ between runs
-  (the same object that runs one run with floats; :mod:`spaceslew.control.arrays`);
-* ``"looped"`` (and a ``"shared-design"`` law whose runs have different design
-  spacecraft or shaper settings): :class:`LoopedBatch`, one scalar controller per run.
+* ``"arrays"``: the law itself, built once with each run's design values (I, u0) and
+  numeric settings as arrays where they differ between runs (the same object that runs
+  one run with floats; :mod:`spaceslew.control.arrays`);
+* ``"shared-design"``: the same, built once per distinct design spacecraft (and value of
+  the settings it cannot take per run: all but ``Law.per_run_settings``); several such
+  groups make a :class:`GroupedBatch`;
+* ``"looped"`` (a user's law without an array form): :class:`LoopedBatch`, one scalar
+  controller per run.
 """
 
 from __future__ import annotations
@@ -28,13 +31,14 @@ from spaceslew.control.base import (
     Target,
 )
 from spaceslew.control.design_estimator import design_estimator
-from spaceslew.control.registry import IDEAL_SENSORS, build_controller, law_entry, shaper_keys
+from spaceslew.control.registry import IDEAL_SENSORS, build_controller, law_entry
 from spaceslew.errors import NotAtRestError, ParameterError
 from spaceslew.params import SensorParams, SpacecraftParams
 from spaceslew.params.hardware import per_run
 
 __all__ = [
     "BatchDesign",
+    "GroupedBatch",
     "LoopedBatch",
     "build_batch_controller",
     "estimated_hub",
@@ -89,17 +93,6 @@ def merged_settings(settings: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     return merged
 
 
-def _natively_batched(law: str, designs: Sequence[SpacecraftParams], merged: Mapping) -> bool:
-    kind = law_entry(law).batch
-    if kind == "looped":
-        return False
-    if kind == "arrays":
-        return True
-    varying = {key for key, value in merged.items() if isinstance(value, np.ndarray)}
-    same_design = all(design == designs[0] for design in designs)
-    return same_design and not varying & shaper_keys("ei")
-
-
 def build_batch_controller(
     law: str,
     designs: Sequence[SpacecraftParams],
@@ -121,17 +114,55 @@ def build_batch_controller(
         )
     for run in settings:
         law_entry(law, run)
-    merged = merged_settings(settings)
+    merged_settings(settings)  # refuses runs with different keys or differing strings
     flown = per_run(sensors, len(designs))
-    if not _natively_batched(law, designs, merged):
+    entry = law_entry(law)
+    if entry.batch == "looped":
         return _looped(law, designs, settings, flown, control_dt)
-    design: Any = designs[0]
-    if any(d != designs[0] for d in designs):
+    groups = [list(range(len(designs)))]
+    if entry.batch == "shared-design":
+        groups = _design_groups(entry, designs, settings)
+    built = [(rows, _native(entry, rows, designs, settings, flown, control_dt)) for rows in groups]
+    return built[0][1] if len(built) == 1 else GroupedBatch(len(designs), built)
+
+
+def _design_groups(
+    entry: Any, designs: Sequence[SpacecraftParams], settings: Sequence[Mapping[str, Any]]
+) -> list[list[int]]:
+    """The runs of a ``"shared-design"`` law split by design spacecraft and by the
+    settings it cannot take per run (all but ``entry.per_run_settings``), in run order."""
+    groups: list[tuple[Any, dict[str, Any], list[int]]] = []
+    for i, (design, run) in enumerate(zip(designs, settings, strict=True)):
+        shared = {k: v for k, v in run.items() if k not in entry.per_run_settings}
+        for key_design, key_shared, rows in groups:
+            if key_design == design and key_shared == shared:
+                rows.append(i)
+                break
+        else:
+            groups.append((design, shared, [i]))
+    return [rows for _, _, rows in groups]
+
+
+def _native(
+    entry: Any,
+    rows: Sequence[int],
+    designs: Sequence[SpacecraftParams],
+    settings: Sequence[Mapping[str, Any]],
+    sensors: Sequence[SensorParams],
+    control_dt: float,
+) -> Any:
+    """The law itself on the runs ``rows``: one design (or each run's I and u0 as
+    arrays), the settings merged, the sensors shared or one per run."""
+    chosen = [designs[i] for i in rows]
+    design: Any = chosen[0]
+    if any(d != chosen[0] for d in chosen):
         design = BatchDesign(
-            np.array([d.total_inertia for d in designs]), np.array([d.max_torque for d in designs])
+            np.array([d.total_inertia for d in chosen]), np.array([d.max_torque for d in chosen])
         )
+    flown = [sensors[i] for i in rows]
     shared = flown[0] if all(f == flown[0] for f in flown) else flown
-    return law_entry(law).builder(design, merged, control_dt, shared)
+    merged = merged_settings([settings[i] for i in rows])
+    return entry.builder(design, merged, control_dt, shared)
 
 
 def _looped(
@@ -231,10 +262,68 @@ class LoopedBatch:
         return self.controllers[0].settings()
 
 
+def _rows_of(value: Any, rows: np.ndarray) -> Any:
+    """The runs ``rows`` of a batch field (a float is every run's)."""
+    return value[rows] if isinstance(value, np.ndarray) and value.ndim else value
+
+
+def rows_of(measurement: Measurement, rows: np.ndarray) -> Measurement:
+    """The runs ``rows`` of a batch measurement."""
+    angle, rate = _rows_of(measurement.angle, rows), _rows_of(measurement.rate, rows)
+    if isinstance(measurement, ModalMeasurement):
+        eta, eta_dot = _rows_of(measurement.eta, rows), _rows_of(measurement.eta_dot, rows)
+        return ModalMeasurement(angle, rate, eta, eta_dot)
+    return Measurement(angle, rate)
+
+
+class GroupedBatch:
+    """A ``"shared-design"`` law on runs of several design spacecraft (or shared settings):
+    one controller of the law per group of runs, each on its runs' ``(g,)`` arrays.
+
+    ``failures`` gathers the groups' refusals by batch index; ``settings()`` is the first
+    group's.
+    """
+
+    def __init__(self, nsim: int, groups: Sequence[tuple[Sequence[int], Any]]) -> None:
+        self.nsim = nsim
+        self.groups = [(np.asarray(rows, dtype=np.intp), law) for rows, law in groups]
+        first = self.groups[0][1]
+        self.name, self.needs_modal_state = first.name, first.needs_modal_state
+        self.failures: dict[int, str] = {}
+
+    def plan(self, t0: Any, measurement: Measurement, target: Target) -> None:
+        self.failures = {}
+        for rows, law in self.groups:
+            fields = (target.angle, target.rate, target.acceleration)
+            group_target = Target(*(_rows_of(value, rows) for value in fields))
+            law.plan(_rows_of(t0, rows), rows_of(measurement, rows), group_target)
+            for i, why in getattr(law, "failures", {}).items():
+                self.failures[int(rows[i])] = why
+
+    def __call__(self, t: Any, measurement: Measurement) -> np.ndarray:
+        torque = np.zeros(self.nsim)
+        for rows, law in self.groups:
+            torque[rows] = law(_rows_of(t, rows), rows_of(measurement, rows))
+        return torque
+
+    def estimated_hub(self, measurement: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        """(rad, rad/s), ``(nsim,)``: each group's :func:`estimated_hub`."""
+        angle, rate = np.zeros(self.nsim), np.zeros(self.nsim)
+        for rows, law in self.groups:
+            angle[rows], rate[rows] = estimated_hub(law, rows_of(measurement, rows))
+        return angle, rate
+
+    def settings(self) -> dict[str, float | str | bool]:
+        return self.groups[0][1].settings()  # type: ignore[no-any-return]
+
+
 def estimated_hub(controller: Any, measurement: Measurement) -> tuple[Any, Any]:
     """(rad, rad/s): the hub state ``controller`` holds after its call on ``measurement``:
     its estimator's estimate, or ``measurement``'s for a law without one (or not started);
-    of a :class:`LoopedBatch`, each run's, as ``(nsim,)`` arrays."""
+    of a :class:`LoopedBatch` or a :class:`GroupedBatch`, each run's, as ``(nsim,)``
+    arrays."""
+    if isinstance(controller, GroupedBatch):
+        return controller.estimated_hub(measurement)
     if isinstance(controller, LoopedBatch) and controller.estimator is None:
         runs = [
             estimated_hub(c, run_of(measurement, i)) for i, c in enumerate(controller.controllers)

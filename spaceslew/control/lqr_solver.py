@@ -1,9 +1,9 @@
 """The fixed-final-time LQR problem with the hard terminal constraint x(t_f) = 0, and its solver.
 
 The design model, the cost and the exact solver of the paper's terminally constrained LQR
-baseline (:mod:`spaceslew.control.lqr`, the law that flies it): the inverse Riccati
-variable tabulated over the horizon, the optimal plan from a state, and the bisection of
-the final time "selected by trial such that the control just saturates".
+baseline (:mod:`spaceslew.control.lqr`, the law that flies it and bisects its final time):
+the inverse Riccati variable tabulated over the horizon, and the optimal plan from a
+state.
 
 Design model
 ------------
@@ -76,11 +76,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from spaceslew.control.base import Target
-from spaceslew.control.rigid import minimum_time
 from spaceslew.control.tracking import target_torque
 from spaceslew.errors import (
     ParameterError,
-    SimulationError,
     require_finite,
     require_positive,
 )
@@ -100,11 +98,7 @@ GRID_STEPS = 1000
 #: tau^-k near t_f). 0.05 s is 50 control periods at the default 1 kHz and 5 % of the
 #: first mode's period; the open-loop plan reaches x(t_f) = 0 to round-off either way.
 DEFAULT_FEEDBACK_CUTOFF = 0.05
-#: Relative tolerance of the final-time bisection: u0 (1 - tol) <= peak |u| <= u0.
-DEFAULT_BISECT_TOL = 1e-3
-_MAX_BRACKET_STEPS = 40
 _TAYLOR_DEGREE = 18
-_MAX_BISECTIONS = 100
 
 
 @dataclass(frozen=True)
@@ -203,11 +197,12 @@ class LQRDesign:
         (b1, b2), (h1, h2) = self.inputs, self.hub
         u_ref = acceleration / (h1 * b1)
         eta2 = b2 * u_ref / self.omega**2
-        return np.array([(angle - h2 * eta2) / h1, eta2, rate / h1, 0.0, u_ref, 0.0])
+        return stacked_state((angle - h2 * eta2) / h1, eta2, rate / h1, 0.0, u_ref, 0.0)
 
     def rigid_state(self, e: float, e_dot: float) -> FloatArray:
-        """Error state of a rigid rotation error (rad, rad/s), quiescent mode, torque 0."""
-        return np.array([e / self.hub[0], 0.0, e_dot / self.hub[0], 0.0, 0.0, 0.0])
+        """Error state of a rigid rotation error (rad, rad/s), quiescent mode, torque 0
+        (of ``(nsim,)`` errors, ``(nsim, 6)``)."""
+        return stacked_state(e / self.hub[0], 0.0, e_dot / self.hub[0], 0.0, 0.0, 0.0)
 
     def state_scales(self, angle: float, horizon: float) -> FloatArray:
         """Per-state scales of a manoeuvre of ``angle`` (rad) over ``horizon`` (s).
@@ -218,6 +213,14 @@ class LQRDesign:
         eta = math.sqrt(self.inertia) * abs(angle)
         u0 = self.max_torque
         return np.array([eta, eta, eta / horizon, eta / horizon, u0, u0 / horizon])
+
+
+def stacked_state(*components: Any) -> FloatArray:
+    """The state ``(6,)`` of six numbers, or ``(nsim, 6)`` where some are ``(nsim,)``."""
+    arrays = [np.asarray(c, dtype=float) for c in components]
+    if all(a.ndim == 0 for a in arrays):
+        return np.array(arrays)
+    return np.stack(np.broadcast_arrays(*arrays), -1)
 
 
 def scaled_norm(x: ArrayLike, scales: ArrayLike) -> float:
@@ -263,11 +266,18 @@ class TerminalLQR:
         return len(self._W) - 1
 
     def _mobius(self, Phi: FloatArray, W: FloatArray) -> FloatArray:
+        """The step map of ``W`` (module docstring); ``Phi`` and ``W`` may be stacks
+        ``(..., 2n, 2n)``, ``(..., n, n)``, each matrix mapped as it would be alone."""
         n = self.A.shape[0]
-        upper = Phi[:n, :n] @ W + Phi[:n, n:]
-        lower = Phi[n:, :n] @ W + Phi[n:, n:]
-        W_next = np.linalg.solve(lower.T, upper.T).T
-        return 0.5 * (W_next + W_next.T)
+        upper = Phi[..., :n, :n] @ W + Phi[..., :n, n:]
+        lower = Phi[..., n:, :n] @ W + Phi[..., n:, n:]
+        W_next = _t(np.linalg.solve(_t(lower), _t(upper)))
+        return 0.5 * (W_next + _t(W_next))
+
+    @property
+    def table(self) -> FloatArray:
+        """``W`` on the grid, ``(grid_steps + 1, n, n)``: ``W(k * step)``."""
+        return np.array(self._W)
 
     def inverse_riccati(self, tau: float) -> FloatArray:
         """``W(tau) = P(tau)^{-1}``, ``tau`` in ``[0, horizon]`` s (exact, one extra step)."""
@@ -312,23 +322,36 @@ class TerminalLQR:
         return (self.B.T @ P)[0] / self.r
 
 
+def _t(M: FloatArray) -> FloatArray:
+    """The transpose of a matrix, or of each matrix of a stack."""
+    return M.swapaxes(-1, -2)
+
+
 def expm(M: FloatArray) -> FloatArray:
     """Matrix exponential; a degree-:data:`_TAYLOR_DEGREE` Taylor polynomial if small.
 
     For ``||M||_1 <= 1/2`` the truncation error is below ``0.5^19 / 19! ~ 2e-23``
     relative, and the Horner sum of small products is several times faster than scipy's
     Pade for the 12 x 12 Hamiltonian steps taken at every control call; otherwise
-    ``scipy.linalg.expm``.
+    ``scipy.linalg.expm``. A stack ``(m, n, n)`` gives each matrix's exponential as it
+    would be alone.
     """
-    if np.abs(M).sum(axis=0).max() > 0.5:
-        import scipy.linalg  # deferred: keeps `spaceslew --help` fast
-
-        return scipy.linalg.expm(M)  # type: ignore[no-any-return]
-    identity = np.eye(M.shape[0])
+    large = np.abs(M).sum(axis=-2).max(axis=-1) > 0.5
+    if M.ndim == 2 and large:
+        return _scipy_expm(M)
+    identity = np.eye(M.shape[-1])
     result = identity
     for j in range(_TAYLOR_DEGREE, 0, -1):
         result = identity + (M @ result) / j
+    if M.ndim > 2 and np.any(large):
+        result[large] = [_scipy_expm(m) for m in M[large]]
     return result
+
+
+def _scipy_expm(M: FloatArray) -> FloatArray:
+    import scipy.linalg  # deferred: keeps `spaceslew --help` fast
+
+    return scipy.linalg.expm(M)  # type: ignore[no-any-return]
 
 
 @dataclass(frozen=True)
@@ -398,83 +421,3 @@ def open_loop(
     controls.append(solver.control(z[N_STATES:]))
     t = solver.step * np.arange(n_steps + 1, dtype=float)
     return OpenLoopLQR(t, np.array(states), np.array(controls))
-
-
-def bisect_final_time(
-    design: LQRDesign,
-    e0: float,
-    e_dot0: float = 0.0,
-    weights: LQRWeights = DEFAULT_WEIGHTS,
-    tol: float = DEFAULT_BISECT_TOL,
-) -> float:
-    """s, the horizon whose plan from a rigid error ``(e0, e_dot0)`` just reaches u0.
-
-    Returns the horizon ``T`` with ``u0 (1 - tol) <= max |u| <= u0`` on the design model
-    (the paper's "selected by trial such that the control just saturates").
-    """
-    x0 = design.rigid_state(require_finite("e0", e0), require_finite("e_dot0", e_dot0))
-    guess = minimum_time(e0, e_dot0, design.inertia, design.max_torque)
-    return horizon_for_peak(design, x0, guess, weights, tol)
-
-
-def horizon_for_peak(
-    design: LQRDesign,
-    x0: FloatArray,
-    guess: float,
-    weights: LQRWeights = DEFAULT_WEIGHTS,
-    tol: float = DEFAULT_BISECT_TOL,
-    reference_torque: float = 0.0,
-) -> float:
-    """s, bisection on the horizon from state ``x0`` (``guess`` > 0 s starts the bracket)
-    so that the applied torque ``reference_torque + u_error(t)`` (N*m; the error state's
-    torque is measured from the torque that holds the target, ``I a_target``) just
-    reaches u0."""
-    if not 0.0 < tol < 1.0:
-        raise ParameterError(f"tol must satisfy 0 < tol < 1, got {tol!r}")
-    if not np.any(x0):
-        raise ParameterError(f"nothing to slew: initial error state {x0.tolist()} is zero")
-    if guess <= 0.0:
-        raise ParameterError(
-            f"horizon guess must be > 0 s, got {guess!r} (the rigid-body error is zero: "
-            "give the LQR a fixed horizon to damp a vibrating structure on target)"
-        )
-    u0 = design.max_torque
-
-    def peak(horizon: float) -> float:
-        torque = open_loop(design, x0, horizon, weights).torque
-        return float(np.max(np.abs(torque + reference_torque)))
-
-    low, high = _bracket(peak, guess, u0)
-    peak_high = peak(high)
-    for _ in range(_MAX_BISECTIONS):
-        if peak_high >= u0 * (1.0 - tol):
-            return high
-        middle = 0.5 * (low + high)
-        peak_middle = peak(middle)
-        if peak_middle > u0:
-            low = middle
-        else:
-            high, peak_high = middle, peak_middle
-    raise SimulationError(
-        f"final-time bisection did not converge to tol {tol} in [{low}, {high}] s"
-    )
-
-
-def _bracket(peak: Any, guess: float, u0: float) -> tuple[float, float]:
-    """``(low, high)`` s with ``peak(low) > u0 >= peak(high)``, by halving or doubling."""
-    low = high = guess
-    for _ in range(_MAX_BRACKET_STEPS):
-        if peak(low) > u0:
-            break
-        high, low = low, low / 2.0
-    else:
-        raise SimulationError(f"no horizon down to {low} s makes the LQR torque reach {u0} N*m")
-    if high == low:
-        for _ in range(_MAX_BRACKET_STEPS):
-            high *= 2.0
-            if peak(high) <= u0:
-                break
-            low = high
-        else:
-            raise SimulationError(f"no horizon up to {high} s keeps the LQR torque <= {u0} N*m")
-    return low, high

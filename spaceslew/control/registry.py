@@ -27,13 +27,19 @@ name               what it is                                                  s
 A user's own law, ``module:Class`` or ``path/to/file.py:Class``, is not in the table:
 :func:`law_entry` builds its entry from the class (:mod:`~spaceslew.control.user_law`).
 
+Every fact about a law is in its entry (:class:`Law`): how it is built, its settings and
+their defaults (read from the signature that takes them), how it batches, whether it is
+closed loop, rest-to-rest, or reads modal coordinates. Adding a law is its module and one
+entry here; the studies, plots and contract tests read the rest from the entry.
+
 Batches (:func:`spaceslew.control.batch.build_batch_controller`). Each law says how it
 runs a batch of ``nsim`` runs (``Law.batch``): ``"arrays"``, the same object evaluates
 ``(nsim,)`` arrays of measurements, targets, design values (I, u0) and numeric
-settings; ``"shared-design"``, the same, when every run has the same design spacecraft
-(the shapers are designed on its modal model), else looped; ``"looped"``, one scalar
-controller per run behind the batch interface (the LQR, whose per-run horizon
-bisection and Riccati tables are not vectorised).
+settings; ``"shared-design"``, the same, built once per distinct design spacecraft (the
+shapers, the time-optimal profiles and the LQR are designed on its modal model; each
+run's profile or horizon is planned from its own start, and stepped with the others as
+arrays); ``"looped"``, one scalar controller per run behind the batch interface (a
+user's law, which has no array form).
 
 The shapers are designed on the design spacecraft's modal model (undamped): settings
 ``n_modes`` (flexible modes cancelled, convolved; default 1, the first), ``zeta`` (design
@@ -126,13 +132,16 @@ class Law:
     #: The settings' defaults, from the signature that takes them (a registered law has
     #: one for every setting; a user law's are its constructor's).
     defaults: Mapping[str, Any] = field(default_factory=dict)
+    #: The settings a ``"shared-design"`` batch takes as ``(nsim,)`` arrays; runs that
+    #: differ in another setting, or in design, are batched apart.
+    per_run_settings: frozenset[str] = frozenset()
 
     def __post_init__(self) -> None:
         if self.batch not in BATCH_KINDS:
             raise ParameterError(f"Law.batch must be one of {BATCH_KINDS}, got {self.batch!r}")
 
 
-def _law(builder: Builder, defaults: Mapping[str, Any], batch: str, **facts: bool) -> Law:
+def _law(builder: Builder, defaults: Mapping[str, Any], batch: str, **facts: Any) -> Law:
     """The entry of a law whose settings are the keys of ``defaults``."""
     return Law(
         builder, frozenset(defaults), batch, defaults=MappingProxyType(dict(defaults)), **facts
@@ -288,22 +297,22 @@ def with_estimator(law: Any, design: Any, sensors: Any, control_dt: float) -> An
 LAWS: dict[str, Law] = {
     "bang-bang": _law(_bang_bang, {}, "arrays"),
     "smooth": _law(_smooth, SMOOTH_DEFAULTS, "arrays"),
-    "lqr-modal": _law(_lqr, LQR_DEFAULTS, "looped", needs_modal_state=True),
+    "lqr-modal": _law(_lqr, LQR_DEFAULTS, "shared-design", needs_modal_state=True),
     "time-optimal": _law(
         _time_optimal(robust=False),
         TIME_OPTIMAL_DEFAULTS,
-        "looped",
+        "shared-design",
         rest_to_rest=True,
         closed_loop=False,
     ),
     "robust-time-optimal": _law(
         _time_optimal(robust=True),
         TIME_OPTIMAL_DEFAULTS,
-        "looped",
+        "shared-design",
         rest_to_rest=True,
         closed_loop=False,
     ),
-    "tracked-time-optimal": _law(_tracked, TRACKED_DEFAULTS, "looped", rest_to_rest=True),
+    "tracked-time-optimal": _law(_tracked, TRACKED_DEFAULTS, "shared-design", rest_to_rest=True),
     "adaptive-time-optimal": Law(_adaptive, ADAPTIVE_SETTINGS, "shared-design", rest_to_rest=True),
     **{
         kind: _law(
@@ -313,7 +322,10 @@ LAWS: dict[str, Law] = {
     },
     **{
         f"smooth-{kind}": _law(
-            _shaped_smooth(kind), SMOOTH_DEFAULTS | shaper_defaults(kind), "shared-design"
+            _shaped_smooth(kind),
+            SMOOTH_DEFAULTS | shaper_defaults(kind),
+            "shared-design",
+            per_run_settings=SMOOTH_SETTINGS,
         )
         for kind in KINDS
     },

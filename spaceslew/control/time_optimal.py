@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spaceslew.control.bang_bang_profile import BangBangProfile
+from spaceslew.control.bang_bang_profile import BangBangProfile, ProfileBatch
 from spaceslew.control.base import (
     ErrorFeedback,
     HoldInterval,
@@ -50,6 +50,7 @@ from spaceslew.control.base import (
     Target,
     fixed_target,
     rest_rate,
+    rest_to_rest_plans,
 )
 from spaceslew.errors import ParameterError, require_finite, require_int, require_positive
 from spaceslew.reference.modal import ModalModel
@@ -390,31 +391,47 @@ class TimeOptimalBangBang(ErrorFeedback):
         if control_step is not None:
             self.control_step = require_positive("control_step (s)", control_step)
         self.profile: BangBangProfile | None = None
+        #: A batch's profiles (one per run), when planned from ``(nsim,)`` arrays.
+        self.profiles: ProfileBatch | None = None
+        #: Runs of a batch refused at ``plan`` (index -> why): not at rest; no torque.
+        self.failures: dict[int, str] = {}
         self._holds = HoldInterval()
 
     def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
         super().plan(t0, measurement, fixed_target(self.name, target))
 
+    def _design(self, e0: float) -> BangBangProfile:
+        return time_optimal_profile(self.inertia, self.max_torque, -e0, self.omega, self.robust)
+
     def _plan(self, e0: float, e_dot0: float) -> None:
+        self._holds, self.profile, self.profiles = HoldInterval(), None, None
+        if np.ndim(e0) or np.ndim(e_dot0):
+            sigma = self.rest_rate_sigma
+            plans, self.failures = rest_to_rest_plans(self.name, e0, e_dot0, sigma, self._design)
+            self.profiles = ProfileBatch(plans)
+            return
         rest_rate(self.name, e_dot0, self.rest_rate_sigma)  # planned from rest
-        self._holds, self.profile = HoldInterval(), None
         if e0 != 0.0:
-            self.profile = time_optimal_profile(
-                self.inertia, self.max_torque, -e0, self.omega, self.robust
-            )
+            self.profile = self._design(e0)
 
     def _torque(self, tau: float, e: float, e_dot: float) -> float:
-        if self.profile is None:
-            return 0.0
         hold = self.control_step
         if hold is None:
             hold = self._holds.update(tau)
+        if self.profiles is not None:
+            mean = self.profiles.mean_torque(tau, hold)
+            return np.minimum(np.maximum(mean, -self.max_torque), self.max_torque)  # type: ignore[no-any-return]
+        if self.profile is None:
+            return 0.0
         mean = float(self.profile.mean_torque(tau, hold))
         return min(max(mean, -self.max_torque), self.max_torque)
 
     @property
-    def manoeuvre_time(self) -> float:
-        """s, the planned profile's duration (0 before ``plan`` or for a zero error)."""
+    def manoeuvre_time(self) -> Any:
+        """s, the planned profile's duration (0 before ``plan`` or for a zero error; of a
+        batch, each run's)."""
+        if self.profiles is not None:
+            return self.profiles.durations
         return 0.0 if self.profile is None else self.profile.duration
 
     def settings(self) -> dict[str, float | str | bool]:

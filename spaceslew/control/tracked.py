@@ -48,17 +48,19 @@ with the mode-1 vibration and attitude error a +-13 % frequency error leaves.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spaceslew.control.bang_bang_profile import BangBangProfile
+from spaceslew.control.bang_bang_profile import BangBangProfile, ProfileBatch, row_dot
 from spaceslew.control.base import (
     ErrorFeedback,
     Measurement,
     Target,
     fixed_target,
     rest_rate,
+    rest_to_rest_plans,
 )
 from spaceslew.control.shapers import Shaper, design_shaper
 from spaceslew.control.time_optimal import time_optimal_profile
@@ -89,16 +91,38 @@ def predicted_hub_motion(
     ``(1 - cos omega_k s) / omega_k^2`` for a flexible one (rate: ``s``, ``sin(omega_k s) /
     omega_k``); the hub angle is ``sum_k b_k eta_k`` (torque and angle collocated).
     """
-    w, b2 = np.asarray(omega, dtype=float), np.asarray(gain, dtype=float) ** 2
-    flexible = w > 0.0
     s = np.maximum(np.asarray(t, dtype=float)[..., None] - np.asarray(profile.switch_times), 0.0)
     steps = profile.max_torque * np.asarray(profile.amplitudes)
+    angle, rate = _step_responses(s, omega, gain)
+    return angle @ steps, rate @ steps  # type: ignore[no-any-return]
+
+
+def _step_responses(s: FloatArray, omega: ArrayLike, gain: ArrayLike) -> tuple[Any, Any]:
+    """(rad, rad/s) per unit torque step: the hub's angle and rate ``s`` s (>= 0, any
+    shape) after each step (:func:`predicted_hub_motion`)."""
+    w, b2 = np.asarray(omega, dtype=float), np.asarray(gain, dtype=float) ** 2
+    flexible = w > 0.0
     rigid_b2 = float(np.sum(b2[~flexible]))
     wf, bf = w[flexible], b2[flexible]
     phase = s[..., None] * wf
     angle = rigid_b2 * s**2 / 2.0 + ((1.0 - np.cos(phase)) / wf**2) @ bf
     rate = rigid_b2 * s + (np.sin(phase) / wf) @ bf
-    return angle @ steps, rate @ steps  # type: ignore[no-any-return]
+    return angle, rate
+
+
+def batch_hub_motion(
+    profiles: ProfileBatch, omega: ArrayLike, gain: ArrayLike, t: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """(rad, rad/s), ``(nsim,)``: :func:`predicted_hub_motion` of each run's profile at
+    its time ``t`` (s; 0 for a run without one), bit for bit the run's own."""
+    t = np.broadcast_to(np.asarray(t, dtype=float), (profiles.size,))
+    angle, rate = np.zeros(profiles.size), np.zeros(profiles.size)
+    for group in profiles.groups:
+        s = np.maximum(t[group.rows][:, None] - group.switch_times, 0.0)
+        steps = group.max_torque[:, None] * group.amplitudes
+        step_angle, step_rate = _step_responses(s, omega, gain)
+        angle[group.rows], rate[group.rows] = row_dot(step_angle, steps), row_dot(step_rate, steps)
+    return angle, rate
 
 
 def shaped_profile(profile: BangBangProfile, shaper: Shaper) -> BangBangProfile:
@@ -177,43 +201,67 @@ class TrackedTimeOptimal(ErrorFeedback):
             0.0 if control_step is None else require_positive("control_step (s)", control_step)
         )
         self.profile: BangBangProfile | None = None
-        self._e0 = 0.0
+        #: A batch's feedforwards (one per run), when planned from ``(nsim,)`` arrays.
+        self.profiles: ProfileBatch | None = None
+        #: Runs of a batch refused at ``plan`` (index -> why): not at rest; no torque.
+        self.failures: dict[int, str] = {}
+        self._e0: Any = 0.0
 
     def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
         super().plan(t0, measurement, fixed_target(self.name, target))
 
+    def _design(self, e0: float) -> BangBangProfile:
+        profile = time_optimal_profile(
+            self.inertia,
+            (1.0 - self.torque_margin) * self.max_torque,
+            -e0,
+            self.design_omega,
+            self.robust,
+        )
+        return profile if self.shaper is None else shaped_profile(profile, self.shaper)
+
     def _plan(self, e0: float, e_dot0: float) -> None:
+        self._e0, self.profile, self.profiles = e0, None, None
+        if np.ndim(e0) or np.ndim(e_dot0):
+            sigma = self.rest_rate_sigma
+            plans, self.failures = rest_to_rest_plans(self.name, e0, e_dot0, sigma, self._design)
+            self.profiles = ProfileBatch(plans)
+            return
         rest_rate(self.name, e_dot0, self.rest_rate_sigma)  # planned from rest
-        self._e0, self.profile = e0, None
         if e0 != 0.0:
-            profile = time_optimal_profile(
-                self.inertia,
-                (1.0 - self.torque_margin) * self.max_torque,
-                -e0,
-                self.design_omega,
-                self.robust,
-            )
-            self.profile = profile if self.shaper is None else shaped_profile(profile, self.shaper)
+            self.profile = self._design(e0)
 
     def reference(self, tau: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """(rad, rad/s): the predicted error and its rate at ``tau`` s after ``t0``."""
+        """(rad, rad/s): the predicted error and its rate at ``tau`` s after ``t0`` (of a
+        batch, each run's)."""
         tau = np.asarray(tau, dtype=float)
+        if self.profiles is not None:
+            angle, rate = batch_hub_motion(self.profiles, self._omega, self._gain, tau)
+            return self._e0 + angle, rate
         if self.profile is None:
             return np.full_like(tau, self._e0), np.zeros_like(tau)
         angle, rate = predicted_hub_motion(self.profile, self._omega, self._gain, tau)
         return self._e0 + angle, rate
 
     def _torque(self, tau: float, e: float, e_dot: float) -> float:
-        feedforward = 0.0
-        if self.profile is not None:
+        feedforward: Any = 0.0
+        if self.profiles is not None:
+            feedforward = self.profiles.mean_torque(tau, self.control_step)
+        elif self.profile is not None:
             feedforward = self.profile.mean_torque(tau, self.control_step)
         e_ref, e_dot_ref = self.reference(tau)
         command = feedforward + self.kp * (e_ref - e) + self.kd * (e_dot_ref - e_dot)
-        return np.clip(command, -self.max_torque, self.max_torque)  # type: ignore[no-any-return]
+        torque = np.clip(command, -self.max_torque, self.max_torque)
+        if self.failures:
+            torque[list(self.failures)] = 0.0  # refused at plan: no torque
+        return torque  # type: ignore[no-any-return]
 
     @property
-    def manoeuvre_time(self) -> float:
-        """s, the feedforward's duration (0 before ``plan`` or for a zero error)."""
+    def manoeuvre_time(self) -> Any:
+        """s, the feedforward's duration (0 before ``plan`` or for a zero error; of a
+        batch, each run's)."""
+        if self.profiles is not None:
+            return self.profiles.durations
         return 0.0 if self.profile is None else self.profile.duration
 
     def settings(self) -> dict[str, float | str | bool]:
