@@ -65,7 +65,7 @@ def rest_to_rest() -> dict:
     t_min = rest_to_rest_time(SLEW, INERTIA, U0)
     rows = {}
     for name, step in (("pointwise", None), ("sampled", DT)):
-        bang = BangBang(INERTIA, U0, control_step=step)
+        bang = BangBang(INERTIA, U0, control_dt=step)
         rows[f"bang-bang {name}"] = _row(bang, Target(), SLEW, 0.0, DT, 6.0, t_min)
     for fig, settings in (("fig3", FIG3_SETTINGS), ("fig4", FIG4_SETTINGS)):
         for unit in sorted(TANH_UNITS, reverse=True):

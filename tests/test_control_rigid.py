@@ -74,7 +74,7 @@ def test_sampled_bang_bang_reaches_origin_at_eq9_time_with_one_switch(
     sign, t1, t_f = arc_times(e0, e_dot0, INERTIA, U0, a)
     assume(t1 > 2 * DT and t_f - t1 > 2 * DT)  # both arcs span a sampled switch
     target = Target(angle=0.3, rate=target_rate, acceleration=target_accel)
-    controller = BangBang(INERTIA, U0, control_step=DT)
+    controller = BangBang(INERTIA, U0, control_dt=DT)
     run = simulate(controller, target, 0.3 + e0, target_rate + e_dot0, INERTIA, DT, t_f + 0.1)
     k = _reach_index(run, a)
     assert abs(run.t[k] - t_f) <= DT
@@ -125,7 +125,7 @@ def test_exact_branches_on_the_curve_and_at_the_origin() -> None:
         ({"inertia": 0.0, "max_torque": U0}, "inertia"),
         ({"inertia": INERTIA, "max_torque": -1.0}, "max_torque"),
         ({"inertia": INERTIA, "max_torque": 0.0}, "max_torque"),
-        ({"inertia": INERTIA, "max_torque": U0, "control_step": 0.0}, "control_step"),
+        ({"inertia": INERTIA, "max_torque": U0, "control_dt": 0.0}, "control_dt"),
     ],
 )
 def test_bad_design_values_are_refused(kwargs: dict, text: str) -> None:
@@ -150,13 +150,13 @@ def test_bad_use_is_refused_with_the_values() -> None:
 
 
 def test_settings_name_the_design() -> None:
-    settings_ = BangBang(INERTIA, U0, control_step=DT).settings()
+    settings_ = BangBang(INERTIA, U0, control_dt=DT).settings()
     assert settings_ == {
         "law": "bang-bang",
         "inertia": INERTIA,
         "max_torque": U0,
         "sampled": True,
-        "control_step": DT,
+        "control_dt": DT,
     }
 
 

@@ -1,4 +1,4 @@
-"""Rest-to-rest laws (issue 16): the true start must be at rest; a measured rate within
+"""Rest-to-rest laws: the true start must be at rest; a measured rate within
 the settling tolerance (a gyro's noise at rest) is planned as rest; in a batch, one run's
 refusal fails that run alone."""
 

@@ -345,7 +345,7 @@ def test_sampled_law_cancels_the_modelled_modes_on_the_modal_plant(model):
 @settings(max_examples=8, deadline=None)
 @given(st.floats(0.05, 1.5), st.sampled_from([1e-3, 2.7e-3, 1e-2]), st.booleans())
 def test_sampled_command_never_exceeds_the_limit(angle, dt, robust):
-    law = TimeOptimalBangBang(2.0, 1.0, [math.sqrt(2.0)], robust, control_step=dt)
+    law = TimeOptimalBangBang(2.0, 1.0, [math.sqrt(2.0)], robust, control_dt=dt)
     law.plan(0.0, Measurement(angle, 0.0), Target.fixed(0.0))
     times = np.arange(0.0, law.manoeuvre_time + 2 * dt, dt)
     commands = np.array([law(t, Measurement(0.0, 0.0)) for t in times])

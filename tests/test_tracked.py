@@ -64,7 +64,7 @@ def test_predicted_hub_motion_is_the_modal_plants_under_the_profile(model):
 
 
 def test_on_the_design_plant_the_command_is_the_feedforward(model):
-    law = TrackedTimeOptimal(model, control_step=DT)
+    law = TrackedTimeOptimal(model, control_dt=DT)
     t, angle, rate, torque, energies = fly(model, law, 4.0)
     feedforward = law.profile.mean_torque(t, DT)
     u0 = DEFAULT_SPACECRAFT.max_torque
@@ -111,7 +111,7 @@ def test_loop_is_stable_damps_mode_1_and_is_slower_than_it(model):
 
 
 def test_per_step_arithmetic_broadcasts_over_runs(model):
-    law = TrackedTimeOptimal(model, control_step=DT)
+    law = TrackedTimeOptimal(model, control_dt=DT)
     law.plan(0.0, Measurement(-SLEW, 0.0), Target.fixed(0.0))
     e = np.linspace(-0.3, 0.1, 7)
     e_dot = np.linspace(-0.2, 0.2, 7)

@@ -42,6 +42,7 @@ __all__ = [
     "LoopedBatch",
     "build_batch_controller",
     "estimated_hub",
+    "is_number",
     "merged_settings",
     "run_of",
 ]
@@ -60,7 +61,8 @@ class BatchDesign:
     max_torque: np.ndarray
 
 
-def _is_number(value: Any) -> bool:
+def is_number(value: Any) -> bool:
+    """Whether ``value`` is an int or a float (not a bool)."""
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
@@ -83,7 +85,7 @@ def merged_settings(settings: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         values = [run[key] for run in settings]
         if all(value == values[0] for value in values):
             merged[key] = values[0]
-        elif all(_is_number(value) for value in values):
+        elif all(is_number(value) for value in values):
             merged[key] = np.array(values, dtype=float)
         else:
             raise ParameterError(

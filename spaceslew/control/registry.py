@@ -178,7 +178,7 @@ def _bang_bang(
 ) -> Controller:
     # The sampled-data form: the torque held over each step is the step-average of the
     # continuous law (7)-(8), so the sampled loop switches once.
-    return BangBang(design.total_inertia, design.max_torque, control_step=control_dt)
+    return BangBang(design.total_inertia, design.max_torque, control_dt=control_dt)
 
 
 def _smooth(
@@ -238,7 +238,7 @@ TIME_OPTIMAL_DEFAULTS = keyword_defaults(cancelled_modes, "design", "robust")
 TIME_OPTIMAL_SETTINGS = frozenset(TIME_OPTIMAL_DEFAULTS)
 #: The tracked law's settings and defaults: :class:`~spaceslew.control.tracked.
 #: TrackedTimeOptimal`'s keywords.
-TRACKED_DEFAULTS = keyword_defaults(TrackedTimeOptimal, "model", "control_step")
+TRACKED_DEFAULTS = keyword_defaults(TrackedTimeOptimal, "model", "control_dt")
 TRACKED_SETTINGS = frozenset(TRACKED_DEFAULTS)
 
 
@@ -251,7 +251,7 @@ def _time_optimal(robust: bool) -> Builder:
     ) -> Controller:
         omega = cancelled_modes(design, robust, **settings)
         law = TimeOptimalBangBang(
-            design.total_inertia, design.max_torque, omega, robust, control_step=control_dt
+            design.total_inertia, design.max_torque, omega, robust, control_dt=control_dt
         )
         return with_estimator(law, design, sensors, control_dt)
 
@@ -264,7 +264,7 @@ def _tracked(
     control_dt: float,
     sensors: Any = IDEAL_SENSORS,
 ) -> Controller:
-    law = TrackedTimeOptimal(build_modal_model(design), **settings, control_step=control_dt)
+    law = TrackedTimeOptimal(build_modal_model(design), **settings, control_dt=control_dt)
     return with_estimator(law, design, sensors, control_dt)
 
 
@@ -286,7 +286,7 @@ def _adaptive(
 def with_estimator(law: Any, design: Any, sensors: Any, control_dt: float) -> Any:
     """``law`` planning from the design estimator of ``sensors``
     (:func:`~spaceslew.control.design_estimator.design_estimator`) when they are not ideal; with
-    ideal sensors it reads them raw, as it always has."""
+    ideal sensors it reads them raw, as in the paper."""
     runs = [sensors] if isinstance(sensors, SensorParams) else list(sensors)
     if not all(s.is_ideal for s in runs):
         law.attach_estimator(design_estimator(design, sensors, control_dt))

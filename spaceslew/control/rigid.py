@@ -106,7 +106,7 @@ class BangBang(ErrorFeedback):
     reached). The second case is the second branch of (8): on the curve the arc itself
     leads to the origin.
 
-    Sampled-data behaviour (``control_step=None``, the law as printed). Evaluated every
+    Sampled-data behaviour (``control_dt=None``, the law as printed). Evaluated every
     ``dt`` and held, the law switches up to one step late; the state then runs parallel
     to the curve, overshoots the origin by up to ``2 |e_dot_switch| dt`` (0.02 deg for the
     15 deg slew of the default spacecraft at 1 kHz), returns along the curve within about
@@ -114,7 +114,7 @@ class BangBang(ErrorFeedback):
     one step of the curve, the error staying below ``u0 dt^2 / I``. The exact cases ``s = 0``
     and the origin are kept but are almost never hit by a sampled state.
 
-    ``control_step=dt`` (s) gives the law's sampled-data form: the torque held over
+    ``control_dt=dt`` (s) gives the law's sampled-data form: the torque held over
     ``[t, t + dt)`` is the mean over that interval of the continuous law's torque along
     its own trajectory from the measured state (closed form from :func:`arc_times`).
     The sampled rate then follows the continuous optimum exactly and the angle to
@@ -125,38 +125,36 @@ class BangBang(ErrorFeedback):
     Args:
         inertia: kg*m^2, design total rigid inertia I.
         max_torque: N*m, design torque limit u0.
-        control_step: s, the hold period of the sampled-data form, or None for the law
+        control_dt: s, the hold period of the sampled-data form, or None for the law
             evaluated pointwise.
     """
 
     name = "bang-bang"
 
-    def __init__(
-        self, inertia: float, max_torque: float, control_step: float | None = None
-    ) -> None:
+    def __init__(self, inertia: float, max_torque: float, control_dt: float | None = None) -> None:
         super().__init__(inertia, max_torque)
-        self.control_step = None
-        if control_step is not None:
-            self.control_step = checked_positive("control_step", control_step)
+        self.control_dt = None
+        if control_dt is not None:
+            self.control_dt = checked_positive("control_dt", control_dt)
         self.planned_time = math.nan
         self._xp = SCALAR
 
     def settings(self) -> dict[str, float | str | bool]:
-        extra: dict[str, float | str | bool] = {"sampled": self.control_step is not None}
-        if self.control_step is not None:
-            extra["control_step"] = self.control_step
+        extra: dict[str, float | str | bool] = {"sampled": self.control_dt is not None}
+        if self.control_dt is not None:
+            extra["control_dt"] = self.control_dt
         return super().settings() | extra
 
     def _plan(self, e0: float, e_dot0: float) -> None:
         """Store ``planned_time`` (s), the minimum time (9) from the start."""
         a, inertia, u0 = self.target_torque, self.inertia, self.max_torque
-        self._xp = ops_of(e0, e_dot0, a, inertia, u0, self.control_step)
+        self._xp = ops_of(e0, e_dot0, a, inertia, u0, self.control_dt)
         self.planned_time = arc_times(e0, e_dot0, inertia, u0, a, self._xp)[2]
 
     def _torque(self, tau: float, e: float, e_dot: float) -> float:
-        if self.control_step is None:
+        if self.control_dt is None:
             return self._pointwise(e, e_dot)
-        return self._step_mean(e, e_dot, self.control_step)
+        return self._step_mean(e, e_dot, self.control_dt)
 
     def _pointwise(self, e: float, e_dot: float) -> float:
         xp = self._xp

@@ -359,7 +359,7 @@ class TimeOptimalBangBang(ErrorFeedback):
     ``plan`` designs :func:`time_optimal_profile` for the slew ``-e0`` (a moving target
     or a non-zero initial rate is refused; a zero error gives zero torque); measurements
     are not used afterwards. Each call returns the profile's MEAN torque over the coming
-    hold ``[t, t + h]`` (``h = control_step``, else the spacing of the last two calls, the
+    hold ``[t, t + h]`` (``h = control_dt``, else the spacing of the last two calls, the
     first call giving the value at ``t``, as :class:`~spaceslew.control.shaping.
     ShapedBangBang`): every hold carries the profile's exact impulse and the cancellation
     error is ``O((omega h)^2)``. ``|u| <= u0`` (a mean of values in ``[-u0, u0]``, clipped
@@ -370,7 +370,7 @@ class TimeOptimalBangBang(ErrorFeedback):
         max_torque: N*m, u0.
         omega: rad/s, design flexible modes to cancel (strictly ascending).
         robust: the robust (repeated-zero) profile.
-        control_step: s, the hold, or None to take it from the calls' spacing.
+        control_dt: s, the hold, or None to take it from the calls' spacing.
     """
 
     rest_to_rest = True
@@ -381,15 +381,15 @@ class TimeOptimalBangBang(ErrorFeedback):
         max_torque: float,
         omega: ArrayLike,
         robust: bool = False,
-        control_step: float | None = None,
+        control_dt: float | None = None,
     ) -> None:
         super().__init__(inertia, max_torque)
         self.omega = _checked_inputs(inertia, max_torque, 1.0, omega)[3]
         self.robust = bool(robust)
         self.name = "robust-time-optimal" if self.robust else "time-optimal"
-        self.control_step = None
-        if control_step is not None:
-            self.control_step = require_positive("control_step (s)", control_step)
+        self.control_dt = None
+        if control_dt is not None:
+            self.control_dt = require_positive("control_dt (s)", control_dt)
         self.profile: BangBangProfile | None = None
         #: A batch's profiles (one per run), when planned from ``(nsim,)`` arrays.
         self.profiles: ProfileBatch | None = None
@@ -415,7 +415,7 @@ class TimeOptimalBangBang(ErrorFeedback):
             self.profile = self._design(e0)
 
     def _torque(self, tau: float, e: float, e_dot: float) -> float:
-        hold = self.control_step
+        hold = self.control_dt
         if hold is None:
             hold = self._holds.update(tau)
         if self.profiles is not None:
@@ -438,8 +438,8 @@ class TimeOptimalBangBang(ErrorFeedback):
         extra: dict[str, float | str | bool] = {
             "robust": self.robust,
             "design_omegas": ",".join(f"{w!r}" for w in self.omega.tolist()),
-            "sampled": self.control_step is not None,
+            "sampled": self.control_dt is not None,
         }
-        if self.control_step is not None:
-            extra["control_step"] = self.control_step
+        if self.control_dt is not None:
+            extra["control_dt"] = self.control_dt
         return super().settings() | extra

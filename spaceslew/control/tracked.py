@@ -56,6 +56,7 @@ from numpy.typing import ArrayLike, NDArray
 from spaceslew.control.bang_bang_profile import BangBangProfile, ProfileBatch, row_dot
 from spaceslew.control.base import (
     ErrorFeedback,
+    HoldInterval,
     Measurement,
     Target,
     fixed_target,
@@ -70,11 +71,12 @@ from spaceslew.reference.modal import ModalModel
 FloatArray = NDArray[np.float64]
 
 #: Defaults (see the module docstring): loop bandwidth as a fraction of the design first
-#: mode, its damping ratio, the share of u0 kept for feedback, the modes cancelled, robust.
+#: mode, its damping ratio, the share of u0 kept for feedback, the flexible modes the
+#: feedforward cancels, robust.
 DEFAULT_BANDWIDTH = 0.3
 DEFAULT_DAMPING = 0.9
 DEFAULT_TORQUE_MARGIN = 0.05
-DEFAULT_N_MODES = 3
+DEFAULT_FEEDFORWARD_MODES = 3
 DEFAULT_ROBUST = True
 DEFAULT_SHAPER = "zv"
 
@@ -155,8 +157,8 @@ class TrackedTimeOptimal(ErrorFeedback):
         bandwidth: loop bandwidth over the design first-mode frequency, in (0, 1).
         damping: the loop's damping ratio (> 0).
         torque_margin: share of u0 the feedforward leaves to the feedback, in [0, 1).
-        control_step: s, the hold over which the feedforward's mean is taken (None: 0,
-            the value at each call).
+        control_dt: s, the hold over which the feedforward's mean is taken (None: the
+            spacing of the calls, the first call giving the value at ``t``).
     """
 
     name = "tracked-time-optimal"
@@ -165,7 +167,7 @@ class TrackedTimeOptimal(ErrorFeedback):
     def __init__(
         self,
         model: ModalModel,
-        n_modes: int = DEFAULT_N_MODES,
+        n_modes: int = DEFAULT_FEEDFORWARD_MODES,
         robust: bool = DEFAULT_ROBUST,
         band: float = 0.0,
         shaper: str = DEFAULT_SHAPER,
@@ -173,7 +175,7 @@ class TrackedTimeOptimal(ErrorFeedback):
         bandwidth: float = DEFAULT_BANDWIDTH,
         damping: float = DEFAULT_DAMPING,
         torque_margin: float = DEFAULT_TORQUE_MARGIN,
-        control_step: float | None = None,
+        control_dt: float | None = None,
     ) -> None:
         p = model.params
         super().__init__(p.total_inertia, p.max_torque)
@@ -197,9 +199,10 @@ class TrackedTimeOptimal(ErrorFeedback):
         omega_c = self.bandwidth * float(omega[1])
         self.kp = self.inertia * omega_c**2  # N*m/rad
         self.kd = 2.0 * self.damping * self.inertia * omega_c  # N*m*s/rad
-        self.control_step = (
-            0.0 if control_step is None else require_positive("control_step (s)", control_step)
-        )
+        self.control_dt = None
+        if control_dt is not None:
+            self.control_dt = require_positive("control_dt (s)", control_dt)
+        self._holds = HoldInterval()
         self.profile: BangBangProfile | None = None
         #: A batch's feedforwards (one per run), when planned from ``(nsim,)`` arrays.
         self.profiles: ProfileBatch | None = None
@@ -222,6 +225,7 @@ class TrackedTimeOptimal(ErrorFeedback):
 
     def _plan(self, e0: float, e_dot0: float) -> None:
         self._e0, self.profile, self.profiles = e0, None, None
+        self._holds = HoldInterval()
         if np.ndim(e0) or np.ndim(e_dot0):
             sigma = self.rest_rate_sigma
             plans, self.failures = rest_to_rest_plans(self.name, e0, e_dot0, sigma, self._design)
@@ -244,11 +248,12 @@ class TrackedTimeOptimal(ErrorFeedback):
         return self._e0 + angle, rate
 
     def _torque(self, tau: float, e: float, e_dot: float) -> float:
+        hold = self._holds.update(tau) if self.control_dt is None else self.control_dt
         feedforward: Any = 0.0
         if self.profiles is not None:
-            feedforward = self.profiles.mean_torque(tau, self.control_step)
+            feedforward = self.profiles.mean_torque(tau, hold)
         elif self.profile is not None:
-            feedforward = self.profile.mean_torque(tau, self.control_step)
+            feedforward = self.profile.mean_torque(tau, hold)
         e_ref, e_dot_ref = self.reference(tau)
         command = feedforward + self.kp * (e_ref - e) + self.kd * (e_dot_ref - e_dot)
         torque = np.clip(command, -self.max_torque, self.max_torque)
