@@ -307,11 +307,12 @@ class TerminalLQRModal:
             self._advance(solver, dt)
         self._hold = self._holds.update(t)
         self._t_last = t
-        x = np.atleast_2d(self._error_state(t, measurement)) * np.ones((self._u.size, 1))
+        x = np.broadcast_to(self._error_state(t, measurement), self._z[:, :N_STATES].shape)
         tau = self._final - t
         after = tau <= 0.0
-        self._planning[after] = False
-        self._w[after] = _dot(-self._gain, x[after])
+        if np.any(after):
+            self._planning[after] = False
+            self._w[after] = _dot(-self._gain, x[after])
         replan = ~after & ((tau > self.feedback_cutoff) | ~self._planning)
         if np.any(replan):
             rows = np.flatnonzero(replan)
