@@ -5,6 +5,7 @@ an independent two-mass benchmark (exact simulation, brute-force LP), the defaul
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -353,3 +354,12 @@ def test_sampled_command_never_exceeds_the_limit(angle, dt, robust):
     held = np.cumsum(commands) * dt  # the held torque's impulse at the end of each hold
     assert held == pytest.approx(law.profile.impulse(times + dt), abs=1e-9)
     assert held[-1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_grid_the_lp_solver_fails_on_falls_back_to_the_finer_one():
+    """HiGHS fails on the 2,000-interval programme of this slew of a soft spacecraft (EI
+    15 N*m^2); the 8,000-interval one gives the certified profile."""
+    soft = replace(DEFAULT_SPACECRAFT, flexural_rigidity=15.0)
+    model = build_modal_model(soft, n_modes=2)
+    profile = from_modal_model(model, 0.19640959081335208, 1)
+    assert pontryagin_margin(profile) > 0.0

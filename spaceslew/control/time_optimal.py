@@ -235,7 +235,10 @@ def _optimal_half(nus: FloatArray, robust: bool) -> tuple[FloatArray, float]:
     if nus.size == 0:
         return np.array([0.5]), 1.0  # rigid bang-bang: one switch at t_r / 2
     for n_intervals in _LP_INTERVALS:
-        seed = _lp_half(nus, robust, n_intervals)
+        try:
+            seed = _lp_half(nus, robust, n_intervals)
+        except TimeOptimalDesignError:  # the LP solver failed on this grid; try the next
+            seed = None
         if seed is None:
             continue
         gaps, coefficients, first = seed
@@ -245,7 +248,7 @@ def _optimal_half(nus: FloatArray, robust: bool) -> tuple[FloatArray, float]:
     raise TimeOptimalDesignError(
         f"no {'robust ' if robust else ''}time-optimal profile found for nu = omega t_r = "
         f"{np.round(nus, 4).tolist()}: Newton from the linear programme's optimum (up to "
-        f"{_LP_INTERVALS[-1]} intervals) gave no certified extremal"
+        f"{_LP_INTERVALS[-1]} intervals) gave no certified extremal, or the programme failed"
     )
 
 
