@@ -5,6 +5,7 @@ an independent two-mass benchmark (exact simulation, brute-force LP), the defaul
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spaceslew.control import time_optimal as to
+from spaceslew.control.bang_bang_profile import BangBangProfile
 from spaceslew.control.base import Measurement, Target
 from spaceslew.control.time_optimal import (
     TimeOptimalBangBang,
@@ -23,10 +25,9 @@ from spaceslew.control.time_optimal import (
     pontryagin_margin,
     rest_to_rest_conditions,
     rigid_profile,
-    robustness_width,
-    sensitivity,
     time_optimal_profile,
 )
+from spaceslew.control.time_optimal_robustness import robustness_width, sensitivity
 from spaceslew.errors import ParameterError
 from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.reference.modal import build_modal_model
@@ -177,7 +178,7 @@ def test_certificate_rejects_a_slower_rest_to_rest_profile(two_mass):
 
     t1, T = scipy.optimize.fsolve(conditions, [1.74, 10.96], xtol=1e-12)
     assert np.max(np.abs(conditions([t1, T]))) < 1e-12 and T > 2.0 * two_mass.duration
-    slower = to.BangBangProfile(
+    slower = BangBangProfile(
         (0.0, t1, T / 2, T - t1, T), amplitudes, 1.0, 2.0, 1.0, (math.sqrt(2.0),)
     )
     assert pontryagin_margin(slower) < 0.0 < pontryagin_margin(two_mass)
@@ -345,7 +346,7 @@ def test_sampled_law_cancels_the_modelled_modes_on_the_modal_plant(model):
 @settings(max_examples=8, deadline=None)
 @given(st.floats(0.05, 1.5), st.sampled_from([1e-3, 2.7e-3, 1e-2]), st.booleans())
 def test_sampled_command_never_exceeds_the_limit(angle, dt, robust):
-    law = TimeOptimalBangBang(2.0, 1.0, [math.sqrt(2.0)], robust, control_step=dt)
+    law = TimeOptimalBangBang(2.0, 1.0, [math.sqrt(2.0)], robust, control_dt=dt)
     law.plan(0.0, Measurement(angle, 0.0), Target.fixed(0.0))
     times = np.arange(0.0, law.manoeuvre_time + 2 * dt, dt)
     commands = np.array([law(t, Measurement(0.0, 0.0)) for t in times])
@@ -353,3 +354,12 @@ def test_sampled_command_never_exceeds_the_limit(angle, dt, robust):
     held = np.cumsum(commands) * dt  # the held torque's impulse at the end of each hold
     assert held == pytest.approx(law.profile.impulse(times + dt), abs=1e-9)
     assert held[-1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_grid_the_lp_solver_fails_on_falls_back_to_the_finer_one():
+    """HiGHS fails on the 2,000-interval programme of this slew of a soft spacecraft (EI
+    15 N*m^2); the 8,000-interval one gives the certified profile."""
+    soft = replace(DEFAULT_SPACECRAFT, flexural_rigidity=15.0)
+    model = build_modal_model(soft, n_modes=2)
+    profile = from_modal_model(model, 0.19640959081335208, 1)
+    assert pontryagin_margin(profile) > 0.0

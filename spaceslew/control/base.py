@@ -17,7 +17,9 @@ each run's own initial error).
 
 from __future__ import annotations
 
+import inspect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
@@ -153,6 +155,38 @@ class Controller(Protocol):
         ...
 
 
+def keyword_defaults(constructor: Callable[..., Any], *exclude: str) -> dict[str, Any]:
+    """``{name: default}`` of the keywords ``constructor`` (a class or function) takes,
+    without ``exclude`` (the design values it is built from, the control period): a law's
+    settings and their defaults, read from the signature that takes them
+    (``inspect.Parameter.empty`` for a keyword without a default)."""
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    parameters = inspect.signature(constructor).parameters.values()
+    return {p.name: p.default for p in parameters if p.kind in kinds and p.name not in exclude}
+
+
+def keyword_settings(constructor: Callable[..., Any], *exclude: str) -> frozenset[str]:
+    """The names of :func:`keyword_defaults`."""
+    return frozenset(keyword_defaults(constructor, *exclude))
+
+
+class HoldInterval:
+    """s, the zero-order-hold interval of the coming control step, from the spacing of
+    the calls: 0 until a second call (or, with ``start``, the time since ``start``),
+    then the last positive spacing (a repeated time keeps it)."""
+
+    def __init__(self, start: float | None = None) -> None:
+        self._last = start
+        self.hold = 0.0
+
+    def update(self, t: float) -> float:
+        """The hold from ``t`` (s), after a call at ``t``."""
+        if self._last is not None and t > self._last:
+            self.hold = t - self._last
+        self._last = t
+        return self.hold
+
+
 def max_stable_step(controller: object) -> float:
     """s, the longest control period at which the planned, sampled law is stable.
 
@@ -201,7 +235,8 @@ class ErrorFeedback:
         its estimate, and it is updated at every call with the torque of the step before
         (what the loop records as ``estimated_angle`` and ``estimated_rate``)."""
         self.estimator = estimator
-        self.rest_rate_sigma = float(np.max(estimator.channels.rest_rate_sigma))
+        sigma = np.asarray(estimator.channels.rest_rate_sigma, dtype=float)
+        self.rest_rate_sigma = float(sigma.max()) if sigma.size == 1 else sigma
 
     def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
         """Check the start and the target, then plan from the initial error (e0, e_dot0).
@@ -273,6 +308,30 @@ def rest_rate(name: str, e_dot0: float, rate_sigma: float = 0.0) -> float:
             f"1-sigma), got {e_dot0!r} rad/s (fly a law that is not rest-to-rest)"
         )
     return 0.0
+
+
+def rest_to_rest_plans(
+    name: str, e0: Any, e_dot0: Any, rate_sigma: Any, design: Callable[[float], Any]
+) -> tuple[list[Any], dict[int, str]]:
+    """Each run's plan of a batch of rest-to-rest law ``name``: ``design(e0)`` once per
+    distinct initial error (rad; None for 0), and the runs refused by :func:`rest_rate`
+    (index -> why; their plan is None), from the ``(nsim,)`` errors, rates (rad/s) and
+    gyro 1-sigmas (rad/s)."""
+    runs = np.broadcast_arrays(np.atleast_1d(e0), e_dot0, rate_sigma)
+    plans: list[Any] = []
+    failures: dict[int, str] = {}
+    designed: dict[float, Any] = {}
+    for i, (e, rate, sigma) in enumerate(zip(*(r.tolist() for r in runs), strict=True)):
+        try:
+            rest_rate(name, rate, sigma)
+        except NotAtRestError as refusal:
+            failures[i] = str(refusal)
+            plans.append(None)
+            continue
+        if e not in designed:
+            designed[e] = None if e == 0.0 else design(e)
+        plans.append(designed[e])
+    return plans, failures
 
 
 def fixed_target(name: str, target: Target) -> Target:

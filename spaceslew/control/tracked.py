@@ -48,37 +48,37 @@ with the mode-1 vibration and attitude error a +-13 % frequency error leaves.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spaceslew.control.bang_bang_profile import BangBangProfile, ProfileBatch, row_dot
 from spaceslew.control.base import (
     ErrorFeedback,
+    HoldInterval,
     Measurement,
     Target,
     fixed_target,
     rest_rate,
+    rest_to_rest_plans,
 )
-from spaceslew.control.shaping import Shaper, design_shaper
-from spaceslew.control.time_optimal import BangBangProfile, time_optimal_profile
+from spaceslew.control.shapers import Shaper, design_shaper
+from spaceslew.control.time_optimal import time_optimal_profile
 from spaceslew.errors import ParameterError, require_finite, require_int, require_positive
 from spaceslew.reference.modal import ModalModel
 
 FloatArray = NDArray[np.float64]
 
 #: Defaults (see the module docstring): loop bandwidth as a fraction of the design first
-#: mode, its damping ratio, the share of u0 kept for feedback, the modes cancelled, robust.
+#: mode, its damping ratio, the share of u0 kept for feedback, the flexible modes the
+#: feedforward cancels, robust.
 DEFAULT_BANDWIDTH = 0.3
 DEFAULT_DAMPING = 0.9
 DEFAULT_TORQUE_MARGIN = 0.05
-DEFAULT_N_MODES = 3
+DEFAULT_FEEDFORWARD_MODES = 3
 DEFAULT_ROBUST = True
 DEFAULT_SHAPER = "zv"
-
-#: The law's settings (:mod:`spaceslew.control.registry`).
-TRACKED_SETTINGS = frozenset(
-    {"n_modes", "robust", "band", "shaper", "shaper_mode", "bandwidth", "damping", "torque_margin"}
-)
 
 
 def predicted_hub_motion(
@@ -93,16 +93,38 @@ def predicted_hub_motion(
     ``(1 - cos omega_k s) / omega_k^2`` for a flexible one (rate: ``s``, ``sin(omega_k s) /
     omega_k``); the hub angle is ``sum_k b_k eta_k`` (torque and angle collocated).
     """
-    w, b2 = np.asarray(omega, dtype=float), np.asarray(gain, dtype=float) ** 2
-    flexible = w > 0.0
     s = np.maximum(np.asarray(t, dtype=float)[..., None] - np.asarray(profile.switch_times), 0.0)
     steps = profile.max_torque * np.asarray(profile.amplitudes)
+    angle, rate = _step_responses(s, omega, gain)
+    return angle @ steps, rate @ steps  # type: ignore[no-any-return]
+
+
+def _step_responses(s: FloatArray, omega: ArrayLike, gain: ArrayLike) -> tuple[Any, Any]:
+    """(rad, rad/s) per unit torque step: the hub's angle and rate ``s`` s (>= 0, any
+    shape) after each step (:func:`predicted_hub_motion`)."""
+    w, b2 = np.asarray(omega, dtype=float), np.asarray(gain, dtype=float) ** 2
+    flexible = w > 0.0
     rigid_b2 = float(np.sum(b2[~flexible]))
     wf, bf = w[flexible], b2[flexible]
     phase = s[..., None] * wf
     angle = rigid_b2 * s**2 / 2.0 + ((1.0 - np.cos(phase)) / wf**2) @ bf
     rate = rigid_b2 * s + (np.sin(phase) / wf) @ bf
-    return angle @ steps, rate @ steps  # type: ignore[no-any-return]
+    return angle, rate
+
+
+def batch_hub_motion(
+    profiles: ProfileBatch, omega: ArrayLike, gain: ArrayLike, t: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """(rad, rad/s), ``(nsim,)``: :func:`predicted_hub_motion` of each run's profile at
+    its time ``t`` (s; 0 for a run without one), bit for bit the run's own."""
+    t = np.broadcast_to(np.asarray(t, dtype=float), (profiles.size,))
+    angle, rate = np.zeros(profiles.size), np.zeros(profiles.size)
+    for group in profiles.groups:
+        s = np.maximum(t[group.rows][:, None] - group.switch_times, 0.0)
+        steps = group.max_torque[:, None] * group.amplitudes
+        step_angle, step_rate = _step_responses(s, omega, gain)
+        angle[group.rows], rate[group.rows] = row_dot(step_angle, steps), row_dot(step_rate, steps)
+    return angle, rate
 
 
 def shaped_profile(profile: BangBangProfile, shaper: Shaper) -> BangBangProfile:
@@ -135,8 +157,8 @@ class TrackedTimeOptimal(ErrorFeedback):
         bandwidth: loop bandwidth over the design first-mode frequency, in (0, 1).
         damping: the loop's damping ratio (> 0).
         torque_margin: share of u0 the feedforward leaves to the feedback, in [0, 1).
-        control_step: s, the hold over which the feedforward's mean is taken (None: 0,
-            the value at each call).
+        control_dt: s, the hold over which the feedforward's mean is taken (None: the
+            spacing of the calls, the first call giving the value at ``t``).
     """
 
     name = "tracked-time-optimal"
@@ -145,7 +167,7 @@ class TrackedTimeOptimal(ErrorFeedback):
     def __init__(
         self,
         model: ModalModel,
-        n_modes: int = DEFAULT_N_MODES,
+        n_modes: int = DEFAULT_FEEDFORWARD_MODES,
         robust: bool = DEFAULT_ROBUST,
         band: float = 0.0,
         shaper: str = DEFAULT_SHAPER,
@@ -153,7 +175,7 @@ class TrackedTimeOptimal(ErrorFeedback):
         bandwidth: float = DEFAULT_BANDWIDTH,
         damping: float = DEFAULT_DAMPING,
         torque_margin: float = DEFAULT_TORQUE_MARGIN,
-        control_step: float | None = None,
+        control_dt: float | None = None,
     ) -> None:
         p = model.params
         super().__init__(p.total_inertia, p.max_torque)
@@ -177,47 +199,74 @@ class TrackedTimeOptimal(ErrorFeedback):
         omega_c = self.bandwidth * float(omega[1])
         self.kp = self.inertia * omega_c**2  # N*m/rad
         self.kd = 2.0 * self.damping * self.inertia * omega_c  # N*m*s/rad
-        self.control_step = (
-            0.0 if control_step is None else require_positive("control_step (s)", control_step)
-        )
+        self.control_dt = None
+        if control_dt is not None:
+            self.control_dt = require_positive("control_dt (s)", control_dt)
+        self._holds = HoldInterval()
         self.profile: BangBangProfile | None = None
-        self._e0 = 0.0
+        #: A batch's feedforwards (one per run), when planned from ``(nsim,)`` arrays.
+        self.profiles: ProfileBatch | None = None
+        #: Runs of a batch refused at ``plan`` (index -> why): not at rest; no torque.
+        self.failures: dict[int, str] = {}
+        self._e0: Any = 0.0
 
     def plan(self, t0: float, measurement: Measurement, target: Target) -> None:
         super().plan(t0, measurement, fixed_target(self.name, target))
 
+    def _design(self, e0: float) -> BangBangProfile:
+        profile = time_optimal_profile(
+            self.inertia,
+            (1.0 - self.torque_margin) * self.max_torque,
+            -e0,
+            self.design_omega,
+            self.robust,
+        )
+        return profile if self.shaper is None else shaped_profile(profile, self.shaper)
+
     def _plan(self, e0: float, e_dot0: float) -> None:
+        self._e0, self.profile, self.profiles = e0, None, None
+        self._holds = HoldInterval()
+        if np.ndim(e0) or np.ndim(e_dot0):
+            sigma = self.rest_rate_sigma
+            plans, self.failures = rest_to_rest_plans(self.name, e0, e_dot0, sigma, self._design)
+            self.profiles = ProfileBatch(plans)
+            return
         rest_rate(self.name, e_dot0, self.rest_rate_sigma)  # planned from rest
-        self._e0, self.profile = e0, None
         if e0 != 0.0:
-            profile = time_optimal_profile(
-                self.inertia,
-                (1.0 - self.torque_margin) * self.max_torque,
-                -e0,
-                self.design_omega,
-                self.robust,
-            )
-            self.profile = profile if self.shaper is None else shaped_profile(profile, self.shaper)
+            self.profile = self._design(e0)
 
     def reference(self, tau: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """(rad, rad/s): the predicted error and its rate at ``tau`` s after ``t0``."""
+        """(rad, rad/s): the predicted error and its rate at ``tau`` s after ``t0`` (of a
+        batch, each run's)."""
         tau = np.asarray(tau, dtype=float)
+        if self.profiles is not None:
+            angle, rate = batch_hub_motion(self.profiles, self._omega, self._gain, tau)
+            return self._e0 + angle, rate
         if self.profile is None:
             return np.full_like(tau, self._e0), np.zeros_like(tau)
         angle, rate = predicted_hub_motion(self.profile, self._omega, self._gain, tau)
         return self._e0 + angle, rate
 
     def _torque(self, tau: float, e: float, e_dot: float) -> float:
-        feedforward = 0.0
-        if self.profile is not None:
-            feedforward = self.profile.mean_torque(tau, self.control_step)
+        hold = self._holds.update(tau) if self.control_dt is None else self.control_dt
+        feedforward: Any = 0.0
+        if self.profiles is not None:
+            feedforward = self.profiles.mean_torque(tau, hold)
+        elif self.profile is not None:
+            feedforward = self.profile.mean_torque(tau, hold)
         e_ref, e_dot_ref = self.reference(tau)
         command = feedforward + self.kp * (e_ref - e) + self.kd * (e_dot_ref - e_dot)
-        return np.clip(command, -self.max_torque, self.max_torque)  # type: ignore[no-any-return]
+        torque = np.clip(command, -self.max_torque, self.max_torque)
+        if self.failures:
+            torque[list(self.failures)] = 0.0  # refused at plan: no torque
+        return torque  # type: ignore[no-any-return]
 
     @property
-    def manoeuvre_time(self) -> float:
-        """s, the feedforward's duration (0 before ``plan`` or for a zero error)."""
+    def manoeuvre_time(self) -> Any:
+        """s, the feedforward's duration (0 before ``plan`` or for a zero error; of a
+        batch, each run's)."""
+        if self.profiles is not None:
+            return self.profiles.durations
         return 0.0 if self.profile is None else self.profile.duration
 
     def settings(self) -> dict[str, float | str | bool]:
