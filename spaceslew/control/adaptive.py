@@ -407,9 +407,13 @@ def _replanned_runs(
     """``group``'s re-plans (all at once, else one by one) and the runs none certified."""
     omega, gain, state, bound = (a[group] for a in args)
     try:
-        return [(group, replan(omega, gain, state, bound, robust, warm))], []
+        plan = replan(omega, gain, state, bound, robust, warm, refuse=True)
     except ParameterError:
         pass
+    else:
+        refused = np.asarray(plan.refused)
+        kept = np.flatnonzero(~refused)
+        return [(group[kept], _take(plan, kept))], [int(r) for r in group[refused]]
     done, lost = [], []
     for j, run in enumerate(group):
         one = WarmStart(*(np.asarray(getattr(warm, f))[j : j + 1] for f in _WARM_FIELDS))

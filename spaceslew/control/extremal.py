@@ -40,7 +40,7 @@ def amplitudes_of(first: FloatArray, m: int) -> FloatArray:
     return first[:, None] * a
 
 
-def _basis(t: FloatArray, nu: FloatArray, robust: bool, derivative: bool = False) -> FloatArray:
+def basis(t: FloatArray, nu: FloatArray, robust: bool, derivative: bool = False) -> FloatArray:
     """The switching function's basis (or its time derivative) at ``t`` (nsim, g):
     ``(nsim, g, nb)``, ``nu`` (nsim, n) the dimensionless frequencies."""
     phase = t[..., None] * nu[:, None, :]
@@ -124,6 +124,35 @@ class Shape:
         return Shape(self.first[index], self.pins[index], self.mid[index], self.rank[index])
 
 
+def total(x: FloatArray) -> FloatArray:
+    """The sum over the last axis in index order (so that steps padded with zeros change
+    no run's rounding: a batch sums as each run alone)."""
+    return np.cumsum(x, axis=-1)[..., -1]  # type: ignore[no-any-return]
+
+
+def conditions_and_derivatives(
+    t: FloatArray, a: FloatArray, pr: Problem
+) -> tuple[FloatArray, FloatArray]:
+    """The final conditions ``(nsim, nc)`` of steps ``a`` at times ``t`` (``(nsim, k)``,
+    ``t_0 = 0`` first; dimensionless) and their derivatives in each step time
+    ``(nsim, nc, k)``."""
+    nu, g = pr.nu[:, :, None], pr.g[:, :, None]
+    phasors = a[:, None, :] * np.exp(-1j * nu * t[:, None, :])  # (nsim, n, k)
+    z_k = total(phasors)
+    rows = [pr.e + 0.5 * total(a * t**2), pr.r - total(a * t)]
+    jac = [(a * t)[:, None, :], -a[:, None, :]]
+    blocks, d_blocks = [pr.p + (pr.g / (1j * pr.nu)) * z_k], [-g * phasors]
+    if pr.robust:
+        slope = total(-1j * t[:, None, :] * phasors)
+        blocks.append(-(pr.g / (1j * pr.nu)) * z_k + (pr.g / 1j) * slope)
+        d_blocks.append(1j * g * nu * t[:, None, :] * phasors)
+    for block, d_block in zip(blocks, d_blocks, strict=True):
+        rows += [block.real, block.imag]
+        jac += [d_block.real, d_block.imag]
+    conditions = np.column_stack([r[:, None] if r.ndim == 1 else r for r in rows])
+    return conditions, np.concatenate(jac, axis=1)
+
+
 def _equations(z: FloatArray, shape: Shape, pr: Problem) -> tuple[FloatArray, FloatArray]:
     """Residuals ``(nsim, N)`` and Jacobian ``(nsim, N, N)`` of the square system in
     ``z = (t_1 .. t_m, T, c)`` (dimensionless)."""
@@ -132,31 +161,18 @@ def _equations(z: FloatArray, shape: Shape, pr: Problem) -> tuple[FloatArray, Fl
     t = np.concatenate([np.zeros((nsim, 1)), z[:, : m + 1]], axis=1)
     c = z[:, m + 1 :]
     a = amplitudes_of(shape.first, m)
-    nu, g = pr.nu[:, :, None], pr.g[:, :, None]
-    phasors = a[:, None, :] * np.exp(-1j * nu * t[:, None, :])  # (nsim, n, m + 2)
-    z_k = phasors.sum(-1)
-    rows = [pr.e + 0.5 * np.sum(a * t**2, -1), pr.r - np.sum(a * t, -1)]
-    jac = [(a * t)[:, None, :], -a[:, None, :]]  # d/dt_j, j = 0 .. m + 1
-    blocks, d_blocks = [pr.p + (pr.g / (1j * pr.nu)) * z_k], [-g * phasors]
-    if pr.robust:
-        slope = (-1j * t[:, None, :] * phasors).sum(-1)
-        blocks.append(-(pr.g / (1j * pr.nu)) * z_k + (pr.g / 1j) * slope)
-        d_blocks.append(1j * g * nu * t[:, None, :] * phasors)
-    for block, d_block in zip(blocks, d_blocks, strict=True):
-        rows += [block.real, block.imag]
-        jac += [d_block.real, d_block.imag]
-    conditions = np.column_stack([r[:, None] if r.ndim == 1 else r for r in rows])
+    conditions, d_times = conditions_and_derivatives(t, a, pr)
     nc = conditions.shape[1]
     switches = t[:, 1 : m + 1]
-    basis = _basis(switches, pr.nu, pr.robust)
-    sigma = np.einsum("igk,ik->ig", basis, c)
-    d_sigma = np.einsum("igk,ik->ig", _basis(switches, pr.nu, pr.robust, True), c)
+    at_switches = basis(switches, pr.nu, pr.robust)
+    sigma = np.einsum("igk,ik->ig", at_switches, c)
+    d_sigma = np.einsum("igk,ik->ig", basis(switches, pr.nu, pr.robust, True), c)
     residual = np.concatenate([conditions, sigma, (np.sum(c * c, -1) - 1.0)[:, None]], axis=1)
     n = residual.shape[1]
     jacobian = np.zeros((nsim, n, n))
-    jacobian[:, :nc, : m + 1] = np.concatenate(jac, axis=1)[:, :, 1:]  # t_0 is fixed
+    jacobian[:, :nc, : m + 1] = d_times[:, :, 1:]  # t_0 is fixed
     jacobian[:, np.arange(nc, nc + m), np.arange(m)] = d_sigma
-    jacobian[:, nc : nc + m, m + 1 :] = basis
+    jacobian[:, nc : nc + m, m + 1 :] = at_switches
     jacobian[:, -1, m + 1 :] = 2.0 * c
     _pinproblem_rows(residual, jacobian, shape, switches, t[:, -1], nc)
     return residual, jacobian
@@ -187,9 +203,9 @@ def _pinproblem_rows(
 def null_vector(switches: FloatArray, pr: Problem, first: FloatArray) -> FloatArray:
     """``(nsim, nb)``: the basis combination closest to vanishing at ``switches``, signed
     so that it has the first level's sign just after ``t = 0``."""
-    _, _, vt = np.linalg.svd(_basis(switches, pr.nu, pr.robust))
+    _, _, vt = np.linalg.svd(basis(switches, pr.nu, pr.robust))
     c = vt[:, -1, :]
-    probe = _basis(np.full((c.shape[0], 1), 1e-3 * switches[:, :1].clip(1e-3)), pr.nu, pr.robust)
+    probe = basis(np.full((c.shape[0], 1), 1e-3 * switches[:, :1].clip(1e-3)), pr.nu, pr.robust)
     sign = np.sign(np.einsum("igk,ik->i", probe, c)) * first
     return c * np.where(sign == 0.0, 1.0, sign)[:, None]
 
@@ -219,34 +235,46 @@ def _ordered(z: FloatArray, shape: Shape, nb: int) -> NDArray[np.bool_]:
 
 
 def newton(z: FloatArray, shape: Shape, pr: Problem) -> tuple[FloatArray, FloatArray]:
-    """Damped Newton for every run at once; returns ``z`` and each run's worst residual."""
+    """Damped Newton for every run at once, each on its own (a run's iterates do not depend
+    on the batch); returns ``z`` and each run's worst residual."""
     nb = pr.n_basis
     residual, jacobian = _equations(z, shape, pr)
     worst = np.max(np.abs(residual), axis=1)
+    alive = np.ones(z.shape[0], dtype=bool)
     for _ in range(MAX_ITERATIONS):
-        active = worst > 1e-13
-        if not active.any():
+        active = np.flatnonzero(alive & (worst > 1e-13))
+        if active.size == 0:
             break
-        step = np.zeros_like(z)
-        try:
-            step[active] = np.linalg.solve(jacobian[active], -residual[active][..., None])[..., 0]
-        except np.linalg.LinAlgError:  # a singular run: least squares for all active runs
-            pinv = np.linalg.pinv(jacobian[active])
-            step[active] = -np.einsum("ijk,ik->ij", pinv, residual[active])
-        best_z, best = z.copy(), np.sum(residual**2, 1)
-        taken = ~active
+        step = _steps(jacobian[active], residual[active])
+        norm0 = np.sum(residual[active] ** 2, axis=1)
+        pending = np.ones(active.size, dtype=bool)
         for alpha in _STEPS:
-            trial = z + alpha * step
-            norm = np.sum(_equations(trial, shape, pr)[0] ** 2, 1)
-            better = ~taken & _ordered(trial, shape, nb) & np.isfinite(norm) & (norm < best)
-            best_z[better] = trial[better]
-            taken |= better
-        if not np.any(taken & active):
+            k = np.flatnonzero(pending)
+            if k.size == 0:
+                break
+            rows, sub = active[k], shape.rows(active[k])
+            trial = z[rows] + alpha * step[k]
+            norm = np.sum(_equations(trial, sub, problem_rows(pr, rows))[0] ** 2, 1)
+            better = _ordered(trial, sub, nb) & np.isfinite(norm) & (norm < norm0[k])
+            z[rows[better]] = trial[better]
+            pending[k[better]] = False
+        alive[active[pending]] = False
+        moved = active[~pending]
+        if moved.size == 0:
             break
-        z = best_z
-        residual, jacobian = _equations(z, shape, pr)
-        worst = np.max(np.abs(residual), axis=1)
+        r_m, j_m = _equations(z[moved], shape.rows(moved), problem_rows(pr, moved))
+        residual[moved], jacobian[moved] = r_m, j_m
+        worst[moved] = np.max(np.abs(r_m), axis=1)
     return z, worst
+
+
+def _steps(jacobian: FloatArray, residual: FloatArray) -> FloatArray:
+    """Each run's Newton step (least squares for a singular matrix), run by run."""
+    try:
+        return -np.linalg.solve(jacobian, residual[..., None])[..., 0]  # type: ignore[no-any-return]
+    except np.linalg.LinAlgError:
+        pairs = zip(jacobian, residual, strict=True)
+        return np.stack([-np.linalg.lstsq(j, r, rcond=None)[0] for j, r in pairs])
 
 
 def _close_narrowest(z: FloatArray, shape: Shape, nb: int, runs: Any, limit: float) -> Any:
@@ -297,16 +325,17 @@ def _open_pair(z: FloatArray, shape: Shape, i: int, start: float, end: float) ->
 
 
 def _certificate(
-    switch_times: FloatArray, amplitudes: FloatArray, nu: FloatArray, c: FloatArray, robust: bool
-) -> tuple[FloatArray, FloatArray, FloatArray]:
+    switch_times: FloatArray, amplitudes: FloatArray, nu: FloatArray, c: FloatArray, robust: bool,
+    per_radian: int = 40,
+) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
     """``(margin, start, end)``, ``(nsim,)`` each: ``min sigma u / max |sigma|`` on a
     dense grid of ``(0, T)`` (switches excluded; > 0: the plan is time-optimal) and the
     grid points bounding the widest-reaching run of wrong-sign points around the worst."""
     top = float(np.max(switch_times[:, -1] * (1.0 + nu.max(axis=1, initial=0.0))))
-    count = int(_GRID + 40 * switch_times.shape[1] + 40 * top)
+    count = int(_GRID + 40 * switch_times.shape[1] + per_radian * top)
     grid = switch_times[:, -1:] * np.linspace(0.0, 1.0, count)[None, 1:-1]
     near = np.min(np.abs(grid[:, :, None] - switch_times[:, None, 1:-1]), axis=2, initial=np.inf)
-    sigma = np.einsum("igk,ik->ig", _basis(grid, nu, robust), c)
+    sigma = np.einsum("igk,ik->ig", basis(grid, nu, robust), c)
     index = np.sum(grid[:, :, None] >= switch_times[:, None, :], axis=2) - 1
     u = np.take_along_axis(np.cumsum(amplitudes, axis=1), index, axis=1)
     product = np.where(near > 1e-9 * switch_times[:, -1:], sigma * u, np.inf)
@@ -330,7 +359,7 @@ def certificate_margin(
 
 
 def certified(
-    z: FloatArray, shape: Shape, pr: Problem, worst: FloatArray
+    z: FloatArray, shape: Shape, pr: Problem, worst: FloatArray, per_radian: int = 40
 ) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_], FloatArray, FloatArray]:
     """(step times incl. 0 and amplitudes, sorted, spares as zero steps at ``T``;
     margin; ok; the worst wrong-sign region's start and end) of Newton's ``z``."""
@@ -343,11 +372,16 @@ def certified(
     full, amplitudes = np.where(spare, full[:, -1:], full), np.where(spare, 0.0, amplitudes)
     order = np.argsort(full, axis=1, kind="stable")
     full, amplitudes = np.take_along_axis(full, order, 1), np.take_along_axis(amplitudes, order, 1)
-    margin, start, end = _certificate(full, amplitudes, pr.nu, z[:, m + 1 :], pr.robust)
+    margin, start, end = _certificate(
+        full, amplitudes, pr.nu, z[:, m + 1 :], pr.robust, per_radian
+    )
     ok = (worst <= RESIDUAL_TOL) & _ordered(z, shape, nb) & (margin > 0.0)
     return full, amplitudes, margin, ok, start, end
 
 
+#: Certificate grid points per radian of the highest mode at the continuation's own
+#: points (the end point is certified on the full grid by the caller).
+COARSE_PER_RADIAN = 10
 #: An interval narrower than this share of ``T`` is closed when Newton fails on it.
 CLOSE_LIMIT = 0.01
 #: Continuation: first and largest step, the step below which an interval is closed
@@ -379,7 +413,7 @@ def continued(
         sub = shape.rows(index)
         trial, w = newton(z[index], sub, pr)
         converged = (w <= RESIDUAL_TOL) & _ordered(trial, sub, nb)
-        _, _, _, ok, low, high = certified(trial, sub, pr, w)
+        _, _, _, ok, low, high = certified(trial, sub, pr, w, COARSE_PER_RADIAN)
         accept = index[ok]
         z[accept], lam[accept], worst[accept] = trial[ok], target[ok], w[ok]
         step[accept] = np.minimum(MAX_STEP, 1.5 * step[accept])

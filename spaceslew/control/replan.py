@@ -38,7 +38,7 @@ for the shortest feasible duration, whose sign changes seed the same Newton.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -54,12 +54,17 @@ from spaceslew.control.extremal import (
     problem,
     with_spares,
 )
+from spaceslew.control.replan_seeds import Row, canonical, grow
 from spaceslew.errors import ParameterError
 
 FloatArray = NDArray[np.float64]
 
-#: Intervals of the fallback linear programme.
-LP_INTERVALS = 3000
+#: The fallback linear programme: intervals of its grids (bisected on ``LP_COARSE``, then
+#: on ``LP_FINE``, or ``LP_FULL`` if that seed fails), bisections on the coarse grid and
+#: on the fine one (its feasible point is bang-bang only at its own minimum time, so the
+#: fine bisection is tight), and the fine grid's bracket below the coarse ``T``.
+LP_COARSE, LP_FINE, LP_FULL, LP_FINE_BRACKET = 400, 1600, 3200, 0.02
+LP_COARSE_BISECTIONS, LP_FINE_BISECTIONS = 14, 26
 
 
 @dataclass(frozen=True)
@@ -73,7 +78,10 @@ class Plan:
         max_torque: N*m, ``(nsim,)``.
         margin: ``(nsim,)``, the Pontryagin certificate's ``min sigma u / max |sigma|``
             (> 0: time-optimal).
-        fallback: ``(nsim,)`` bool, the run was solved by the linear programme's seed.
+        fallback: ``(nsim,)`` bool, the run was solved alone (continuation in its state,
+            else the linear programme's seed).
+        refused: ``(nsim,)`` bool, no solver certified the run (its row is a zero torque;
+            only with ``replan(..., refuse=True)``), or None.
     """
 
     switch_times: FloatArray
@@ -81,6 +89,7 @@ class Plan:
     max_torque: FloatArray
     margin: FloatArray
     fallback: NDArray[np.bool_]
+    refused: NDArray[np.bool_] | None = None
 
     @property
     def duration(self) -> FloatArray:
@@ -106,15 +115,22 @@ class Plan:
 # ----------------------------------------------------------------------------- fallback
 
 
-def _lp_seed(pr: Problem, i: int) -> tuple[FloatArray, float] | None:
+def _lp_seed(
+    pr: Problem, i: int, estimate: float, grids: tuple[int, int]
+) -> tuple[FloatArray, float] | None:
     """Run ``i``'s shortest feasible piecewise-constant torque (dimensionless): its sign
-    changes (interior switches and ``T``) and first level, or None."""
+    changes (interior switches and ``T``) and first level, or None. Feasibility grows with
+    ``T`` (rest at the target can be held), so ``T`` is bisected: on ``LP_COARSE``
+    intervals from a bracket about ``estimate``, then on the fine grid (a multiple, so the
+    coarse optimum is feasible there too) within ``LP_FINE_BRACKET`` of the coarse one;
+    ``grids``: the coarse and fine grids' intervals."""
     from scipy.optimize import linprog
 
     nu, g, p = pr.nu[i], pr.g[i], pr.p[i]
+    coarse, fine = grids
 
-    def feasible(duration: float) -> Any:
-        edges = np.linspace(0.0, duration, LP_INTERVALS + 1)
+    def feasible(duration: float, intervals: int) -> Any:
+        edges = np.linspace(0.0, duration, intervals + 1)
         phase = np.outer(nu, edges)
         e_int = np.diff(np.exp(-1j * phase) / (-1j * nu[:, None]), axis=1)  # int e^{-i nu s}
         rows = [np.diff(edges**2 / 2.0)[None, :], np.diff(edges)[None, :]]
@@ -127,24 +143,31 @@ def _lp_seed(pr: Problem, i: int) -> tuple[FloatArray, float] | None:
             rows += [s_int.real, s_int.imag]
             rhs += [np.zeros(nu.size), np.zeros(nu.size)]
         fit = linprog(
-            np.zeros(LP_INTERVALS), A_eq=np.vstack(rows), b_eq=np.concatenate(rhs),
+            np.zeros(intervals), A_eq=np.vstack(rows), b_eq=np.concatenate(rhs),
             bounds=(-1.0, 1.0), method="highs",
         )  # fmt: skip
         return fit if fit.status == 0 else None
 
-    low, high = 0.0, 1.0
+    low, high = 0.0, estimate
     for _ in range(30):
-        if feasible(high) is not None:
+        if feasible(high, coarse) is not None:
             break
         low, high = high, 1.3 * high
     else:
         return None
-    for _ in range(40):  # bisection on feasibility
+    if feasible(0.5 * high, coarse) is None:
+        low = max(low, 0.5 * high)
+    else:
+        low, high = 0.0, 0.5 * high
+    for _ in range(LP_COARSE_BISECTIONS):
         mid = 0.5 * (low + high)
-        low, high = (low, mid) if feasible(mid) is not None else (mid, high)
-    fit = feasible(high)
-    u = fit.x
-    centres = (np.arange(LP_INTERVALS) + 0.5) * high / LP_INTERVALS
+        low, high = (low, mid) if feasible(mid, coarse) is not None else (mid, high)
+    low = (1.0 - LP_FINE_BRACKET) * high
+    for _ in range(LP_FINE_BISECTIONS):
+        mid = 0.5 * (low + high)
+        low, high = (low, mid) if feasible(mid, fine) is not None else (mid, high)
+    u = feasible(high, fine).x
+    centres = (np.arange(fine) + 0.5) * high / fine
     signs = np.sign(np.where(np.abs(u) < 1e-9, 0.0, u))
     nonzero = np.flatnonzero(signs)
     changes = nonzero[1:][np.diff(signs[nonzero]) != 0]
@@ -234,6 +257,7 @@ def replan(
     robust: bool = False,
     warm_start: WarmStart | None = None,
     steps: int = 4,
+    refuse: bool = False,
 ) -> Plan:
     """The time-optimal bang-bang from ``state`` to rest, for every run (module docstring).
 
@@ -248,9 +272,11 @@ def replan(
             problem, Newton follows the straight line from that problem to this one in
             ``steps`` steps. None: every run from the linear programme.
         steps: continuation steps (>= 1).
+        refuse: a run no solver certifies is marked in ``Plan.refused`` instead of raising.
 
     Raises:
-        ParameterError: bad shapes or values, or a run no solver certifies.
+        ParameterError: bad shapes or values, or (unless ``refuse``) a run no solver
+            certifies.
     """
     end = _inputs(omega, gain, state, max_torque, None)
     nsim = end.omega.shape[0]
@@ -267,19 +293,46 @@ def replan(
         )
         n_steps = steps
     tau = guess[:, -1].copy()
+    rows = _continued_rows(start, end, guess, first, tau, robust, n_steps)
+    rows = grow(end, rows, tau, robust)
+    alone, refused = np.zeros(nsim, dtype=bool), np.zeros(nsim, dtype=bool)
+    while any(row is None and not refused[k] for k, row in enumerate(rows)):
+        i = next(k for k, row in enumerate(rows) if row is None and not refused[k])
+        alone[i] = True
+        seed = (guess[i], first[i], start.row(i)) if warm_start.omega is not None else None
+        try:
+            rows[i] = _fallback_run(end, i, seed, robust)
+        except ParameterError:
+            if not refuse:
+                raise
+            refused[i] = True
+            continue
+        rows = grow(end, rows, tau, robust, along=False)
+    kept = np.flatnonzero(~refused)
+    done = canonical(end.rows(kept), [rows[k] for k in kept], tau[kept], robust)  # type: ignore[misc]
+    every: list[Row] = [(np.array([0.0, 0.0]), np.zeros(2), -1.0, 0.0)] * nsim
+    for k, row in zip(kept, done, strict=True):
+        every[k] = row
+    plan = _assemble(every, alone)
+    return replace(plan, refused=refused) if refuse else plan
+
+
+def _continued_rows(
+    start: _Inputs, end: _Inputs, guess: FloatArray, first: FloatArray, tau: FloatArray,
+    robust: bool, n_steps: int,
+) -> list[Row | None]:  # fmt: skip
+    """Each run's plan continued from the warm start (None where not certified)."""
     shape = Shape.free(first, guess.shape[1] - 1, SPARE_PAIRS, tau / tau)
     c0 = null_vector(guess[:, :-1] / tau[:, None], start.problem(tau, robust), first)
     z = with_spares(guess / tau[:, None], c0)
     z, worst = continued(start, end, z, shape, tau, robust, n_steps)
     full, amplitudes, margin, ok, _, _ = certified(z, shape, end.problem(tau, robust), worst)
-    rows = [(full[i] * tau[i], amplitudes[i], margin[i], end.u_max[i]) for i in range(nsim)]
-    for i in np.flatnonzero(~ok):
-        seed = (guess[i], first[i], start.row(i)) if warm_start.omega is not None else None
-        rows[i] = _fallback_run(end, int(i), seed, robust)
-    return _assemble(rows, ~ok)
+    return [
+        (full[i] * tau[i], amplitudes[i], float(margin[i]), float(end.u_max[i])) if ok[i] else None
+        for i in range(z.shape[0])
+    ]
 
 
-Row = tuple[FloatArray, FloatArray, float, float]
 #: Continuation steps of a run the batch could not solve.
 FALLBACK_STEPS = 8
 
@@ -366,8 +419,13 @@ def _fallback_run(end: _Inputs, i: int, seed: Any, robust: bool) -> Row:
         row = _one(inputs, one, times, first, times[-1], robust, FALLBACK_STEPS)
         if row is not None:
             return row
-    lp = _lp_seed(one.problem(np.ones(1), robust), 0)
-    row = None if lp is None else _one(one, one, lp[0], lp[1], 1.0, robust, 1)
+    estimate = float(seed[0][-1]) if seed is not None else 1.0
+    row = None
+    for grids in ((LP_COARSE, LP_FINE), (LP_COARSE, LP_FULL)):  # the cheap seed, then the fine
+        lp = _lp_seed(one.problem(np.ones(1), robust), 0, estimate, grids)
+        row = None if lp is None else _one(one, one, lp[0], lp[1], 1.0, robust, 1)
+        if row is not None:
+            break
     if row is None:
         raise ParameterError(
             f"replan: run {i} has no certified time-optimal plan (continuation and Newton "
