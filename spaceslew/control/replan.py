@@ -30,10 +30,17 @@ Certificate. The plant is linear and controllable, so Pontryagin's principle is
 sufficient: a control that reaches the target with the sign of a switching function that
 vanishes only at its switches is THE time-optimal one (as
 :func:`~spaceslew.control.time_optimal.pontryagin_margin`). Every run is checked on a
-dense grid; a run whose Newton did not converge, whose switches are not ordered or whose
-certificate fails is solved again alone (``Plan.fallback``): a linear programme on a
-piecewise-constant torque (``|u| <= 1``, the conditions as equalities) bisected on ``T``
-for the shortest feasible duration, whose sign changes seed the same Newton.
+dense grid.
+
+Across structures. The switch structure changes over a dispersion box, so a batch is
+solved in stages: every run continued from the warm start; each run that did not certify
+from its nearest certified neighbours' plans (:mod:`spaceslew.control.replan_seeds`);
+a run still unsolved alone (``Plan.fallback``: continuation in its state from its own
+model's rest-to-rest profile, else a linear programme on a piecewise-constant torque
+(``|u| <= 1``, the conditions as equalities) bisected on ``T`` for the shortest
+feasible duration, whose sign changes seed the same Newton), which then seeds its
+neighbours. Every plan is finally re-solved from itself rounded
+(:func:`~spaceslew.control.replan_seeds.canonical`), so a batch equals its runs alone.
 """
 
 from __future__ import annotations
