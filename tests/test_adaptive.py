@@ -10,10 +10,11 @@ import pytest
 from threadpoolctl import threadpool_limits
 
 from spaceslew.control.adaptive import AdaptiveTimeOptimal
-from spaceslew.control.base import Target
+from spaceslew.control.base import Measurement, Target
 from spaceslew.control.registry import LAWS, build_controller
 from spaceslew.control.replan import WarmStart, plan_state, replan
 from spaceslew.control.time_optimal import time_optimal_profile
+from spaceslew.errors import ParameterError
 from spaceslew.params import SpacecraftParams
 from spaceslew.reference.modal import build_modal_model
 from spaceslew.sim.batch_loop import run_batch
@@ -22,6 +23,7 @@ from spaceslew.sim.batch_modal import BatchModalPlant
 DESIGN = SpacecraftParams()
 MODEL = build_modal_model(DESIGN)
 OMEGA, GAIN = np.array(MODEL.omega[:4]), np.array(MODEL.modal_input[:4])
+OMEGA_ALL, GAIN_ALL = np.array(MODEL.omega), np.array(MODEL.modal_input)
 U = 0.95 * DESIGN.max_torque
 SLEW = math.radians(15.0)
 DT = 1e-3
@@ -87,14 +89,51 @@ def _fly(law, crafts, e0: float, duration: float):
     return run_batch(plant, law, Target(), duration, DESIGN.max_torque, inertia, keep=n)
 
 
-def test_nominal_settles_within_the_target_and_is_hub_only():
+def test_nominal_settles_within_the_target_with_a_thousandth_of_bang_bangs_residual():
     entry = LAWS["adaptive-time-optimal"]
     law = build_controller("adaptive-time-optimal", DESIGN, {}, DT)
     assert entry.rest_to_rest and not law.needs_modal_state
     outcome = _fly(law, [DESIGN], -SLEW, 4.0)
     ratio = outcome.metrics["settle_time"][0] / outcome.metrics["t_rigid"][0]
     assert ratio <= 1.06
-    assert law.identification_fallbacks == 0
+    assert law.identification_fallbacks == 0 and law.replan_refusals == 0
+    bang = _fly(build_controller("bang-bang", DESIGN, {}, DT), [DESIGN], -SLEW, 6.0)
+    residual = outcome.metrics["residual_elastic_energy"][0]
+    assert residual <= 1e-3 * bang.metrics["residual_elastic_energy"][0]
+
+
+def test_the_residual_is_the_modes_the_plan_leaves_out():
+    """A plan on 3 modes leaves modes 4 and up ringing (each torque step rings mode k with
+    energy (du b_k / omega_k)^2 / 2); at its end the modes it cancels hold a small share."""
+    law = AdaptiveTimeOptimal(DESIGN, DT, n_modes=3)
+    plant = BatchModalPlant([DESIGN], np.full(1, -SLEW), np.zeros(1), DT)
+    law.plan(0.0, Measurement(*plant.reset()), Target())
+    measured = plant.measure()
+    while plant.time() < 2.9:  # s, past the plan's end (about 2.65 s)
+        measured = plant.step(np.atleast_1d(law(plant.time(), Measurement(*measured))))
+    energy = 0.5 * (plant.eta_dot[0, 1:] ** 2 + plant._omega2[0, 1:] * plant.eta[0, 1:] ** 2)
+    assert np.sum(energy[:3]) < 0.05 * np.sum(energy[3:])
+    steps = np.diff(np.concatenate([[0.0], np.array(law._torques)[:, 0], [0.0]]))
+    random_phase = 0.5 * (GAIN_ALL[4:] / OMEGA_ALL[4:]) ** 2 * np.sum(steps**2)
+    assert 0.1 < np.sum(energy[3:]) / np.sum(random_phase) < 10.0
+
+
+def test_a_run_no_solver_plans_on_every_mode_is_planned_on_three(monkeypatch):
+    import spaceslew.control.adaptive as adaptive
+
+    solve = adaptive.replan
+
+    def three_only(omega, *args, **kwargs):
+        if np.shape(omega)[-1] > 4:
+            raise ParameterError("no plan on more than 3 modes")
+        return solve(omega, *args, **kwargs)
+
+    monkeypatch.setattr(adaptive, "replan", three_only)
+    law = AdaptiveTimeOptimal(DESIGN, DT)
+    outcome = _fly(law, [DESIGN], -SLEW, 4.0)
+    assert law.replan_refusals == 0
+    assert outcome.metrics["settle_time"][0] / outcome.metrics["t_rigid"][0] <= 1.06
+    assert np.count_nonzero(law._plan_now.amplitudes[0]) < 25  # a 3-mode plan's switches
 
 
 def test_plan_delay_is_honoured_and_batch_equals_scalar():

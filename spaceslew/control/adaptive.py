@@ -51,9 +51,12 @@ from spaceslew.errors import ParameterError, require_finite, require_int, requir
 from spaceslew.params import SpacecraftParams
 from spaceslew.reference.modal import build_modal_model
 
-#: Defaults (module docstring).
+#: Defaults (module docstring). ``n_modes`` 6: the residual at a plan's end is the modes
+#: above its own (each torque step rings mode ``k`` with ``(du b_k / omega_k)^2 / 2`` J,
+#: ``k^-6`` on a beam); on the 15 deg slew 3 modes leave 3.7e-3 of bang-bang's residual, 6
+#: leave 1.1-2.7e-4, at no cost in time (docs/adaptive.md, scripts/adaptive_residual.py).
 DEFAULTS: dict[str, Any] = {
-    "n_modes": 3,
+    "n_modes": 6,
     "identification_torque": 0.97,
     "identification_periods": 0.9,
     "plan_delay_steps": 1,
@@ -64,18 +67,20 @@ DEFAULTS: dict[str, Any] = {
 }
 #: The law's settings (:mod:`spaceslew.control.registry`).
 ADAPTIVE_SETTINGS = frozenset(DEFAULTS)
-#: The relative 1-sigma error of the predicted modal state at the switch (the identified
-#: model's phase and amplitude error over the window), added to the estimator's modal
-#: covariance there so that it learns the residual vibration from the sensors.
+#: The relative 1-sigma error of the predicted modal state at the switch, added to the
+#: estimator's modal covariance there (it learns the residual vibration from the sensors).
 PREDICTION_ERROR = 0.02
-#: 1, the relative model error the estimator states on the identified model
-#: (:mod:`spaceslew.control.estimator_model`: process noise from each mode's gain and
-#: frequency error). The design estimator states none; on the identified model the
-#: filter must keep listening to the sensors, or a small bias in its hub angle is never
-#: removed and holds the regulator off the target. Measured on the nominal 15 deg slew
-#: with the reference sensors and zeta = 0.005 (``docs/adaptive.md``): 0 settles at 1.17
-#: t_rigid, 0.01 at 1.09, 0.03 and 0.1 at 1.047.
+#: 1, the relative model error (gains, frequencies) the estimator states on the identified
+#: model (:mod:`~spaceslew.control.estimator_model`), so that it keeps listening to the
+#: sensors; with none a small hub-angle bias holds the regulator off the target (nominal,
+#: reference sensors, zeta 0.005: 0 settles at 1.17 t_rigid, 0.01 at 1.09, 0.03 at 1.047).
 IDENTIFIED_MODEL_ERROR = 0.03
+#: The flexible modes the identification fits (the first bang resolves them; a 6-mode fit
+#: was refused on 6 of the 8 box corners); the plan's further modes follow from the fitted
+#: hub inertia, EI and density (beam family).
+FITTED_MODES = 3
+#: The modes a re-plan cancels when no solver certifies one on ``n_modes``.
+FALLBACK_MODES = 3
 #: A short window's identification comes this share of the first switch time early.
 SWITCH_LEAD = 0.95
 #: s, the attitude samples the fit gets with ideal sensors (every control step's is exact).
@@ -129,7 +134,8 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         model = build_modal_model(design)
         self._design_omega = np.array(model.omega[: self.n_modes + 1])
         self._design_gain = np.array(model.modal_input[: self.n_modes + 1])
-        self.identifier = identifier or _default_identifier(design, self.n_modes)
+        fitted = _default_identifier(design, min(self.n_modes, FITTED_MODES))
+        self.identifier = identifier or fitted
         self.identification_fallbacks = 0
         self.replan_fallbacks = 0
         #: Runs whose re-plan no solver certified: they fly their current plan on.
@@ -230,27 +236,28 @@ class AdaptiveTimeOptimal(ErrorFeedback):
             self._reinitialise(t, rows)
 
     def _reinitialise(self, t: float, rows: np.ndarray) -> None:
-        """The estimator on the identified models from the predicted state in ``rows``
-        (the other runs' mean and covariance as they are)."""
+        """The estimator on the identified models' first modes (as many as it carries) from
+        the predicted state in ``rows`` (the other runs' mean and covariance as they are)."""
         mean = np.atleast_2d(self.estimator.mean).copy()
-        n = self._omega.shape[1] - 1
-        if mean.shape[1] != 3 + 2 * n:
-            return  # the estimator carries another number of modes: it stays as it is
-        state = self._plan_state0[rows]
+        n = (mean.shape[1] - 3) // 2
+        if n > self._omega.shape[1] - 1:
+            return  # the estimator carries more modes than the plan: it stays as it is
+        state = self._plan_state0[rows, : n + 1]
         mean[rows, 0] = state[:, 0, 0] + self._target.state(t)[0]
         mean[rows, 1] = state[:, 0, 1]
         mean[rows, 2 : 2 + 2 * n] = state[:, 1:, :].reshape(rows.size, 2 * n)
         covariance = np.array(self.estimator.covariance, dtype=float)
         covariance = covariance[None] if covariance.ndim == 2 else covariance
-        omega = self._omega[rows]
+        omega = self._omega[rows, : n + 1]
         amplitude = np.hypot(state[:, 1:, 0], state[:, 1:, 1] / omega[:, 1:])
         spread = (PREDICTION_ERROR * amplitude) ** 2  # (rows, n)
         index = np.arange(n)
         covariance[rows[:, None], 2 + 2 * index, 2 + 2 * index] += spread
         covariance[rows[:, None], 3 + 2 * index, 3 + 2 * index] += spread * omega[:, 1:] ** 2
         self.estimator.reinitialise(
-            self._omega, self._gain, self._zeta, mean, covariance, IDENTIFIED_MODEL_ERROR
-        )
+            self._omega[:, : n + 1], self._gain[:, : n + 1], self._zeta[:, :n], mean,
+            covariance, IDENTIFIED_MODEL_ERROR,
+        )  # fmt: skip
 
     def _collect(self, k: int, t: float, measurement: Measurement) -> None:
         """Keep the attitude samples at their taken instants (error coordinates)."""
@@ -309,23 +316,41 @@ class AdaptiveTimeOptimal(ErrorFeedback):
             current.max_torque, local, self._plan_state0[rows],
         )  # fmt: skip
         bound = (1.0 - self.torque_margin) * np.broadcast_to(self.max_torque, (rows.size,))
-        parts, refused = [], []
-        for group, (times, first) in _remaining(current, local):
-            warm = WarmStart(
-                times, first, self._omega[rows][group], self._gain[rows][group], start[group],
-                current.max_torque[group],
-            )  # fmt: skip
-            args = (omega, gain, state, bound)
-            done, lost = _replanned_runs(group, warm, args, self.robust)
-            parts += done
-            refused += lost
-        ok = np.setdiff1d(np.arange(rows.size), np.array(refused, dtype=np.int64))
-        self._waiting[rows[refused]] = False  # they fly their current plan on
+        flown = (self._omega[rows], self._gain[rows], start, current, local)
+        args = (omega, gain, state, bound)
+        everyone = np.arange(rows.size)
+        parts, refused = self._plans(everyone, flown, args, self.n_modes)
+        if refused and self.n_modes > FALLBACK_MODES:
+            more, refused = self._plans(np.array(refused), flown, args, FALLBACK_MODES)
+            parts += more
+        ok = np.setdiff1d(everyone, np.array(refused, dtype=np.int64))
+        lost = rows[refused]
+        self._waiting[lost], self._feedback[lost] = False, True  # their current plan, tracked
         self.replan_refusals += len(refused)
         plan = _take(_joined(parts, rows.size), ok)
         self.replan_fallbacks += int(np.sum(plan.fallback))
         model = (omega[ok], gain[ok], zeta[ok])
         return k_eff, rows[ok], plan, state[ok], model
+
+    def _plans(
+        self, pick: np.ndarray, flown: tuple[Any, ...], args: tuple[np.ndarray, ...], modes: int
+    ) -> tuple[list[tuple[np.ndarray, Plan]], list[int]]:
+        """The re-plans of ``pick`` (indices into the re-planned rows) cancelling their
+        models' first ``modes`` modes, warm-started from ``flown``: ``(parts, refused)``."""
+        omega_now, gain_now, start, current, local = flown
+        cut = slice(0, modes + 1)
+        model = tuple(a[:, cut] for a in args[:3]) + (args[3],)
+        parts, refused = [], []
+        for group, (times, first) in _remaining(_take(current, pick), local[pick]):
+            runs = pick[group]
+            warm = WarmStart(
+                times, first, omega_now[runs][:, cut], gain_now[runs][:, cut],
+                start[runs][:, cut], current.max_torque[runs],
+            )  # fmt: skip
+            done, lost = _replanned_runs(runs, warm, model, self.robust)
+            parts += done
+            refused += lost
+        return parts, refused
 
     def _replannable(self, rows: np.ndarray, k: int) -> np.ndarray:
         """``rows`` whose plan still has a switch ahead at the re-plan's effect step (a
