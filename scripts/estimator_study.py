@@ -8,6 +8,7 @@ and the RMS hub-rate and hub-angle errors of the estimate against the raw sensor
 the run and over the rest after the manoeuvre.
 
     PYTHONPATH=$PWD python scripts/estimator_study.py [--seeds 50] [--duration 8]
+        [--profile-modes 3]
 """
 
 from __future__ import annotations
@@ -24,10 +25,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=50, help="runs (default 50)")
     parser.add_argument("--duration", type=float, default=8.0, help="s per run (default 8)")
+    parser.add_argument(
+        "--profile-modes", type=int, default=3, help="modes the profile cancels (default 3)"
+    )
     args = parser.parse_args()
-    result = consistency(args.seeds, args.duration)
+    result = consistency(args.seeds, args.duration, profile_modes=args.profile_modes)
     low, high = result.band
-    print(f"{args.seeds} runs of {args.duration:g} s, manoeuvre {result.manoeuvre_s:.3f} s")
+    print(
+        f"{args.seeds} runs of {args.duration:g} s, {args.profile_modes}-mode profile, "
+        f"manoeuvre {result.manoeuvre_s:.3f} s"
+    )
     print(f"mean NEES (2 dof) over the runs at {result.t.size} gyro instants:")
     print(f"  95 % band [{low:.3f}, {high:.3f}]; inside: {100 * result.inside:.1f} %")
     quartiles = np.percentile(result.mean_nees, [5, 50, 95])

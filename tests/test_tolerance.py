@@ -72,7 +72,10 @@ def test_the_command_writes_the_study_and_its_figure(tmp_path: Path) -> None:
     document = json.loads((out / "tolerance.json").read_text())
     assert (out / "tolerance.png").stat().st_size > 10_000
     laws = document["laws"]
-    assert set(laws) == {"smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal"}
+    assert set(laws) == {
+        "smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal",
+        "adaptive-time-optimal",
+    }  # fmt: skip
     for label, sweeps in laws.items():
         noiseless, loud = sweeps["noise"]["rows"]
         # noiseless sensors at 100 Hz: every law settles; 30x the reference noise shakes

@@ -40,6 +40,9 @@ __all__ = ["DESIGN_SENSORS", "Consistency", "consistency", "fly"]
 #: The reference sensors with one sample of delay (100 Hz, 5 arcsec, 0.15 deg/h^0.5 ARW,
 #: 1 deg/h bias instability).
 DESIGN_SENSORS = replace(REFERENCE_SENSORS, delay_samples=1)
+#: The flexible modes the flown profile cancels: 3, so that the modes the filter leaves out
+#: (4 and up) ring; ``adaptive-time-optimal``'s plan cancels 6.
+PROFILE_MODES = 3
 #: rad, the slew (15 deg, as the paper's).
 SLEW_RAD = math.radians(15.0)
 
@@ -80,13 +83,15 @@ def fly(
     design: SpacecraftParams = DEFAULT_SPACECRAFT,
     control_dt: float = 1e-3,
     model_error: float = DEFAULT_MODEL_ERROR,
+    profile_modes: int = PROFILE_MODES,
 ) -> dict[str, np.ndarray]:
-    """The runs of the module docstring: (steps + 1, seeds) arrays ``t``, ``angle``,
+    """The runs of the module docstring (the profile cancelling ``profile_modes`` modes):
+    (steps + 1, seeds) arrays ``t``, ``angle``,
     ``rate`` (true hub), ``measured_angle``, ``measured_rate``, ``estimated_angle``,
     ``estimated_rate``, ``modelled_angle``, ``modelled_rate`` (the true hub motion of the
     modes the filter carries), ``nees`` (NaN between sample instants), and the scalar
     ``manoeuvre_s``."""
-    law = build_controller("time-optimal", design, {"n_modes": 3}, control_dt)
+    law = build_controller("time-optimal", design, {"n_modes": profile_modes}, control_dt)
     law.plan(0.0, Measurement(-SLEW_RAD, 0.0), Target())
     runs = [replace(sensors, seed=seed) for seed in range(seeds)]
     estimator = design_estimator(design, runs, control_dt, model_error=model_error)

@@ -63,11 +63,11 @@ DEFAULT_NOISE_SCALES = TOLERANCE_NOISE_SCALES
 DEFAULT_DELAYS = TOLERANCE_DELAYS
 DEFAULT_SEEDS = TOLERANCE_SEEDS
 #: The closed-loop laws (the open-loop ones see no sensor).
-DEFAULT_ENTRIES = tuple(
-    entry
-    for entry in default_entries()
-    if entry.label in ("smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal")
-)
+CLOSED_LOOP_LABELS = (
+    "smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal",
+    "adaptive-time-optimal",
+)  # fmt: skip
+DEFAULT_ENTRIES = tuple(entry for entry in default_entries() if entry.label in CLOSED_LOOP_LABELS)
 #: s, the window of the pointing jitter, at the end of the run.
 JITTER_WINDOW_S = 5.0
 #: Run length: DURATION_FACTOR t_rigid + TAIL_S.
