@@ -145,12 +145,13 @@ def test_rest_test_is_the_old_one_with_ideal_sensors_and_allows_gyro_noise() -> 
         rest_rate("law", REST_RATE_TOL + 1.01 * REST_FALSE_ALARM_SIGMAS * sigma, sigma)
 
 
-def test_rest_to_rest_laws_plan_from_an_estimator_only_with_sensors() -> None:
+@pytest.mark.parametrize("name", ["tracked-time-optimal", "adaptive-time-optimal"])
+def test_rest_to_rest_laws_plan_from_an_estimator_only_with_sensors(name) -> None:
     assert build_controller("time-optimal", DEFAULT_SPACECRAFT).estimator is None
-    law = build_controller("tracked-time-optimal", DEFAULT_SPACECRAFT, {}, DT_S, DESIGN_SENSORS)
+    law = build_controller(name, DEFAULT_SPACECRAFT, {}, DT_S, DESIGN_SENSORS)
     noisy_rate = 2.0 * REST_RATE_TOL  # refused raw; 1.6 sigma of the reference gyro
     law.plan(0.0, Measurement(-math.radians(15.0), noisy_rate), _fixed())
-    assert law.estimator.started and law.profile is not None
+    assert law.estimator.started and law.manoeuvre_time > 0.0
 
 
 def _fixed():

@@ -30,7 +30,7 @@ TUNE_MAX_EVALS = 60
 
 #: Laws the robustness study flies by default (labels of
 #: :func:`spaceslew.studies.compare.default_entries`) and its Monte Carlo sample count.
-ROBUSTNESS_LAWS = ("smooth-tuned", "zvd", "lqr-modal")
+ROBUSTNESS_LAWS = ("smooth-tuned", "zvd", "lqr-modal", "adaptive-time-optimal")
 ROBUSTNESS_SAMPLES = 32
 
 #: %, the limits study's sensitivity sweep: first-mode frequency errors from -MAX to +MAX
