@@ -1,11 +1,12 @@
 """The figures of a campaign: distributions, sensitivities, and the pass fraction.
 
 Written by :func:`write_campaign_figures` from the ``runs.parquet`` table (never from a
-re-run): histograms of the settle time and of the residual elastic energy per law, the
-settle time against each dispersed parameter, and per law the fraction of runs that
-settled (status ``ok`` and a settle time) with its 95 % Wilson score interval. Settle
-times are in t_rigid (each run's rigid-body minimum time, eq 10), with the project's goal
-line; every title names the laws and what the caller adds (plant, slew, samples).
+re-run): histograms of the settle time and of the residual elastic energy per law, each
+law's settle-time CDF (unsettled runs as never), the settle time against each dispersed
+parameter, and per law the fraction of runs that settled (status ``ok`` and a settle
+time) with its 95 % Wilson score interval. Settle times are in t_rigid (each run's
+rigid-body minimum time, eq 10), with the project's goal line; every title names the
+laws and what the caller adds (plant, slew, samples).
 """
 
 from __future__ import annotations
@@ -85,6 +86,24 @@ def _settle_histogram(runs: Any, title: str, path: Path) -> None:
     _save(figure, path)
 
 
+def _settle_cdf(runs: Any, title: str, path: Path) -> None:
+    """Each law's empirical CDF of settle time / t_rigid over all its runs: a run that
+    never settled counts as infinitely slow, so the curve ends at the settled fraction."""
+    import numpy as np
+
+    figure, axes = _axes(title)
+    for law, rows in runs.groupby("law", sort=False):
+        values = np.sort(_settle_ratio(rows).dropna().to_numpy())
+        if len(values):
+            fraction = np.arange(1, len(values) + 1) / len(rows)
+            axes.step(values, fraction, where="post", label=f"{law} ({len(rows)} runs)")
+    _goal_line(axes, vertical=True)
+    axes.set_xlabel("settle time / t_rigid (1; t_rigid the rigid-body minimum time, eq 10)")
+    axes.set_ylabel("fraction of runs settled by then (1)")
+    axes.set_ylim(0.0, 1.02)
+    _save(figure, path)
+
+
 def _energy_histogram(runs: Any, title: str, path: Path) -> None:
     import numpy as np
     from matplotlib.ticker import LogFormatterSciNotation, LogLocator
@@ -151,9 +170,11 @@ def write_campaign_figures(
     samples); ``units``: each dispersed parameter's SI unit (its axis label)."""
     directory = Path(directory)
     heading = ", ".join(map(str, runs["law"].unique())) + (f"\n{title}" if title else "")
-    paths = [directory / "settle_time_hist.png", directory / "residual_energy_hist.png"]
+    paths = [directory / f"{name}.png" for name in ("settle_time_hist", "settle_time_cdf",
+             "residual_energy_hist")]  # fmt: skip
     _settle_histogram(runs, heading, paths[0])
-    _energy_histogram(runs, heading, paths[1])
+    _settle_cdf(runs, heading, paths[1])
+    _energy_histogram(runs, heading, paths[2])
     for parameter in parameters:
         paths.append(directory / f"settle_time_vs_{parameter}.png")
         unit = (units or {}).get(parameter, "SI")
