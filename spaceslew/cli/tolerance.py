@@ -4,10 +4,10 @@ The smooth law (Fig 3, Fig 4 and tuned settings) and the tracked and adaptive
 time-optimal laws, designed on the nominal spacecraft, flown with reference sensors (a
 5 arcsec star tracker and a tactical-grade gyro at 100 Hz, spaceslew.studies.tolerance)
 whose noise is scaled by each --noise factor, and with each --delays delay (in 0.01 s
-samples, no noise). Tabulates each law's tolerated noise factor and delay (the largest swept value at
-and below which every run settles) and its pointing jitter; --out DIR also draws
-tolerance.png. The --spacecraft file's [structure] and [actuator] are flown, its
-[sensors] replaced by the sweep.
+samples, no noise). Tabulates each law's tolerated noise factor and delay (the largest
+swept value at and below which every run settles) and its pointing jitter; --out DIR
+also draws tolerance.png. The --spacecraft file's [structure] and [actuator] are flown,
+its [sensors] replaced by the sweep.
 """
 
 from __future__ import annotations
