@@ -63,12 +63,16 @@ REFERENCE_SENSORS = SensorParams(
 DEFAULT_NOISE_SCALES = TOLERANCE_NOISE_SCALES
 DEFAULT_DELAYS = TOLERANCE_DELAYS
 DEFAULT_SEEDS = TOLERANCE_SEEDS
-#: The closed-loop laws (the open-loop ones see no sensor; the registry says which are).
+#: The closed-loop laws flown (the open-loop ones see no sensor; the registry says which
+#: are).
+TOLERANCE_LABELS = (
+    "smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal",
+    "adaptive-time-optimal",
+)  # fmt: skip
 DEFAULT_ENTRIES = tuple(
     entry
     for entry in default_entries()
-    if law_entry(entry.law).closed_loop
-    and entry.label in ("smooth-fig3", "smooth-fig4", "smooth-tuned", "tracked-time-optimal")
+    if law_entry(entry.law).closed_loop and entry.label in TOLERANCE_LABELS
 )
 #: s, the window of the pointing jitter, at the end of the run.
 JITTER_WINDOW_S = 5.0
