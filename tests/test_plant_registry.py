@@ -25,9 +25,9 @@ PACKAGE = Path(__file__).resolve().parents[1] / "spaceslew"
 #: A comparison of a plant name: `plant == "modal"`, `"mujoco" not in plants`, ...
 _NAMES = "|".join(re.escape(n) for n in PLANT_TABLE)
 _COMPARISON = re.compile(rf'(==|!=)\s*"({_NAMES})"|"({_NAMES})"\s*(==|!=|not in|in)\s')
-#: Files allowed to name a plant in a comparison: the registry, the two-body system's own
-#: plants, and the limits study, whose sweep runs on the modal plant by choice.
-_ALLOWED = ("sim/plant_registry.py", "r2p2/", "studies/limits.py")
+#: Files allowed to name a plant in a comparison: the registry and the two-body system's
+#: own plants.
+_ALLOWED = ("sim/plant_registry.py", "r2p2/")
 
 
 @pytest.mark.parametrize("name", sorted(PLANT_TABLE))

@@ -96,7 +96,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
 
     Args:
         design: the design spacecraft (the fit's geometry and start, the first plan).
-        control_step: s, the control period.
+        control_dt: s, the control period.
         identifier: :data:`Identifier` (default: :func:`~spaceslew.control.identify.
             identify` on ``design``); a study may pass another (e.g. the truth).
         **settings: :data:`DEFAULTS`' keys.
@@ -108,7 +108,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
     def __init__(
         self,
         design: SpacecraftParams,
-        control_step: float,
+        control_dt: float,
         identifier: Identifier | None = None,
         **settings: Any,
     ) -> None:
@@ -130,7 +130,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         self.bandwidth = _share("bandwidth", s["bandwidth"])
         self.damping = require_positive("damping", s["damping"])
         self.robust = bool(s["robust"])
-        self.control_step = require_positive("control_step (s)", control_step)
+        self.control_dt = require_positive("control_dt (s)", control_dt)
         model = build_modal_model(design)
         self._design_omega = np.array(model.omega[: self.n_modes + 1])
         self._design_gain = np.array(model.modal_input[: self.n_modes + 1])
@@ -182,8 +182,8 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         """``(nsim, 2)``: each run's control steps whose data its fits use (a short
         window's two, else one and -1)."""
         period = 2.0 * math.pi / float(self._design_omega[1])
-        window = int(self.identification_periods * period / self.control_step)
-        early = (SWITCH_LEAD * times[:, 1] / self.control_step).astype(int)
+        window = int(self.identification_periods * period / self.control_dt)
+        early = (SWITCH_LEAD * times[:, 1] / self.control_dt).astype(int)
         short = early < window
         return np.column_stack([np.where(short, early, window), np.where(short, window, -1)])
 
@@ -221,7 +221,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
     ) -> None:
         """Fly ``plan`` from now in ``rows``, on the identified model (and estimator)."""
         omega, gain, zeta = model
-        self._plan_now = _put(self._plan_now, rows, plan)
+        self._plan_now = self._plan_now.with_rows(rows, plan)
         self._plan_state0[rows] = state
         self._plan_start[rows], self._feedback[rows], self._waiting[rows] = (
             t - self._t0,
@@ -264,18 +264,18 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         period, delay = self._sampling()
         if k >= delay and (k - delay) % period == 0:
             target_angle = self._target.state(t)[0] if self._target is not None else 0.0
-            self._samples_t.append((k - delay) * self.control_step)
+            self._samples_t.append((k - delay) * self.control_dt)
             self._samples.append(np.atleast_1d(measurement.angle - target_angle).astype(float))
 
     def _sampling(self) -> tuple[int, int]:
         if self.estimator is None:
-            return max(1, round(IDEAL_SAMPLE_PERIOD / self.control_step)), 0
+            return max(1, round(IDEAL_SAMPLE_PERIOD / self.control_dt)), 0
         attitude = self.estimator.channels.attitude
         return int(np.max(attitude.period_steps)), int(np.max(attitude.delay_steps))
 
     def _command(self, tau: float, e: np.ndarray, e_dot: np.ndarray) -> np.ndarray:
         local = tau - self._plan_start
-        feedforward = self._plan_now.mean_torque(local, self.control_step)
+        feedforward = self._plan_now.mean_torque(local, self.control_dt)
         closed = self._feedback & ~self._waiting
         if not closed.any():
             return np.clip(feedforward, -self.max_torque, self.max_torque)  # type: ignore[no-any-return]
@@ -299,7 +299,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         """The plan of ``rows`` from the data of step ``k``, to take effect
         ``plan_delay_steps`` later (flown without feedback until then)."""
         k_eff = k + self.plan_delay_steps
-        dt = self.control_step
+        dt = self.control_dt
         self._waiting[rows] = True
         held = self._held_torques(k, k_eff)[:, rows]
         fit = self._fit(held, rows)
@@ -309,7 +309,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         )
         state = np.stack([eta, eta_dot], axis=-1)
         state[:, 0, :] *= gain[:, :1]  # the rigid mode as its angle and rate
-        current = _take(self._plan_now, rows)
+        current = self._plan_now.rows(rows)
         local = k_eff * dt - self._plan_start[rows]
         start = plan_state(
             self._omega[rows], self._gain[rows], current.switch_times, current.amplitudes,
@@ -327,7 +327,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         lost = rows[refused]
         self._waiting[lost], self._feedback[lost] = False, True  # their current plan, tracked
         self.replan_refusals += len(refused)
-        plan = _take(_joined(parts, rows.size), ok)
+        plan = Plan.joined(parts, rows.size).rows(ok)
         self.replan_fallbacks += int(np.sum(plan.fallback))
         model = (omega[ok], gain[ok], zeta[ok])
         return k_eff, rows[ok], plan, state[ok], model
@@ -341,7 +341,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         cut = slice(0, modes + 1)
         model = tuple(a[:, cut] for a in args[:3]) + (args[3],)
         parts, refused = [], []
-        for group, (times, first) in _remaining(_take(current, pick), local[pick]):
+        for group, (times, first) in _remaining(current.rows(pick), local[pick]):
             runs = pick[group]
             warm = WarmStart(
                 times, first, omega_now[runs][:, cut], gain_now[runs][:, cut],
@@ -357,7 +357,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         plan in its last bang is flown to its end: nothing is left to re-plan)."""
         if rows.size == 0:
             return rows
-        local = (k + self.plan_delay_steps) * self.control_step - self._plan_start[rows]
+        local = (k + self.plan_delay_steps) * self.control_dt - self._plan_start[rows]
         times = self._plan_now.switch_times[rows]
         ahead = (times[:, 1:-1] > local[:, None]) & (times[:, 1:-1] < times[:, -1:])
         ahead &= self._plan_now.amplitudes[rows][:, 1:-1] != 0.0
@@ -367,7 +367,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
         """``(k_eff, nsim)``: the torques commanded so far and, over the delay, the current
         plan's feedforward (flown without feedback, so known now)."""
         later = [
-            self._plan_now.mean_torque(j * self.control_step - self._plan_start, self.control_step)
+            self._plan_now.mean_torque(j * self.control_dt - self._plan_start, self.control_dt)
             for j in range(k, k_eff)
         ]
         return np.array(self._torques + later)
@@ -380,7 +380,7 @@ class AdaptiveTimeOptimal(ErrorFeedback):
             sigma = np.broadcast_to(
                 self.estimator.channels.attitude.sigma, (self._omega.shape[0],)
             )[rows]
-        fit = self.identifier(t, angle, held, self.control_step, sigma, rows)
+        fit = self.identifier(t, angle, held, self.control_dt, sigma, rows)
         self.identification_fallbacks += int(np.sum(~np.atleast_1d(fit.accepted)))
         self.identifications.append(fit)
         return fit
@@ -438,7 +438,7 @@ def _replanned_runs(
     else:
         refused = np.asarray(plan.refused)
         kept = np.flatnonzero(~refused)
-        return [(group[kept], _take(plan, kept))], [int(r) for r in group[refused]]
+        return [(group[kept], plan.rows(kept))], [int(r) for r in group[refused]]
     done, lost = [], []
     for j, run in enumerate(group):
         one = WarmStart(*(np.asarray(getattr(warm, f))[j : j + 1] for f in _WARM_FIELDS))
@@ -452,35 +452,6 @@ def _replanned_runs(
 
 
 _WARM_FIELDS = ("switch_times", "first", "omega", "gain", "state", "max_torque")
-
-
-def _take(plan: Plan, rows: np.ndarray) -> Plan:
-    return Plan(
-        plan.switch_times[rows], plan.amplitudes[rows], plan.max_torque[rows],
-        plan.margin[rows], plan.fallback[rows],
-    )  # fmt: skip
-
-
-def _put(plan: Plan, rows: np.ndarray, new: Plan) -> Plan:
-    """``plan`` with ``new`` in ``rows`` (both padded to one width with zero steps)."""
-    nsim = plan.switch_times.shape[0]
-    others = np.setdiff1d(np.arange(nsim), rows)
-    return _joined([(others, _take(plan, others)), (rows, new)], nsim)
-
-
-def _joined(parts: list[tuple[np.ndarray, Plan]], nsim: int) -> Plan:
-    """One plan of ``nsim`` runs from plans of groups of them (padded with zero steps)."""
-    width = max([2] + [p.switch_times.shape[1] for _, p in parts])
-    times, amplitudes = np.zeros((nsim, width)), np.zeros((nsim, width))
-    u, margin, fallback = np.zeros(nsim), np.zeros(nsim), np.zeros(nsim, dtype=bool)
-    for rows, p in parts:
-        if rows.size == 0:
-            continue
-        k = p.switch_times.shape[1]
-        times[rows, :k], times[rows, k:] = p.switch_times, p.switch_times[:, -1:]
-        amplitudes[rows, :k] = p.amplitudes
-        u[rows], margin[rows], fallback[rows] = p.max_torque, p.margin, p.fallback
-    return Plan(times, amplitudes, u, margin, fallback)
 
 
 def _design_profile(design: SpacecraftParams, u: float, slew: float, omega: np.ndarray) -> Any:

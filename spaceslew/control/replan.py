@@ -98,6 +98,34 @@ class Plan:
     fallback: NDArray[np.bool_]
     refused: NDArray[np.bool_] | None = None
 
+    def rows(self, rows: Any) -> Plan:
+        """The plans of runs ``rows``."""
+        return Plan(
+            self.switch_times[rows], self.amplitudes[rows], self.max_torque[rows],
+            self.margin[rows], self.fallback[rows],
+        )  # fmt: skip
+
+    def with_rows(self, rows: NDArray[np.intp], new: Plan) -> Plan:
+        """These plans with ``new`` in ``rows`` (both padded to one width with zero steps)."""
+        nsim = self.switch_times.shape[0]
+        others = np.setdiff1d(np.arange(nsim), rows)
+        return Plan.joined([(others, self.rows(others)), (rows, new)], nsim)
+
+    @staticmethod
+    def joined(parts: list[tuple[NDArray[np.intp], Plan]], nsim: int) -> Plan:
+        """One plan of ``nsim`` runs from plans of groups of them (padded with zero steps)."""
+        width = max([2] + [p.switch_times.shape[1] for _, p in parts])
+        times, amplitudes = np.zeros((nsim, width)), np.zeros((nsim, width))
+        u, margin, fallback = np.zeros(nsim), np.zeros(nsim), np.zeros(nsim, dtype=bool)
+        for rows, p in parts:
+            if rows.size == 0:
+                continue
+            k = p.switch_times.shape[1]
+            times[rows, :k], times[rows, k:] = p.switch_times, p.switch_times[:, -1:]
+            amplitudes[rows, :k] = p.amplitudes
+            u[rows], margin[rows], fallback[rows] = p.max_torque, p.margin, p.fallback
+        return Plan(times, amplitudes, u, margin, fallback)
+
     @property
     def duration(self) -> FloatArray:
         """s, ``(nsim,)``, each run's ``T``."""

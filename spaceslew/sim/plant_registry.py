@@ -76,6 +76,8 @@ class PlantEntry:
             control_dt)``; :mod:`spaceslew.sim.cost`), or None for a plant cheap to build
             (a built plant's cost is :func:`~spaceslew.sim.cost.plant_cost`, from its own
             timestep).
+        batch_modal_state: the batch form reports the modal coordinates (a law that reads
+            them, ``needs_modal_state``, batches on it).
     """
 
     name: str
@@ -85,6 +87,7 @@ class PlantEntry:
     coordinate_name: str
     options: Mapping[str, str]
     structure_cost: Callable[[SpacecraftParams, Mapping[str, Any], int, float], RunCost] | None
+    batch_modal_state: bool = False
 
     def options_of(self, scenario: Any) -> dict[str, Any]:
         """The constructor keywords of ``scenario``'s options this plant accepts."""
@@ -136,6 +139,7 @@ PLANT_TABLE: Mapping[str, PlantEntry] = MappingProxyType(
             "eta",
             MappingProxyType({"modal_method": "method"}),
             None,
+            batch_modal_state=True,
         ),
         "modal-rotating": PlantEntry(
             "modal-rotating",

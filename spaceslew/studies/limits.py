@@ -42,6 +42,7 @@ from spaceslew.control.base import Measurement, Target
 from spaceslew.control.registry import build_controller
 from spaceslew.errors import ParameterError
 from spaceslew.params import SpacecraftParams
+from spaceslew.sim.plant_registry import plant_entry
 from spaceslew.sim.results import SETTLE_RULE, format_metric
 from spaceslew.sim.scenario import Scenario
 from spaceslew.sim.simulate import default_duration
@@ -58,6 +59,8 @@ THRESHOLD = 0.05
 DEFAULT_MAX_ERROR_PCT = LIMITS_MAX_ERROR_PCT
 DEFAULT_STEP_PCT = LIMITS_STEP_PCT
 PLANTS = ("modal", "mujoco")
+#: The plant the frequency-error sweep (the robustness width) runs on: the reference model.
+SWEEP_PLANT = "modal"
 
 
 def limit_entries(tuned: Mapping[str, Any] | None = None) -> list[Entry]:
@@ -215,11 +218,11 @@ def limits(
     if not entries or entries[0].label != REFERENCE:
         raise ParameterError(f"the first entry must be {REFERENCE!r} (the energy reference)")
     errors = list(errors_pct or sweep_errors(DEFAULT_MAX_ERROR_PCT, DEFAULT_STEP_PCT))
-    if 0.0 not in errors or "modal" not in plants:
+    if 0.0 not in errors or SWEEP_PLANT not in plants:
         raise ParameterError("the sweep must include 0 % and the plants the modal one")
     nominal = base.design_params
     _check_cost(base, entries, plants, len(errors), workers)
-    cases = [(plant, 0.0) for plant in plants] + [("modal", x) for x in errors if x != 0.0]
+    cases = [(plant, 0.0) for plant in plants] + [(SWEEP_PLANT, x) for x in errors if x != 0.0]
     jobs = [
         (case, entry, base.with_(plant=case[0], spacecraft=detuned(nominal, case[1] / 100.0)))
         for case in cases
@@ -233,7 +236,7 @@ def limits(
     by_case: dict[tuple[str, float], dict[str, Mapping[str, Any]]] = {}
     for (case, entry, _), m in zip(jobs, metrics, strict=True):
         by_case.setdefault(case, {})[entry.label] = m
-    sweep = {e.label: [by_case[("modal", x)][e.label] for x in errors] for e in entries}
+    sweep = {e.label: [by_case[(SWEEP_PLANT, x)][e.label] for x in errors] for e in entries}
     return LimitsStudy(
         base,
         entries,
@@ -285,7 +288,7 @@ def _job_cost_s(job: tuple[bool, list[Scenario]]) -> float:
 
     batched, scenarios = job
     first = scenarios[0]
-    if not batched or first.plant != "modal":
+    if not batched or plant_entry(first.plant).structure_cost is not None:
         return sum(scenario_wall_s(s) for s in scenarios)
     steps = control_steps(first.duration or default_duration(first), first.control_dt)
     return len(scenarios) * steps * LAW_RUN_STEP_COST_S.get(first.law, UNKNOWN_LAW_RUN_STEP_COST_S)
@@ -297,9 +300,10 @@ def _metrics_job(job: tuple[bool, list[Scenario]]) -> list[dict[str, Any]]:
 
 
 def _modal_state_on_mujoco(scenario: Scenario) -> bool:
-    """Whether the run is a law reading the modal state on MuJoCo, which only the single
-    MuJoCo plant reports (its modal projection)."""
-    if scenario.plant != "mujoco":
+    """Whether the run is a law reading the modal state on a plant whose batch form does not
+    report it (MuJoCo: only its single plant projects onto the modes)."""
+    entry = plant_entry(scenario.plant)
+    if entry.batch is None or entry.batch_modal_state:
         return False
     from spaceslew.control.registry import law_entry
 
@@ -335,7 +339,7 @@ def _check_cost(
         for plant in plants
         for e in entries
     ]
-    weights = [n_errors if s.plant == "modal" else 1 for s in sample]
+    weights = [n_errors if s.plant == SWEEP_PLANT else 1 for s in sample]
     processes = workers or default_workers(len(sample))
     check_study_cost(sample, processes, "limits", weights=weights, batched=True)
 
