@@ -16,6 +16,7 @@ from spaceslew.params import DEFAULT_SPACECRAFT
 from spaceslew.sim.plant_registry import (
     BATCH_PLANTS,
     PLANT_TABLE,
+    build_batch_plant,
     plant_entry,
     refuse_unused_options,
 )
@@ -43,6 +44,28 @@ def test_each_entry_builds_its_plant_with_its_options(name):
         assert set(entry.options.values()) <= set(accepted), cls
     if entry.batch:
         assert {"threads", "basis"} <= set(inspect.signature(entry.batch_class()).parameters)
+
+
+@pytest.mark.parametrize("name", BATCH_PLANTS)
+def test_the_modal_state_fact_is_the_batch_plants_own(name):
+    """``batch_modal_state`` says what the batch class does: it takes the design modes a
+    law reading the modal state needs, or refuses them in one line."""
+    from spaceslew.params import IDEAL_HARDWARE
+    from spaceslew.reference.modal import build_modal_model
+
+    template = rest_to_rest(15.0).with_(plant=name)
+    basis = build_modal_model(DEFAULT_SPACECRAFT)
+    e0, rate0 = np.array([-np.radians(15.0)]), np.zeros(1)
+
+    def build():
+        crafts, hardware = [DEFAULT_SPACECRAFT], [IDEAL_HARDWARE]
+        return build_batch_plant(template, crafts, hardware, e0, rate0, 1, basis, 10)
+
+    if PLANT_TABLE[name].batch_modal_state:
+        assert build().modal_state(basis)[0].shape[0] == 1
+    else:
+        with pytest.raises(ParameterError, match="modal projection"):
+            build()
 
 
 def test_the_tables_of_names_come_from_the_registry():
