@@ -61,7 +61,7 @@ from spaceslew.params import (
 from spaceslew.r2p2.hardware import TwoBodyDrives, build_drives, wheel_a_inertia
 from spaceslew.sim.results import SETTLE_ANGLE_TOL_DEG, SETTLE_RATE_TOL_DEG_S
 from spaceslew.sim.sensors import SensorModel, sensor_model
-from spaceslew.sim.task import REWARD_MARGIN_DEG
+from spaceslew.sim.task import REWARD_MARGIN_DEG, unpack_hardware
 
 #: This domain's tasks (tag "r2p2"); :mod:`spaceslew.suite` aggregates every domain.
 SUITE = containers.TaggedTasks()
@@ -283,12 +283,7 @@ def make_r2p2_environment(
 
 
 def _load_r2p2(scenario: str, **kwargs: Any) -> control.Environment:
-    hardware = kwargs.pop("hardware", None)  # a Hardware: its three parts at once
-    if hardware is not None:
-        for part in hardware.TABLES:
-            if part in kwargs:
-                raise ParameterError(f"give hardware= or {part}=, not both")
-            kwargs[part] = getattr(hardware, part)
+    unpack_hardware(kwargs)
     sensors: SensorParams = kwargs.pop("sensors", IDEAL_HARDWARE.sensors)
     task = R2P2Task(
         scenario,

@@ -221,15 +221,25 @@ def make_environment(
     return control.Environment(physics, task, time_limit=time_limit, control_timestep=control_dt)
 
 
+def unpack_hardware(kwargs: dict[str, Any]) -> None:
+    """Replace a ``hardware=`` keyword (a Hardware) in ``kwargs`` by its three parts.
+
+    Raises:
+        ParameterError: ``hardware=`` given beside one of its parts.
+    """
+    hardware = kwargs.pop("hardware", None)
+    if hardware is None:
+        return
+    for part in hardware.TABLES:
+        if part in kwargs:
+            raise ParameterError(f"give hardware= or {part}=, not both")
+        kwargs[part] = getattr(hardware, part)
+
+
 def _load_with(target: Target, e0: float, e_dot0: float, **kwargs: Any) -> control.Environment:
     random = kwargs.pop("random", None)
     jitter = kwargs.pop("initial_error_jitter", 0.0)
-    hardware = kwargs.pop("hardware", None)  # a Hardware: its three parts at once
-    if hardware is not None:
-        for part in hardware.TABLES:
-            if part in kwargs:
-                raise ParameterError(f"give hardware= or {part}=, not both")
-            kwargs[part] = getattr(hardware, part)
+    unpack_hardware(kwargs)
     actuator = kwargs.pop("actuator", IDEAL_HARDWARE.actuator)
     sensors = kwargs.pop("sensors", IDEAL_HARDWARE.sensors)
     period = kwargs.get("control_dt", _DEFAULT_CONTROL_DT_S)
