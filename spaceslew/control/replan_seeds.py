@@ -19,6 +19,7 @@ two paths' plans straddle a rounding boundary: about 1e-13 apart against 1e-8).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -57,20 +58,29 @@ def features(end: Any, tau: FloatArray, robust: bool) -> FloatArray:
     )
 
 
+def _seed_groups(
+    rows: NDArray[np.int64], seeds: list[Row], tau: FloatArray
+) -> Iterator[tuple[NDArray[np.int64], FloatArray, FloatArray]]:
+    """The seeds grouped by switch count: each group's indices into ``rows``, its seeds'
+    switch times scaled by their run's ``tau`` and its seeds' first torque signs."""
+    steps = [seed[0][1:][seed[1][1:] != 0.0] for seed in seeds]
+    firsts = np.array([np.sign(seed[1][0]) for seed in seeds])
+    sizes = np.array([s.size for s in steps])
+    for size in np.unique(sizes):
+        group = np.flatnonzero(sizes == size)
+        times = np.array([steps[k] for k in group]) / tau[rows[group], None]
+        yield group, times, firsts[group]
+
+
 def solved_from(
     end: Any, rows: NDArray[np.int64], seeds: list[Row], tau: FloatArray, robust: bool
 ) -> list[Row | None]:
     """Newton on each run of ``rows`` from the structure and times of its seed (a
     certified plan of another run), grouped by switch count; the certified ones."""
     out: list[Row | None] = [None] * rows.size
-    steps = [seed[0][1:][seed[1][1:] != 0.0] for seed in seeds]
-    firsts = np.array([np.sign(seed[1][0]) for seed in seeds])
-    sizes = np.array([s.size for s in steps])
-    for size in np.unique(sizes):
-        group = np.flatnonzero(sizes == size)
+    for group, times, first in _seed_groups(rows, seeds, tau):
         runs = rows[group]
-        times = np.array([steps[k] for k in group]) / tau[runs, None]
-        z, shape, pr = _start(end, runs, times, firsts[group], tau, robust)
+        z, shape, pr = _start(end, runs, times, first, tau, robust)
         z, worst = newton(z, shape, pr)
         for k, row in zip(group, _rows_of(z, shape, pr, worst, tau[runs], end.u_max[runs]),
                           strict=True):  # fmt: skip
@@ -150,15 +160,10 @@ def continued_from(
     """Each run of ``rows`` continued from run ``near``'s problem and certified plan
     (``seeds``), grouped by switch count; the certified ones."""
     out: list[Row | None] = [None] * rows.size
-    steps = [seed[0][1:][seed[1][1:] != 0.0] for seed in seeds]
-    firsts = np.array([np.sign(seed[1][0]) for seed in seeds])
-    sizes = np.array([s.size for s in steps])
-    for size in np.unique(sizes):
-        group = np.flatnonzero(sizes == size)
+    for group, times, first in _seed_groups(rows, seeds, tau):
         runs, start = rows[group], end.rows(near[group])
-        times = np.array([steps[k] for k in group]) / tau[runs, None]
-        shape = Shape.free(firsts[group], size - 1, SPARE_PAIRS, np.ones(group.size))
-        c = null_vector(times[:, :-1], start.problem(tau[runs], robust), firsts[group])
+        shape = Shape.free(first, times.shape[1] - 1, SPARE_PAIRS, np.ones(group.size))
+        c = null_vector(times[:, :-1], start.problem(tau[runs], robust), first)
         z, worst = continued(start, end.rows(runs), with_spares(times, c), shape, tau[runs],
                              robust, 2)  # fmt: skip
         pr = end.rows(runs).problem(tau[runs], robust)
